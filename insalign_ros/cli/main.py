@@ -1,0 +1,70 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Entry point of ``insalign``: dispatch to one module per sub-command.
+
+Each sub-command lives in ``insalign_ros.cli.<module>`` and exposes
+``add_parser(subparsers)`` (registers itself, sets ``func``) and is imported lazily so that
+``insalign observability`` does not pay for rclpy.
+"""
+
+import argparse
+import importlib
+import sys
+
+# (command name, module, one-line help); modules are imported only when needed.
+COMMANDS = (
+    ('sim', 'sim', 'simulate a static IMU and write a ROS 2 MCAP bag'),
+    ('info', 'info', 'print the topics, types, counts and duration of a bag'),
+    ('align', 'align', 'align a recorded bag offline'),
+    ('observability', 'observability', 'observability rank of the alignment model'),
+    ('montecarlo', 'montecarlo', "reproduce the paper's Monte Carlo study"),
+    ('replay', 'replay', 'publish a bag on its topics, like ros2 bag play'),
+    ('set-heading', 'service_calls', 'call ~/set_heading of a running fine_alignment node'),
+    ('clear-heading', 'service_calls', 'call ~/clear_heading of a running fine_alignment node'),
+    ('status', 'service_calls', 'print the latest AlignmentStatus of a fine_alignment node'),
+)
+
+
+def build_parser(argv_command=None):
+    """Build the parser; only the module of ``argv_command`` is imported (all for --help)."""
+    parser = argparse.ArgumentParser(
+        prog='insalign', description='Static fine alignment of a strapdown INS (ROS 2).')
+    subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
+    for name, module_name, help_text in COMMANDS:
+        if argv_command is not None and name != argv_command:
+            subparsers.add_parser(name, help=help_text)
+            continue
+        module = importlib.import_module(f'insalign_ros.cli.{module_name}')
+        module.add_parser(subparsers, name, help_text)
+    return parser
+
+
+def main(argv=None):
+    """Run ``insalign``; returns the process exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    known = {name for name, _, _ in COMMANDS}
+    command = argv[0] if argv and argv[0] in known else None
+    parser = build_parser(command)
+    args = parser.parse_args(argv)
+    if getattr(args, 'func', None) is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())
