@@ -1,0 +1,69 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Shared test set-up: a ROS environment isolated per pytest run, markers, fixtures.
+
+The environment is set at import, before any test module can import rclpy:
+
+- ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: never join multicast on a real interface;
+- ``AMENT_PREFIX_PATH=sys.prefix`` if unset: ament_index lookups (message definitions,
+  installed share files) need it, and the PyPI wheels' bootstrapper does not set it;
+- ``ROS_DOMAIN_ID`` in 1..100 derived from the pid if unset, so that concurrent runs
+  (other developers, CI) do not see each other's nodes. Subprocesses inherit all three.
+
+rclpy is imported lazily, in the fixtures only, so that the ROS-free core tests never load it.
+"""
+
+import os
+import sys
+
+import pytest
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+if not os.environ.get('AMENT_PREFIX_PATH'):
+    os.environ['AMENT_PREFIX_PATH'] = sys.prefix
+if not os.environ.get('ROS_DOMAIN_ID'):
+    # Fast DDS fails for domains above ~230; 1..100 also leaves 0 (the default) alone.
+    os.environ['ROS_DOMAIN_ID'] = str(os.getpid() % 100 + 1)
+
+TEST_SEED = 20260101
+
+
+def pytest_configure(config):
+    """Register the markers used in this repository."""
+    config.addinivalue_line(
+        'markers', 'slow: long-running test, deselected by default (run: make test-slow)')
+
+
+@pytest.fixture
+def ros_context():
+    """Initialize rclpy's default context for one test and shut it down afterwards.
+
+    Yields the initialized default ``rclpy.context.Context``. Tests must still destroy the
+    nodes they create, otherwise their DDS participants outlive the test.
+    """
+    rclpy = pytest.importorskip('rclpy')
+    from rclpy.utilities import get_default_context
+
+    rclpy.init()
+    try:
+        yield get_default_context()
+    finally:
+        rclpy.try_shutdown()
+
+
+@pytest.fixture
+def rng():
+    """Return a ``numpy.random.Generator`` with a fixed seed, for reproducible tests."""
+    np = pytest.importorskip('numpy')
+    return np.random.default_rng(TEST_SEED)
