@@ -1,0 +1,86 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Kalman-filter building blocks, batched over any leading axes (filterpy vocabulary).
+
+Shapes: ``x`` (..., n), ``P`` (..., n, n), ``H`` (..., m, n), ``R`` (..., m, m).
+"""
+
+import numpy as np
+from scipy import linalg
+
+
+def van_loan(F, Qc, T):
+    """Exact discretization of ``dx/dt = F x + w``, ``E[w w^T] = Qc delta(t)`` over ``T``.
+
+    Van Loan (1978): with ``M = [[-F, Qc], [0, F^T]] T``, ``expm(M) = [[., Phi^-1 Qd],
+    [0, Phi^T]]``.
+
+    Returns
+    -------
+    Phi, Qd : ndarray, shape (..., n, n)
+        State transition matrix and discrete process-noise covariance.
+    """
+    F = np.asarray(F, dtype=float)
+    n = F.shape[-1]
+    T = np.asarray(T, dtype=float)[..., None, None]
+    M = np.zeros(np.broadcast_shapes(F.shape[:-2], np.shape(Qc)[:-2], T.shape[:-2])
+                 + (2 * n, 2 * n))
+    M[..., :n, :n] = -F * T
+    M[..., :n, n:] = np.asarray(Qc) * T
+    M[..., n:, n:] = np.swapaxes(F, -1, -2) * T
+    E = linalg.expm(M)
+    Phi = np.swapaxes(E[..., n:, n:], -1, -2)
+    Qd = Phi @ E[..., :n, n:]
+    return Phi, 0.5 * (Qd + np.swapaxes(Qd, -1, -2))
+
+
+def predict(x, P, Phi, Qd):
+    """Propagate mean and covariance: ``x <- Phi x``, ``P <- Phi P Phi^T + Qd``."""
+    x = np.einsum('...ij,...j->...i', Phi, x)
+    P = Phi @ P @ np.swapaxes(Phi, -1, -2) + Qd
+    return x, 0.5 * (P + np.swapaxes(P, -1, -2))
+
+
+def update(x, P, innovation, H, R, accept=None):
+    """Measurement update in Joseph form.
+
+    ``P = (I - K H) P (I - K H)^T + K R K^T`` stays symmetric positive semi-definite under
+    round-off and is valid for any gain, which the gated (rejected) runs rely on.
+
+    Parameters
+    ----------
+    innovation : ndarray, shape (..., m)
+        Measurement minus its prediction ``z - H x``.
+    accept : ndarray of bool, shape (...), optional
+        Runs whose update is applied; the others keep ``x`` and ``P`` (zero gain).
+
+    Returns
+    -------
+    x, P : updated mean and covariance.
+    nis : ndarray, shape (...)
+        Normalized innovation squared ``innovation^T S^-1 innovation`` (chi-square with m
+        degrees of freedom when the filter is consistent).
+    """
+    Ht = np.swapaxes(H, -1, -2)
+    S = H @ P @ Ht + R
+    S_inv_innovation = np.linalg.solve(S, innovation[..., None])[..., 0]
+    nis = np.einsum('...i,...i->...', innovation, S_inv_innovation)
+    K = np.swapaxes(np.linalg.solve(S, H @ P), -1, -2)
+    if accept is not None:
+        K = K * np.asarray(accept, dtype=float)[..., None, None]
+    n = P.shape[-1]
+    I_KH = np.eye(n) - K @ H
+    P = I_KH @ P @ np.swapaxes(I_KH, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)
+    x = x + np.einsum('...ij,...j->...i', K, innovation)
+    return x, 0.5 * (P + np.swapaxes(P, -1, -2)), nis

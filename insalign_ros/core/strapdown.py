@@ -1,0 +1,120 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Strapdown mechanization (the paper's eq. 1-5) in a two-speed form for numpy.
+
+The fast loop is vectorized: for each filter interval the body angle increments and velocity
+increments of its IMU samples are combined with coning and sculling sums (Savage's
+formulation, exact to first order for piecewise-constant rates within a sample). The slow
+loop then applies one attitude and one velocity update per interval. With one sample per
+interval this is the plain per-sample integration, which the tests compare against.
+"""
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from insalign_ros.core import earth
+
+
+def segment_increments(omega_ib_b, f_b, dt_s, starts):
+    """Rotation vector and velocity increment of each segment of consecutive samples.
+
+    Parameters
+    ----------
+    omega_ib_b : ndarray, shape ([runs,] N, 3)
+        Angular rate w.r.t. inertial space, FRD [rad/s]; sample k holds over ``dt_s[k]``.
+    f_b : ndarray, shape ([runs,] N, 3)
+        Specific force, FRD [m/s^2].
+    dt_s : ndarray, shape (N,)
+        Time each sample covers [s].
+    starts : ndarray of int, shape (K,)
+        Index of the first sample of each segment (increasing, ``starts[0] == 0``); segment
+        ``i`` runs to ``starts[i + 1]`` (or to ``N``).
+
+    Returns
+    -------
+    rotvec_b : ndarray, shape ([runs,] K, 3)
+        Body rotation vector over each segment (angle increments plus coning) [rad].
+    dv_b : ndarray, shape ([runs,] K, 3)
+        Velocity increment in the body frame at the segment start (sum plus rotation
+        compensation plus sculling) [m/s].
+    duration_s : ndarray, shape (K,)
+        Time each segment covers [s].
+    """
+    dt = np.asarray(dt_s, dtype=float)
+    dtheta = omega_ib_b * dt[:, None]
+    dv = f_b * dt[:, None]
+    # Exclusive running sums inside each segment: global cumsum minus its value at the start.
+    cum_theta = np.cumsum(dtheta, axis=-2)
+    cum_v = np.cumsum(dv, axis=-2)
+    counts = np.diff(np.append(starts, dt.shape[0]))
+    offset_theta = np.repeat(_exclusive_at(cum_theta, dtheta, starts), counts, axis=-2)
+    offset_v = np.repeat(_exclusive_at(cum_v, dv, starts), counts, axis=-2)
+    alpha_prev = cum_theta - dtheta - offset_theta
+    nu_prev = cum_v - dv - offset_v
+    alpha = np.add.reduceat(dtheta, starts, axis=-2)
+    nu = np.add.reduceat(dv, starts, axis=-2)
+    coning = 0.5 * np.add.reduceat(np.cross(alpha_prev, dtheta), starts, axis=-2)
+    sculling = 0.5 * np.add.reduceat(
+        np.cross(alpha_prev, dv) + np.cross(nu_prev, dtheta), starts, axis=-2)
+    rotvec_b = alpha + coning
+    dv_b = nu + 0.5 * np.cross(alpha, nu) + sculling
+    return rotvec_b, dv_b, np.add.reduceat(dt, starts)
+
+
+def _exclusive_at(cumulative, values, starts):
+    """Running sum just before each segment start, shape ([runs,] K, 3)."""
+    return np.take(cumulative, starts, axis=-2) - np.take(values, starts, axis=-2)
+
+
+def transport_rate_n(v_n, latitude_rad, height_m):
+    """Turn rate of NED w.r.t. the Earth, omega_en_n [rad/s], shape ([runs,] 3)."""
+    r_n, r_e = earth.radii_of_curvature(latitude_rad)
+    v_n = np.asarray(v_n)
+    return np.stack([v_n[..., 1] / (r_e + height_m),
+                     -v_n[..., 0] / (r_n + height_m),
+                     -v_n[..., 1] * np.tan(latitude_rad) / (r_e + height_m)], axis=-1)
+
+
+def update_attitude(rot_nb: Rotation, rotvec_b, omega_in_n, duration_s) -> Rotation:
+    """Eq. 5 over one interval: C_nb <- C_nn C_nb C_bb.
+
+    ``rotvec_b`` is the body rotation over the interval [rad] and ``omega_in_n`` the turn
+    rate of NED w.r.t. inertial space (Earth plus transport rate) [rad/s].
+    """
+    zeta_n = np.asarray(omega_in_n) * np.asarray(duration_s)[..., None]
+    return Rotation.from_rotvec(-zeta_n) * rot_nb * Rotation.from_rotvec(rotvec_b)
+
+
+def update_velocity(v_n, rot_nb: Rotation, dv_b, g_n, omega_ie_n, omega_en_n, duration_s):
+    """Eq. 4 over one interval: specific-force, Coriolis and gravity terms [m/s], NED.
+
+    ``rot_nb`` is the attitude at the start of the interval; the half-interval rotation of
+    the navigation frame is compensated to first order.
+    """
+    T = np.asarray(duration_s)[..., None]
+    zeta_n = (np.asarray(omega_ie_n) + omega_en_n) * T
+    dv_n = rot_nb.apply(dv_b)
+    dv_n = dv_n - 0.5 * np.cross(zeta_n, dv_n)
+    coriolis = np.cross(2.0 * np.asarray(omega_ie_n) + omega_en_n, v_n)
+    return v_n + dv_n + (np.asarray(g_n) - coriolis) * T
+
+
+def update_position(latitude_rad, longitude_rad, height_m, v_n, duration_s):
+    """Eq. 1-3 over one interval (rectangular rule) [rad, rad, m]."""
+    r_n, r_e = earth.radii_of_curvature(latitude_rad)
+    T = np.asarray(duration_s)
+    v_n = np.asarray(v_n)
+    latitude = latitude_rad + v_n[..., 0] / (r_n + height_m) * T
+    longitude = longitude_rad + v_n[..., 1] / ((r_e + height_m) * np.cos(latitude_rad)) * T
+    return latitude, longitude, height_m - v_n[..., 2] * T
