@@ -1,0 +1,443 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The options of the IMU simulator: one definition shared by ``insalign sim`` and ``imu_sim``.
+
+Every option is declared once in :data:`OPTIONS`, with its unit in its name. The CLI derives
+its flags from it (``latitude_deg`` -> ``--latitude-deg``), the node its ROS parameters (same
+snake_case names, descriptors with the unit, ranges and read-only flags), and
+:class:`SimConfig` turns the values into the core's SI objects (:class:`~insalign_ros.core.
+imu_sim.Site`, :class:`~insalign_ros.core.imu_errors.ImuErrorSpec`, :class:`~insalign_ros.
+core.imu_sim.Disturbances`). This module is ROS-free.
+"""
+
+import dataclasses
+import json
+import math
+import re
+
+import numpy as np
+
+from insalign_ros.core import frames, imu_errors, units
+from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
+
+_INHERIT = object()  # node_default: same as default
+
+DEFAULT_START_TIME_S = 1_700_000_000.0
+"""Default stamp of the first sample [s since the Unix epoch]: fixed, so bags are repeatable."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Option:
+    """One simulator option: its name (with unit), type, default, range and description."""
+
+    name: str
+    """snake_case name: the ROS parameter, and the CLI flag with '-' for '_'."""
+    kind: type
+    """float, int, str or bool."""
+    default: object
+    """Default value in the option's unit; None means 'taken from the grade'."""
+    unit: str
+    """Unit as people write it ('' if none)."""
+    help: str
+    """One-line description, without the unit."""
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: bool = False
+    exclusive_maximum: bool = False
+    live: bool = False
+    """True if the running node accepts a change (otherwise the parameter is read-only)."""
+    where: str = 'both'
+    """'both', 'cli' (insalign sim only) or 'node' (imu_sim only)."""
+    cli_aliases: tuple = ()
+    """Extra CLI spellings, e.g. ('--rate',)."""
+    node_default: object = _INHERIT
+    """Default of the ROS parameter when it differs from ``default``."""
+
+    @property
+    def flag(self) -> str:
+        """The CLI flag, e.g. ``--latitude-deg``."""
+        return '--' + self.name.replace('_', '-')
+
+    @property
+    def in_cli(self) -> bool:
+        """True if ``insalign sim`` has this option."""
+        return self.where in ('both', 'cli')
+
+    @property
+    def in_node(self) -> bool:
+        """True if the ``imu_sim`` node has this parameter."""
+        return self.where in ('both', 'node')
+
+    def default_for(self, target: str):
+        """Default for 'cli' or 'node'."""
+        if target == 'node' and self.node_default is not _INHERIT:
+            return self.node_default
+        return self.default
+
+    def describe(self) -> str:
+        """Description with the unit and the range, as shown in --help and descriptors."""
+        text = self.help + (f' [{self.unit}]' if self.unit else '')
+        if self.default is None:
+            text += '; default: from --grade / grade'
+        return text
+
+    def range_text(self) -> str:
+        """The accepted interval, e.g. '(0, 10000]'."""
+        lo = '(' if self.exclusive_minimum else '['
+        hi = ')' if self.exclusive_maximum else ']'
+        return f'{lo}{_fmt(self.minimum)}, {_fmt(self.maximum)}{hi}'
+
+    def check(self, value):
+        """Return ``value`` converted to the option type; raise ConfigError if invalid."""
+        if value is None:
+            if self.default is None:
+                return None
+            raise ConfigError(self, 'must be given')
+        if self.kind is bool:
+            if not isinstance(value, (bool, np.bool_)):
+                raise ConfigError(self, f'must be true or false, got {value!r}')
+            return bool(value)
+        if self.kind is str:
+            if not isinstance(value, str):
+                raise ConfigError(self, f'must be a string, got {value!r}')
+            return value
+        if isinstance(value, (bool, np.bool_)) or not isinstance(
+                value, (int, float, np.integer, np.floating)):
+            raise ConfigError(self, f'must be a number, got {value!r}')
+        if self.kind is int:
+            if int(value) != value:
+                raise ConfigError(self, f'must be an integer, got {value!r}')
+            value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise ConfigError(self, f'must be a finite number (not NaN or inf), got {value}')
+        if self.minimum is None:
+            return value
+        below = value <= self.minimum if self.exclusive_minimum else value < self.minimum
+        above = value >= self.maximum if self.exclusive_maximum else value > self.maximum
+        if below or above:
+            raise ConfigError(self, f'must be within {self.range_text()}{self._unit_suffix()}, '
+                                    f'got {_fmt(value)}')
+        return value
+
+    def _unit_suffix(self):
+        return f' {self.unit}' if self.unit else ''
+
+
+def _fmt(value) -> str:
+    """Short text of a number: integers as integers, floats with up to 10 digits."""
+    if isinstance(value, int):
+        return str(value)
+    return f'{value:.10g}'
+
+
+class ConfigError(ValueError):
+    """An invalid option value; ``option`` is the offending :class:`Option` (or None)."""
+
+    def __init__(self, option: Option | None, message: str):
+        self.option = option
+        name = f'`{option.name}` ' if option is not None else ''
+        super().__init__(name + message)
+
+
+_BIG = 1e9
+
+OPTIONS = (
+    # Record and timing.
+    Option('duration_s', float, 600.0, 's', 'length of the simulated record (node: 0 = forever)',
+           0.0, 1e7, cli_aliases=('--duration',), node_default=0.0),
+    Option('rate_hz', float, 100.0, 'Hz', 'IMU sample rate', 0.0, 1e4, exclusive_minimum=True,
+           live=True, cli_aliases=('--rate',)),
+    Option('start_time_s', float, DEFAULT_START_TIME_S, 's',
+           'stamp of the first sample, seconds since the Unix epoch (node: with publish_clock)',
+           0.0, 2.1e9),
+    # Truth.
+    Option('roll_deg', float, 0.0, 'deg', 'true roll, right side down positive', -180.0, 180.0,
+           live=True),
+    Option('pitch_deg', float, 0.0, 'deg', 'true pitch, nose up positive', -90.0, 90.0,
+           exclusive_minimum=True, exclusive_maximum=True, live=True),
+    Option('heading_deg', float, 0.0, 'deg', 'true heading of the body x axis, clockwise from '
+           'true north', -360.0, 360.0, live=True),
+    Option('latitude_deg', float, 45.0, 'deg', 'geodetic latitude, north positive', -90.0, 90.0,
+           live=True),
+    Option('longitude_deg', float, 0.0, 'deg', 'longitude, east positive', -180.0, 180.0,
+           live=True),
+    Option('height_m', float, 0.0, 'm', 'height above the WGS-84 ellipsoid', -1e4, 1e5,
+           exclusive_minimum=True, exclusive_maximum=True, live=True),
+    # Sensor.
+    Option('grade', str, 'paper', '', 'sensor grade: ' + ', '.join(sorted(imu_errors.GRADES))),
+    Option('seed', int, 0, '', 'seed of the random errors (same seed, same data)', 0, 2 ** 32 - 1),
+    Option('accel_bias_ug', float, None, 'ug', 'accelerometer turn-on bias, 1-sigma per axis',
+           0.0, _BIG),
+    Option('accel_vrw_mps_sqrth', float, None, 'm/s/sqrt(h)', 'velocity random walk', 0.0, _BIG),
+    Option('gyro_bias_dph', float, None, 'deg/h', 'gyro turn-on bias, 1-sigma per axis', 0.0,
+           _BIG),
+    Option('gyro_arw_dpsh', float, None, 'deg/sqrt(h)', 'angle random walk', 0.0, _BIG),
+    Option('accel_bias_instability_ug', float, None, 'ug',
+           'accelerometer Gauss-Markov bias instability, steady-state 1-sigma', 0.0, _BIG),
+    Option('gyro_bias_instability_dph', float, None, 'deg/h',
+           'gyro Gauss-Markov bias instability, steady-state 1-sigma', 0.0, _BIG),
+    Option('bias_correlation_time_s', float, None, 's',
+           'correlation time of the Gauss-Markov biases', 0.0, _BIG, exclusive_minimum=True),
+    # Disturbances (all off by default).
+    Option('sway_roll_deg', float, 0.0, 'deg', 'wave/wind sway amplitude in roll', 0.0, 90.0,
+           live=True),
+    Option('sway_pitch_deg', float, 0.0, 'deg', 'wave/wind sway amplitude in pitch', 0.0, 45.0,
+           live=True),
+    Option('sway_heading_deg', float, 0.0, 'deg', 'wave/wind sway amplitude in heading', 0.0,
+           180.0, live=True),
+    Option('sway_hz', float, 0.1, 'Hz', 'sway frequency', 0.0, 1e3, exclusive_minimum=True,
+           live=True),
+    Option('vibration_hz', float, 25.0, 'Hz', 'engine vibration frequency', 0.0, 1e5,
+           exclusive_minimum=True, live=True),
+    Option('vibration_accel_mps2', float, 0.0, 'm/s^2',
+           'sinusoidal engine vibration amplitude of specific force, every axis', 0.0, 1e3,
+           live=True),
+    Option('vibration_angular_deg', float, 0.0, 'deg',
+           'sinusoidal engine vibration amplitude of attitude, every axis', 0.0, 10.0, live=True),
+    Option('vibration_accel_random_mps2', float, 0.0, 'm/s^2',
+           'random engine vibration of specific force, 1-sigma per sample', 0.0, 1e3, live=True),
+    Option('vibration_gyro_random_dps', float, 0.0, 'deg/s',
+           'random engine vibration of angular rate, 1-sigma per sample', 0.0, 1e3, live=True),
+    # Output.
+    Option('frame_id', str, 'imu_link', '', 'header.frame_id of the IMU messages (FLU)',
+           live=True),
+    Option('topic', str, '/imu/data_raw', '', 'topic of the sensor_msgs/Imu messages',
+           where='cli'),
+    # Node only.
+    Option('time_scale', float, 1.0, '', 'simulated seconds per wall-clock second (1 = real '
+           'time)', 0.0, 1e3, exclusive_minimum=True, live=True, where='node'),
+    Option('publish_clock', bool, False, '', 'publish rosgraph_msgs/Clock on /clock; stamps then '
+           'run from start_time_s', where='node'),
+    Option('publish_truth', bool, True, '', 'publish the ground truth on imu/truth/*',
+           where='node'),
+)
+"""Every option of the simulator, in --help order."""
+
+OPTIONS_BY_NAME = {option.name: option for option in OPTIONS}
+
+# Sensor-figure overrides: option -> (ImuErrorSpec field, SI value of one option unit).
+FIGURE_OVERRIDES = {
+    'accel_bias_ug': ('accel_bias_sd', units.MICRO_G),
+    'accel_vrw_mps_sqrth': ('accel_vrw', units.MPS_PER_SQRT_HOUR),
+    'gyro_bias_dph': ('gyro_bias_sd', units.DEG_PER_HOUR),
+    'gyro_arw_dpsh': ('gyro_arw', units.DEG_PER_SQRT_HOUR),
+    'accel_bias_instability_ug': ('accel_bias_instability', units.MICRO_G),
+    'gyro_bias_instability_dph': ('gyro_bias_instability', units.DEG_PER_HOUR),
+    'bias_correlation_time_s': ('bias_correlation_time_s', 1.0),
+}
+
+DISTURBANCE_OPTIONS = ('sway_roll_deg', 'sway_pitch_deg', 'sway_heading_deg', 'sway_hz',
+                       'vibration_hz', 'vibration_accel_mps2', 'vibration_angular_deg',
+                       'vibration_accel_random_mps2', 'vibration_gyro_random_dps')
+
+_NAME_RE = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
+
+
+class SimConfig:
+    """Values of the simulator options (in the options' units), checked one by one.
+
+    Build it with ``SimConfig(target, **values)`` where ``target`` is 'cli' or 'node' (which
+    options exist and their defaults); read values as attributes (``config.latitude_deg``).
+    Construction checks every value against its :class:`Option`; :meth:`validate` also checks
+    the combination by building the core objects. Both raise :class:`ConfigError`.
+    """
+
+    def __init__(self, target: str = 'cli', **values):
+        if target not in ('cli', 'node'):
+            raise ValueError(f"`target` must be 'cli' or 'node', got {target!r}")
+        options = [o for o in OPTIONS if (o.in_cli if target == 'cli' else o.in_node)]
+        unknown = set(values) - {o.name for o in options}
+        if unknown:
+            raise ConfigError(None, f'unknown {target} option(s): {sorted(unknown)}')
+        self._target = target
+        self._values = {o.name: o.check(values.get(o.name, o.default_for(target)))
+                        for o in options}
+        self._check_strings()
+
+    def _check_strings(self):
+        if self._values['grade'] not in imu_errors.GRADES:
+            raise ConfigError(OPTIONS_BY_NAME['grade'], f'must be one of '
+                              f'{sorted(imu_errors.GRADES)}, got {self._values["grade"]!r}')
+        frame_id = self._values['frame_id']
+        if not frame_id or any(c.isspace() for c in frame_id):
+            raise ConfigError(OPTIONS_BY_NAME['frame_id'],
+                              f'must be a non-empty name without spaces, got {frame_id!r}')
+        topic = self._values.get('topic')
+        if topic is not None and not _NAME_RE.match(topic):
+            raise ConfigError(OPTIONS_BY_NAME['topic'], f'is not a valid ROS topic name: '
+                                                        f'{topic!r}')
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__['_values'][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __eq__(self, other):
+        return isinstance(other, SimConfig) and self._values == other._values
+
+    def __repr__(self):
+        return f'SimConfig({self._target!r}, ' + ', '.join(
+            f'{k}={v!r}' for k, v in self._values.items()) + ')'
+
+    @property
+    def target(self) -> str:
+        """'cli' or 'node'."""
+        return self._target
+
+    def as_dict(self) -> dict:
+        """All option values, by name (None for figures taken from the grade)."""
+        return dict(self._values)
+
+    def replace(self, **changes) -> 'SimConfig':
+        """A copy with some values changed (checked like the constructor)."""
+        return SimConfig(self._target, **{**self._values, **changes})
+
+    def validate(self) -> 'SimConfig':
+        """Check the combination by building the core objects; return self."""
+        for build in (self.site, self.spec, self.disturbances):
+            try:
+                build()
+            except ConfigError:
+                raise
+            except ValueError as err:
+                raise ConfigError(None, str(err)) from None
+        return self
+
+    # ------------------------------------------------------------ core objects (SI)
+    def site(self) -> Site:
+        """The core Site (radians, metres), validated."""
+        return Site(self.latitude_deg * units.DEG, self.longitude_deg * units.DEG,
+                    self.height_m).validate()
+
+    def rph_rad(self) -> np.ndarray:
+        """True mean roll, pitch, heading [rad], shape (3,)."""
+        return np.array([self.roll_deg, self.pitch_deg, self.heading_deg]) * units.DEG
+
+    def spec(self) -> imu_errors.ImuErrorSpec:
+        """The grade's error figures with every given override applied (SI), validated."""
+        overrides = {field: self._values[name] * scale
+                     for name, (field, scale) in FIGURE_OVERRIDES.items()
+                     if self._values[name] is not None}
+        return dataclasses.replace(imu_errors.grade(self.grade), **overrides).validate()
+
+    def error_figures(self) -> dict:
+        """The resolved error figures in the options' units, keyed by option name."""
+        spec = self.spec()
+        return {name: getattr(spec, field) / scale
+                for name, (field, scale) in FIGURE_OVERRIDES.items()}
+
+    def disturbances(self) -> Disturbances:
+        """The core Disturbances (SI), validated."""
+        return Disturbances(
+            sway_amplitude_rad=tuple(units.DEG * np.array(
+                [self.sway_roll_deg, self.sway_pitch_deg, self.sway_heading_deg])),
+            sway_frequency_hz=self.sway_hz,
+            vibration_frequency_hz=self.vibration_hz,
+            vibration_accel_amplitude_mps2=self.vibration_accel_mps2,
+            vibration_angular_amplitude_rad=self.vibration_angular_deg * units.DEG,
+            vibration_accel_random_sd_mps2=self.vibration_accel_random_mps2,
+            vibration_gyro_random_sd_radps=self.vibration_gyro_random_dps * units.DEG,
+        ).validate()
+
+    def simulator(self, runs: int | None = None) -> StaticImuSimulator:
+        """A streaming simulator seeded with ``seed``."""
+        self.validate()
+        return StaticImuSimulator(self.site(), self.rph_rad(), self.rate_hz, self.spec(),
+                                  np.random.default_rng(self.seed), self.disturbances(), runs)
+
+    @property
+    def start_time_ns(self) -> int:
+        """Stamp of the first sample [ns since the Unix epoch]."""
+        return int(round(self.start_time_s * 1e9))
+
+    def stamps_ns(self, first_index: int, n: int, origin_ns: int | None = None) -> np.ndarray:
+        """Stamps [ns] of samples first_index .. first_index + n - 1 at rate_hz, int64 (n,).
+
+        ``origin_ns`` is the stamp of sample 0 (default ``start_time_ns``). Each stamp is
+        rounded on its own, so no error accumulates at rates that do not divide 1e9.
+        """
+        origin = self.start_time_ns if origin_ns is None else int(origin_ns)
+        k = np.arange(first_index, first_index + n, dtype=np.int64)
+        if 1e9 % self.rate_hz == 0:
+            return origin + k * np.int64(1e9 // self.rate_hz)
+        return origin + np.round(k * (1e9 / self.rate_hz)).astype(np.int64)
+
+    # ------------------------------------------------------------ truth record
+    def truth_config(self, simulator: StaticImuSimulator | None = None) -> dict:
+        """Everything needed to score a result, JSON-ready (the /imu/truth/config payload).
+
+        With ``simulator``, the drawn turn-on biases are included (FLU, SI).
+        """
+        spec = self.spec()
+        truth = {
+            'format': 'insalign_ros imu_sim truth 1',
+            'conventions': (
+                'attitude: aerospace roll/pitch/heading of the FRD body in NED, heading '
+                'clockwise from true north, pitch nose-up, roll right-side-down [deg]; '
+                'IMU and truth topics: REP-103/145, FLU body, ENU world, SI units'),
+            'site': {'latitude_deg': self.latitude_deg, 'longitude_deg': self.longitude_deg,
+                     'height_m': self.height_m},
+            'attitude': {'roll_deg': self.roll_deg, 'pitch_deg': self.pitch_deg,
+                         'heading_deg': self.heading_deg},
+            'grade': self.grade,
+            'errors': self.error_figures(),
+            'errors_si': dataclasses.asdict(spec),
+            'noise_per_sample': {'accel_sd_mps2': spec.accel_noise_sd(self.rate_hz),
+                                 'gyro_sd_radps': spec.gyro_noise_sd(self.rate_hz)},
+            'disturbances': {name: self._values[name] for name in DISTURBANCE_OPTIONS},
+            'seed': self.seed,
+            'rate_hz': self.rate_hz,
+            'duration_s': self.duration_s,
+            'start_time_s': self.start_time_s,
+            'frame_id': self.frame_id,
+            'options': self.as_dict(),
+        }
+        if simulator is not None:
+            truth['turn_on_bias_flu'] = {
+                'accel_mps2': frames.flu_from_frd(simulator.accel_turn_on_bias_b).tolist(),
+                'gyro_radps': frames.flu_from_frd(simulator.gyro_turn_on_bias_b).tolist()}
+        return truth
+
+    def truth_json(self, simulator: StaticImuSimulator | None = None) -> str:
+        """:meth:`truth_config` as deterministic JSON (sorted keys)."""
+        return json.dumps(self.truth_config(simulator), sort_keys=True)
+
+
+def add_arguments(parser) -> None:
+    """Add one argparse option per CLI option of :data:`OPTIONS` (dest = option name).
+
+    Types are not range-checked here: :class:`SimConfig` does it, with one clear message.
+    """
+    for option in OPTIONS:
+        if not option.in_cli:
+            continue
+        default = option.default
+        help_text = option.describe()
+        if default is not None:
+            help_text += f' (default: {default:g})' if option.kind is float else \
+                f' (default: {default})'
+        metavar = option.unit.upper().replace('/', '_').replace('^', '').replace('(', '_') \
+            .replace(')', '') if option.unit else None
+        kind = option.kind if option.kind is not bool else None
+        parser.add_argument(option.flag, *option.cli_aliases, dest=option.name, type=kind,
+                            default=default, help=help_text, metavar=metavar or
+                            option.name.upper())
+
+
+def config_from_args(args) -> SimConfig:
+    """SimConfig('cli') from an argparse namespace filled by :func:`add_arguments`."""
+    return SimConfig('cli', **{o.name: getattr(args, o.name) for o in OPTIONS if o.in_cli})
