@@ -1,0 +1,276 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs.
+
+One :class:`FineAlignmentFilter` holds the INS solution (attitude, velocity, position) and
+the error-state mean and covariance of ``runs`` independent alignments; a single run is the
+``runs == 1`` case. Each :meth:`FineAlignmentFilter.step` takes the coning/sculling
+increments of one filter interval and does: mechanization, prediction (Van Loan), ZUPT and
+optional heading update (Joseph form), and feedback of velocity and attitude (the paper's
+closed loop; bias feedback is optional and off by default).
+
+States: the paper's 12 (:mod:`insalign_ros.core.error_model`, biases in the body frame) plus
+a 13th, the fixed error of a ``constant``-model heading reference (inert otherwise).
+"""
+
+import dataclasses
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from insalign_ros.core import earth, error_model, frames, kalman, strapdown
+from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
+
+N_STATES = error_model.N_STATES + 1
+"""12 paper states plus the heading-reference error."""
+HEADING_REF = error_model.N_STATES
+"""Index of the heading-reference error state."""
+_PHI_D = error_model.PHI_D
+# Discretization is reused while F moves less than this (entries are at most ~g); the
+# resulting covariance error is below 1e-4 relative.
+_F_REUSE_TOL = 1e-6
+
+
+@dataclasses.dataclass
+class StepResult:
+    """What one filter step saw (arrays over runs)."""
+
+    velocity_n: np.ndarray
+    """INS velocity before the ZUPT, NED [m/s], shape (runs, 3)."""
+    nis: np.ndarray
+    """Normalized innovation squared of the update, shape (runs,)."""
+    nis_dof: int
+    """Degrees of freedom of ``nis`` (3 or 4)."""
+    accepted: np.ndarray
+    """Runs whose update passed the motion gate, shape (runs,)."""
+
+
+class FineAlignmentFilter:
+    """Error-state EKF with ZUPT and optional known heading for ``runs`` alignments."""
+
+    def __init__(self, config: AlignmentConfig, rot_nb: Rotation, heading_known=True):
+        self.config = config.validate()
+        self.rot_nb = rot_nb if not rot_nb.single else Rotation.concatenate([rot_nb])
+        runs = len(self.rot_nb)
+        self.runs = runs
+        self.v_n = np.zeros((runs, 3))
+        self.latitude_rad = np.full(runs, config.latitude_rad)
+        self.longitude_rad = np.full(runs, config.longitude_rad)
+        self.height_m = np.full(runs, config.height_m)
+        self.x = np.zeros((runs, N_STATES))
+        p0 = np.concatenate([
+            np.full(3, config.initial_velocity_sd), config.initial_attitude_sd_rad,
+            np.full(3, config.accel_bias_sd), np.full(3, config.gyro_bias_sd), [0.0]]) ** 2
+        self.P = np.broadcast_to(np.diag(p0), (runs, N_STATES, N_STATES)).copy()
+        self.accel_bias_feedback_b = np.zeros((runs, 3))
+        self.gyro_bias_feedback_b = np.zeros((runs, 3))
+        self.heading_known = bool(heading_known)
+        if not self.heading_known:
+            # An unknown heading misprojects the horizontal Earth rate: to the filter that is
+            # an extra gyro drift of up to Omega cos L. The heading state itself is frozen.
+            extra = (earth.OMEGA_IE * np.cos(config.latitude_rad)) ** 2
+            idx = np.arange(9, 12)
+            self.P[:, idx, idx] += extra
+            self._freeze_heading()
+        self.heading_ref_rad = None
+        self.heading_sigma_rad = None
+        self.heading_model = None
+        self._g_n = earth.gravity_n(config.latitude_rad, config.height_m)
+        self._omega_ie_n = earth.omega_ie_n(config.latitude_rad)
+        self._Qc = np.zeros((N_STATES, N_STATES))
+        self._Qc[:12, :12] = error_model.process_noise_density(
+            config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
+        self._cache = None  # (F, T, Phi, Qd)
+        self._H_zupt = np.zeros((3, N_STATES))
+        self._H_zupt[:, error_model.DV] = np.eye(3)
+        self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
+
+    # -- heading reference -------------------------------------------------------------
+    def set_heading(self, heading_rad, sigma_rad, model=None):
+        """Start (or replace) heading aiding with a reference heading [rad] and its sigma.
+
+        Returns the runs whose INS heading was re-initialized to the reference because it
+        was unknown or outside the linear range (more than 3 sigma off or over 5 deg).
+        """
+        model = self.config.heading_model if model is None else model
+        if model not in HEADING_MODELS:
+            raise ValueError(f'`model` must be one of {HEADING_MODELS}, got {model!r}')
+        heading_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float), (self.runs,))
+        sigma = float(sigma_rad)
+        self._drop_reference_state()
+        innovation = frames.wrap_to_pi(frames.heading_from_rot_nb(self.rot_nb) - heading_rad)
+        P_psi = self._heading_variance()
+        reset = (~np.isfinite(P_psi) | (np.abs(innovation) > 3.0 * np.sqrt(P_psi + sigma ** 2))
+                 | (np.abs(innovation) > np.radians(5.0)))
+        if not self.heading_known:
+            reset[:] = True
+        if np.any(reset):
+            self._reset_heading(reset, innovation, sigma, model)
+        if model == 'constant':
+            self.P[~reset, HEADING_REF, HEADING_REF] = sigma ** 2
+        self.heading_ref_rad = heading_rad.copy()
+        self.heading_sigma_rad = sigma
+        self.heading_model = model
+        self.heading_known = True
+        return reset
+
+    def clear_heading(self):
+        """Stop heading aiding (the heading estimate and its covariance stay)."""
+        self._drop_reference_state()
+        self.heading_ref_rad = None
+        self.heading_sigma_rad = None
+        self.heading_model = None
+
+    def _drop_reference_state(self):
+        # Marginalizing a state: delete its row and column; the other states are unchanged.
+        self.x[:, HEADING_REF] = 0.0
+        self.P[:, HEADING_REF, :] = 0.0
+        self.P[:, :, HEADING_REF] = 0.0
+
+    def _freeze_heading(self):
+        self.x[:, _PHI_D] = 0.0
+        self.P[:, _PHI_D, :] = 0.0
+        self.P[:, :, _PHI_D] = 0.0
+
+    def _reset_heading(self, runs, innovation, sigma, model):
+        """Rotate the INS about down so its heading equals the reference (selected runs)."""
+        rotvec = np.zeros((self.runs, 3))
+        rotvec[runs, 2] = -innovation[runs]
+        self.rot_nb = Rotation.from_rotvec(rotvec) * self.rot_nb
+        sel = np.flatnonzero(runs)
+        self.P[sel, _PHI_D, :] = 0.0
+        self.P[sel, :, _PHI_D] = 0.0
+        self.P[sel, _PHI_D, _PHI_D] = sigma ** 2
+        self.x[sel, _PHI_D] = 0.0
+        if model == 'constant':
+            # The INS heading now carries the reference's own error: fully correlated, so that
+            # H_psi phi + b has (almost) no variance right after the reset.
+            h_d = error_model.heading_jacobian(self.rot_nb.as_matrix()[sel])[:, 2]
+            self.P[sel, HEADING_REF, HEADING_REF] = sigma ** 2
+            self.P[sel, _PHI_D, HEADING_REF] = -h_d * sigma ** 2
+            self.P[sel, HEADING_REF, _PHI_D] = -h_d * sigma ** 2
+
+    def _heading_variance(self):
+        """Variance of the INS heading error [rad^2], shape (runs,); inf when unknown."""
+        if not self.heading_known:
+            return np.full(self.runs, np.inf)
+        h = error_model.heading_jacobian(self.rot_nb.as_matrix())
+        P_phi = self.P[:, error_model.PHI, error_model.PHI]
+        return np.einsum('ri,rij,rj->r', h, P_phi, h)
+
+    # -- the filter step ----------------------------------------------------------------
+    def _discretize(self, F, T):
+        cache = self._cache
+        if cache is not None and cache[1] == T and np.max(np.abs(cache[0] - F)) < _F_REUSE_TOL:
+            return cache[2], cache[3]
+        Phi, Qd = kalman.van_loan(F, self._Qc, T)
+        self._cache = (F, T, Phi, Qd)
+        return Phi, Qd
+
+    def step(self, rotvec_b, dv_b, duration_s) -> StepResult:
+        """One filter interval: mechanize, predict, update (ZUPT [+ heading]), feed back.
+
+        ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
+        (shape (runs, 3)), ``duration_s`` the time it covers [s].
+        """
+        cfg = self.config
+        T = float(duration_s)
+        rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
+        dv_b = dv_b - self.accel_bias_feedback_b * T
+        omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m)
+        rot_start = self.rot_nb
+        self.v_n = strapdown.update_velocity(self.v_n, rot_start, dv_b, self._g_n,
+                                             self._omega_ie_n, omega_en_n, T)
+        self.rot_nb = strapdown.update_attitude(rot_start, rotvec_b,
+                                                self._omega_ie_n + omega_en_n, T)
+        self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
+            self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T)
+
+        C_nb = self.rot_nb.as_matrix()
+        f_n = rot_start.apply(dv_b) / T
+        F = np.zeros((self.runs, N_STATES, N_STATES))
+        F[:, :12, :12] = error_model.system_matrix(C_nb, f_n, cfg.latitude_rad, cfg.height_m)
+        Phi, Qd = self._discretize(F, T)
+        self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
+        if not self.heading_known:
+            self._freeze_heading()
+
+        velocity_n = self.v_n.copy()
+        H, R, innovation = self._measurements(C_nb, velocity_n)
+        zupt_S = self.P[:, :3, :3] + self._R_zupt
+        zupt_innovation = innovation[:, :3]
+        zupt_nis = np.einsum('ri,ri->r', zupt_innovation,
+                             np.linalg.solve(zupt_S, zupt_innovation[..., None])[..., 0])
+        accepted = np.ones(self.runs, dtype=bool) if cfg.zupt_gate_nis <= 0.0 else \
+            zupt_nis <= cfg.zupt_gate_nis
+        self.x, self.P, nis = kalman.update(self.x, self.P, innovation, H, R,
+                                            None if accepted.all() else accepted)
+        self._feed_back()
+        return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
+                          accepted=accepted)
+
+    def _measurements(self, C_nb, velocity_n):
+        """Stacked H, R and innovations of ZUPT (eq. 28, 31) and heading (eq. 29, 32)."""
+        x_dv = self.x[:, error_model.DV]
+        innovation = velocity_n - x_dv
+        if self.heading_ref_rad is None:
+            return self._H_zupt, self._R_zupt, innovation
+        H = np.zeros((self.runs, 4, N_STATES))
+        H[:, :3] = self._H_zupt
+        H[:, 3, error_model.PHI] = error_model.heading_jacobian(C_nb)
+        sigma = self.heading_sigma_rad
+        R = np.zeros((4, 4))
+        R[:3, :3] = self._R_zupt
+        if self.heading_model == 'constant':
+            H[:, 3, HEADING_REF] = 1.0
+            R[3, 3] = (self.config.heading_white_fraction * sigma) ** 2
+        else:
+            R[3, 3] = sigma ** 2
+        psi_ins = frames.heading_from_rot_nb(self.rot_nb)
+        predicted = np.einsum('ri,ri->r', H[:, 3], self.x)
+        heading_innovation = frames.wrap_to_pi(psi_ins - self.heading_ref_rad - predicted)
+        return H, R, np.concatenate([innovation, heading_innovation[:, None]], axis=1)
+
+    def _feed_back(self):
+        """Closed loop: correct velocity and attitude, zero those states."""
+        self.v_n = self.v_n - self.x[:, error_model.DV]
+        self.rot_nb = Rotation.from_rotvec(self.x[:, error_model.PHI]) * self.rot_nb
+        self.x[:, :6] = 0.0
+        if self.config.bias_feedback:
+            self.accel_bias_feedback_b += self.x[:, error_model.BA]
+            self.gyro_bias_feedback_b += self.x[:, error_model.BG]
+            self.x[:, 6:12] = 0.0
+
+    # -- outputs ------------------------------------------------------------------------
+    @property
+    def accel_bias_b(self):
+        """Estimated accelerometer bias, FRD [m/s^2], shape (runs, 3)."""
+        return self.accel_bias_feedback_b + self.x[:, error_model.BA]
+
+    @property
+    def gyro_bias_b(self):
+        """Estimated gyro drift, FRD [rad/s], shape (runs, 3)."""
+        return self.gyro_bias_feedback_b + self.x[:, error_model.BG]
+
+    def propagate_covariance(self, duration_s):
+        """Grow the covariance over a data gap [s] without mechanizing (the INS is static)."""
+        C_nb = self.rot_nb.as_matrix()
+        f_n = -np.broadcast_to(self._g_n, (self.runs, 3))
+        F = np.zeros((self.runs, N_STATES, N_STATES))
+        F[:, :12, :12] = error_model.system_matrix(C_nb, f_n, self.config.latitude_rad,
+                                                   self.config.height_m)
+        Phi, Qd = kalman.van_loan(F, self._Qc, float(duration_s))
+        self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
+        if not self.heading_known:
+            self._freeze_heading()
