@@ -441,3 +441,37 @@ def add_arguments(parser) -> None:
 def config_from_args(args) -> SimConfig:
     """SimConfig('cli') from an argparse namespace filled by :func:`add_arguments`."""
     return SimConfig('cli', **{o.name: getattr(args, o.name) for o in OPTIONS if o.in_cli})
+
+
+TRUTH_RATE_HZ = 1.0
+"""Rate of the truth orientation and bias messages [Hz of simulated time]."""
+
+TRUTH_TYPES = {
+    'orientation': 'geometry_msgs/msg/QuaternionStamped',
+    'accel_bias': 'geometry_msgs/msg/Vector3Stamped',
+    'gyro_bias': 'geometry_msgs/msg/Vector3Stamped',
+    'config': 'std_msgs/msg/String',
+}
+"""Truth topic suffix -> message type."""
+
+
+def truth_topics(imu_topic: str) -> dict:
+    """Truth topic names in the namespace of an IMU topic, by :data:`TRUTH_TYPES` key.
+
+    ``'/imu/data_raw'`` gives ``'/imu/truth/orientation'`` etc.; a relative IMU topic gives
+    relative names (``'imu/truth/orientation'``).
+    """
+    namespace = imu_topic.rsplit('/', 1)[0] if '/' in imu_topic else ''
+    return {key: f'{namespace}/truth/{key}' if namespace else f'truth/{key}'
+            for key in TRUTH_TYPES}
+
+
+def truth_sample_mask(t_s, rate_hz: float, truth_rate_hz: float = TRUTH_RATE_HZ) -> np.ndarray:
+    """True for the first sample at or after each whole truth period, bool shape (n,).
+
+    ``t_s`` [s since the start of the simulation], shape (n,), sampled at ``rate_hz``.
+    """
+    t_s = np.asarray(t_s, dtype=float)
+    eps = 1e-6 / rate_hz
+    return np.floor((t_s + eps) * truth_rate_hz) > np.floor((t_s - 1.0 / rate_hz + eps)
+                                                            * truth_rate_hz)
