@@ -112,21 +112,36 @@ bench: setup
 # colcon layout (lib/insalign_ros/<scripts>, share/), not a runnable install of the nodes.
 COLCON_VENV := $(BUILD)/colcon-venv
 COLCON_WS := $(BUILD)/colcon_ws
-colcon-check: setup
-	@if [ ! -x $(COLCON_VENV)/bin/colcon ]; then \
-		echo '==> creating $(COLCON_VENV)'; $(PYTHON) -m venv $(COLCON_VENV); \
-		$(COLCON_VENV)/bin/python -m pip install -q --disable-pip-version-check \
-			-r requirements/colcon.txt $(PIP_QUIET); fi
+COLCON_STAMP := $(COLCON_VENV)/.stamp-requirements
+
+$(COLCON_STAMP): requirements/colcon.txt
+	@echo '==> colcon into $(COLCON_VENV)'
+	@test -x $(COLCON_VENV)/bin/python || $(PYTHON) -m venv $(COLCON_VENV)
+	$(COLCON_VENV)/bin/python -m pip install -q --disable-pip-version-check \
+		-r requirements/colcon.txt $(PIP_QUIET)
+	@touch $@
+
+# colcon does not look inside a package folder, so insalign_interfaces (nested in this
+# package's folder) is given as a base path of its own.
+colcon-check: setup $(COLCON_STAMP)
 	rm -rf $(COLCON_WS) && mkdir -p $(COLCON_WS)
 	cd $(COLCON_WS) && AMENT_PREFIX_PATH=$(VENV) CMAKE_PREFIX_PATH=$(VENV) \
 		$(COLCON_VENV)/bin/colcon build --base-paths $(CURDIR) $(CURDIR)/insalign_interfaces \
 		--cmake-args -DPython3_EXECUTABLE=$(VPY) -DBUILD_TESTING=OFF
-	test -x $(COLCON_WS)/install/insalign_ros/lib/insalign_ros/fine_alignment
-	test -f $(COLCON_WS)/install/insalign_interfaces/share/insalign_interfaces/srv/SetHeading.srv
-	cd $(COLCON_WS) && export AMENT_PREFIX_PATH=$(VENV) && set +u && \
-		source install/setup.bash && set -u && $(RUN_ENV) $(VPY) -c \
-		'import insalign_interfaces.srv as s, sys; from insalign_interfaces.msg import AlignmentStatus; \
-		assert "/colcon_ws/install/" in s.__file__, s.__file__; print("colcon-check: ok,", s.__file__)'
+	@for f in lib/insalign_ros/insalign lib/insalign_ros/imu_sim \
+		lib/insalign_ros/fine_alignment share/insalign_ros/package.xml \
+		share/ament_index/resource_index/packages/insalign_ros; do \
+		test -e $(COLCON_WS)/install/insalign_ros/$$f || { echo "missing install/insalign_ros/$$f" >&2; exit 1; }; done
+	@test -f $(COLCON_WS)/install/insalign_interfaces/share/insalign_interfaces/srv/SetHeading.srv
+	@# Source the workspace on top of the venv and use the colcon-built interfaces.
+	cd $(COLCON_WS) && export AMENT_PREFIX_PATH=$(VENV) ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
+		&& set +u && source install/setup.bash && set -u && $(VPY) -c \
+		'from ament_index_python.packages import get_package_share_directory as share; \
+		from insalign_interfaces import msg; from rclpy.serialization import serialize_message as s; \
+		assert "/colcon_ws/install/" in msg.__file__, msg.__file__; \
+		assert "/colcon_ws/install/" in share("insalign_interfaces"); \
+		assert len(s(msg.AlignmentStatus())) > 0; \
+		print("colcon-check: ok, insalign_interfaces from", share("insalign_interfaces"))'
 
 clean:
 	rm -rf $(BUILD) log install *.egg-info

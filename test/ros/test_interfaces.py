@@ -23,14 +23,14 @@ import uuid
 
 import pytest
 
+# Skip the module where rclpy or the built interfaces are missing (plain pytest without ROS).
 pytest.importorskip('rclpy')
-pytest.importorskip('insalign_interfaces')
-
-from geometry_msgs.msg import Vector3  # noqa: E402
-from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
-from insalign_interfaces.srv import SetHeading  # noqa: E402
-from rclpy.serialization import deserialize_message  # noqa: E402
-from rclpy.serialization import serialize_message  # noqa: E402
+AlignmentStatus = pytest.importorskip('insalign_interfaces.msg').AlignmentStatus
+SetHeading = pytest.importorskip('insalign_interfaces.srv').SetHeading
+Vector3 = pytest.importorskip('geometry_msgs.msg').Vector3
+serialization = pytest.importorskip('rclpy.serialization')
+serialize_message = serialization.serialize_message
+deserialize_message = serialization.deserialize_message
 
 ALIGNMENT_STATUS_FIELDS = {
     'header': 'std_msgs/Header',
@@ -60,7 +60,7 @@ ALIGNMENT_STATUS_FIELDS = {
 }
 
 # The server of the cross-process test; it exits by itself after `lifetime_s`.
-SERVER_SCRIPT = textwrap.dedent('''
+SERVER_SCRIPT = textwrap.dedent("""
     import math
     import sys
     import time
@@ -93,7 +93,7 @@ SERVER_SCRIPT = textwrap.dedent('''
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-''')
+""")
 
 
 def test_set_heading_fields():
