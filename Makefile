@@ -50,9 +50,14 @@ RUN_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST AMENT_PREFIX_PATH=$(VENV) \
 	ROS_DOMAIN_ID=$(ROS_DOMAIN_ID)
 PYTEST_ARGS ?=
 
-.PHONY: setup test test-slow demo bench colcon-check clean distclean
+.PHONY: setup setup-unlocked test test-slow demo bench colcon-check clean distclean
 
-setup: $(STAMP_REQ) $(STAMP_IFACE) $(STAMP_PKG)
+# Several developers share one work tree and .venv: one setup at a time (flock).
+setup:
+	@mkdir -p $(BUILD)
+	@flock $(BUILD)/.setup.lock $(MAKE) --no-print-directory setup-unlocked
+
+setup-unlocked: $(STAMP_REQ) $(STAMP_IFACE) $(STAMP_PKG)
 
 $(VPY):
 	@echo '==> creating $(VENV) with $(PYTHON)'
