@@ -219,6 +219,130 @@ def _view_group(u8, offsets, dtype, size):
     return np.frombuffer(joined, dtype=dtype)
 
 
+def _check_segment(u8, offsets, lengths):
+    """Validate the framing of the messages of one buffer; return (string length, big) arrays."""
+    if offsets.shape != lengths.shape or offsets.ndim != 1:
+        raise CdrDecodeError('`offsets` and `lengths` must be 1-D arrays of equal length')
+    if offsets.min() < 0 or int((offsets + lengths).max()) > u8.shape[0]:
+        raise CdrDecodeError('`offsets`/`lengths` point outside `buf`')
+    short = np.flatnonzero(lengths < MIN_SIZE)
+    if short.size:
+        i = int(short[0])
+        raise CdrDecodeError(f'`messages[{i}]` is too short for {TYPE_NAME}: '
+                             f'{int(lengths[i])} bytes (need >= {MIN_SIZE})')
+    head = u8[offsets[:, None] + np.arange(16)]
+    bad = np.flatnonzero((head[:, 0] != 0) | (head[:, 1] > 1))
+    if bad.size:
+        i = int(bad[0])
+        raise CdrDecodeError(f'`messages[{i}]` has unsupported CDR encapsulation '
+                             f'{bytes(head[i, :2]).hex()} (expected 0001 or 0000, XCDR1)')
+    big = head[:, 1] == 0
+    raw_len = np.ascontiguousarray(head[:, 12:16])
+    str_len = np.where(big, raw_len.view('>u4')[:, 0], raw_len.view('<u4')[:, 0])
+    str_len = str_len.astype(np.int64)
+    need = 4 + ((12 + str_len + 7) & ~7) + PAYLOAD_DOUBLES_BYTES
+    bad = np.flatnonzero(need > lengths)
+    if bad.size:
+        i = int(bad[0])
+        raise CdrDecodeError(f'`messages[{i}]` has a bad frame_id string length '
+                             f'{int(str_len[i])} for a {int(lengths[i])}-byte message')
+    return str_len, big
+
+
+class _Frames:
+    """Collects frame ids: one common str while they agree, else one str per message."""
+
+    def __init__(self, n):
+        self.n, self.common, self.per_message = n, None, None
+
+    def set(self, idx, values):
+        if self.per_message is None:
+            if len(values) == 1 and self.common in (None, values[0]):
+                self.common = values[0]
+                return
+            self.per_message = [self.common] * self.n
+        if len(values) == 1:
+            for i in idx.tolist():
+                self.per_message[i] = values[0]
+        else:
+            for i, value in zip(idx.tolist(), values):
+                self.per_message[i] = value
+
+    def value(self):
+        if self.per_message is not None:
+            return self.per_message
+        return self.common or ''
+
+
+def _decode_segment(result, frames, base, u8, offsets, lengths):
+    str_len, big = _check_segment(u8, offsets, lengths)
+    key = str_len * 2 + big
+    groups = np.unique(key)
+    for k in groups.tolist():
+        if groups.size == 1:
+            idx, sel = np.arange(offsets.size), slice(base, base + offsets.size)
+        else:
+            idx = np.flatnonzero(key == k)
+            sel = base + idx
+        length_field, is_big = k // 2, bool(k % 2)
+        size = _doubles_offset(length_field) + PAYLOAD_DOUBLES_BYTES
+        view = _view_group(u8, offsets[idx], _group_dtype('>' if is_big else '<', length_field,
+                                                          size), size)
+        if length_field > 0 and np.any(view['nul'] != 0):
+            i = int(idx[np.flatnonzero(view['nul'] != 0)[0]])
+            raise CdrDecodeError(f'`messages[{i}]` frame_id is not NUL-terminated')
+        stamp = view['sec'].astype(np.int64)
+        stamp *= 1_000_000_000
+        stamp += view['nanosec']
+        result['stamp_ns'][sel] = stamp
+        doubles = np.ascontiguousarray(view['doubles'], dtype=np.float64)
+        for name, start, width in _FIELDS:
+            result[name][sel] = doubles[:, start:start + width]
+        if length_field > 1:
+            names = view['frame']
+            if bool(np.all(names == names[0])):
+                values = [names[0].decode('utf-8', errors='replace')]
+            else:
+                values = [v.decode('utf-8', errors='replace') for v in names.tolist()]
+        else:
+            values = ['']
+        frames.set(base + idx, values)
+
+
+def decode_imu_segments(segments):
+    """Decode Imu messages spread over several buffers into one set of arrays.
+
+    Parameters
+    ----------
+    segments : sequence of (buf, offsets, lengths)
+        For each bytes-like `buf`, the start [bytes] and length [bytes] of each of its messages,
+        int arrays of shape (m,). Messages keep the order of `segments`, then of `offsets`.
+
+    Returns
+    -------
+    dict
+        See :func:`decode_imu`.
+
+    Raises
+    ------
+    CdrDecodeError
+        If a message is too short, has an unsupported encapsulation or a bad string length.
+
+    """
+    prepared = [(np.frombuffer(buf, dtype=np.uint8), np.asarray(off, dtype=np.int64),
+                 np.asarray(length, dtype=np.int64)) for buf, off, length in segments]
+    n = sum(off.shape[0] for _, off, _ in prepared)
+    result = _empty_result(n)
+    frames = _Frames(n)
+    base = 0
+    for u8, off, length in prepared:
+        if off.size:
+            _decode_segment(result, frames, base, u8, off, length)
+        base += off.shape[0]
+    result['frame_id'] = frames.value()
+    return result
+
+
 def decode_imu_buffer(buf, offsets, lengths):
     """Decode Imu messages stored at `offsets` in one buffer.
 
@@ -242,72 +366,7 @@ def decode_imu_buffer(buf, offsets, lengths):
         If a message is too short, has an unsupported encapsulation or a bad string length.
 
     """
-    u8 = np.frombuffer(buf, dtype=np.uint8)
-    offsets = np.asarray(offsets, dtype=np.int64)
-    lengths = np.asarray(lengths, dtype=np.int64)
-    n = offsets.shape[0]
-    result = _empty_result(n)
-    if n == 0:
-        return result
-    if offsets.min() < 0 or int((offsets + lengths).max()) > u8.shape[0]:
-        raise CdrDecodeError('`offsets`/`lengths` point outside `buf`')
-    short = np.flatnonzero(lengths < MIN_SIZE)
-    if short.size:
-        i = int(short[0])
-        raise CdrDecodeError(f'`messages[{i}]` is too short for {TYPE_NAME}: '
-                             f'{int(lengths[i])} bytes (need >= {MIN_SIZE})')
-    enc = u8[offsets[:, None] + np.arange(2)]
-    bad = np.flatnonzero((enc[:, 0] != 0) | (enc[:, 1] > 1))
-    if bad.size:
-        i = int(bad[0])
-        raise CdrDecodeError(f'`messages[{i}]` has unsupported CDR encapsulation '
-                             f'{bytes(enc[i]).hex()} (expected 0001 or 0000, XCDR1)')
-    big = enc[:, 1] == 0
-    raw_len = u8[offsets[:, None] + 12 + np.arange(4)].copy()
-    str_len = np.where(big, raw_len.view('>u4')[:, 0], raw_len.view('<u4')[:, 0]).astype(np.int64)
-    need = 4 + ((12 + str_len + 7) & ~7) + PAYLOAD_DOUBLES_BYTES
-    bad = np.flatnonzero(need > lengths)
-    if bad.size:
-        i = int(bad[0])
-        raise CdrDecodeError(f'`messages[{i}]` has a bad frame_id string length {int(str_len[i])} '
-                             f'for a {int(lengths[i])}-byte message')
-    frames = [None] * n
-    common = None
-    mixed = False
-    key = str_len * 2 + big
-    for k in np.unique(key).tolist():
-        idx = np.flatnonzero(key == k)
-        length_field, is_big = k // 2, bool(k % 2)
-        size = _doubles_offset(length_field) + PAYLOAD_DOUBLES_BYTES
-        view = _view_group(u8, offsets[idx], _group_dtype('>' if is_big else '<',
-                                                          length_field, size), size)
-        if length_field > 0 and np.any(view['nul'] != 0):
-            i = int(idx[np.flatnonzero(view['nul'] != 0)[0]])
-            raise CdrDecodeError(f'`messages[{i}]` frame_id is not NUL-terminated')
-        result['stamp_ns'][idx] = (view['sec'].astype(np.int64) * 1_000_000_000
-                                   + view['nanosec'].astype(np.int64))
-        doubles = view['doubles']
-        for name, start, width in _FIELDS:
-            result[name][idx] = doubles[:, start:start + width]
-        if length_field > 1:
-            names = view['frame']
-            if not mixed and bool(np.all(names == names[0])):
-                value = names[0].decode('utf-8', errors='replace')
-                mixed = common is not None and value != common
-                common = value
-                for i in idx.tolist():
-                    frames[i] = value
-            else:
-                mixed = True
-                for i, value in zip(idx.tolist(), names.tolist()):
-                    frames[i] = value.decode('utf-8', errors='replace')
-        else:
-            mixed = mixed or (common is not None and common != '')
-            common = '' if common is None else common
-            for i in idx.tolist():
-                frames[i] = ''
-    result['frame_id'] = frames if mixed else (common or '')
-    return result
+    return decode_imu_segments([(buf, offsets, lengths)])
 
 
 def decode_imu(messages):

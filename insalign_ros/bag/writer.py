@@ -358,9 +358,13 @@ class BagWriter:
                 self._maybe_flush()
 
     def write_message(self, topic, msg, log_time_ns, publish_time_ns=None):
-        """Serialize a ROS message with rclpy and append it (rclpy is imported only here)."""
-        from rclpy.serialization import serialize_message
-        self.write(topic, serialize_message(msg), log_time_ns, publish_time_ns)
+        """Serialize a ROS message with rclpy and append it (rclpy is imported only here).
+
+        rclpy leaves its CDR alignment padding uninitialized (it differs between runs); the
+        padding is zeroed here, and the result checked by deserializing it, so that equal
+        messages give equal bytes. See :meth:`write` for the other parameters.
+        """
+        self.write(topic, serialize_deterministic(msg), log_time_ns, publish_time_ns)
 
     def flush(self):
         """Close the open chunk and write it, so that the file on disk holds every message."""
@@ -675,3 +679,99 @@ def _flush_loop(writer_ref, stop, interval):
             return
         writer._timer_tick()
         del writer
+
+
+_BASIC_SIZES = {'boolean': 1, 'octet': 1, 'char': 1, 'int8': 1, 'uint8': 1, 'int16': 2,
+                'uint16': 2, 'int32': 4, 'uint32': 4, 'int64': 8, 'uint64': 8, 'float': 4,
+                'double': 8}
+
+
+class _Unsupported(Exception):
+    pass
+
+
+def _padding_ranges(msg):
+    """Payload-relative [start, end) ranges of the XCDR1 alignment padding of `msg`."""
+    from rosidl_parser import definition as idl
+    pads, pos = [], 0
+
+    def align(size):
+        nonlocal pos
+        size = min(size, 8)
+        aligned = (pos + size - 1) // size * size
+        if aligned > pos:
+            pads.append((pos, aligned))
+        pos = aligned
+
+    def elements(elem_type, values):
+        nonlocal pos
+        if isinstance(elem_type, idl.BasicType):
+            size = _BASIC_SIZES.get(elem_type.typename)
+            if size is None:
+                raise _Unsupported(elem_type.typename)
+            if len(values):
+                align(size)
+                pos += size * len(values)
+        else:
+            for value in values:
+                one(elem_type, value)
+
+    def one(slot_type, value):
+        nonlocal pos
+        if isinstance(slot_type, idl.BasicType):
+            elements(slot_type, [value])
+        elif isinstance(slot_type, idl.AbstractWString):
+            raise _Unsupported('wstring')
+        elif isinstance(slot_type, idl.AbstractString):
+            align(4)
+            pos += 4 + len(value.encode('utf-8')) + 1
+        elif isinstance(slot_type, idl.NamespacedType):
+            fields(value)
+        elif isinstance(slot_type, idl.Array):
+            elements(slot_type.value_type, value)
+        elif isinstance(slot_type, idl.AbstractSequence):
+            align(4)
+            pos += 4
+            elements(slot_type.value_type, value)
+        else:
+            raise _Unsupported(type(slot_type).__name__)
+
+    def fields(value):
+        for name, slot_type in zip(value.get_fields_and_field_types(), value.SLOT_TYPES):
+            one(slot_type, getattr(value, name))
+
+    fields(msg)
+    return pads, pos
+
+
+def serialize_deterministic(msg):
+    """``rclpy.serialization.serialize_message`` with the alignment padding set to zero.
+
+    Parameters
+    ----------
+    msg : ROS 2 message
+        Any rclpy message instance.
+
+    Returns
+    -------
+    bytes
+        Little-endian CDR. If the padding cannot be located for sure (wstring fields, a
+        layout that does not add up, NaN fields that defeat the round-trip check) rclpy's
+        bytes are returned unchanged.
+
+    """
+    from rclpy.serialization import deserialize_message, serialize_message
+    data = serialize_message(msg)
+    try:
+        pads, end = _padding_ranges(msg)
+    except _Unsupported:
+        return data
+    if not pads or data[:2] != b'\x00\x01' or end + 4 != len(data):
+        return data
+    zeroed = bytearray(data)
+    for lo, hi in pads:
+        zeroed[4 + lo:4 + hi] = bytes(hi - lo)
+    zeroed = bytes(zeroed)
+    if zeroed != data and deserialize_message(zeroed, type(msg)) != msg:
+        return data
+    return zeroed
