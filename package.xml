@@ -12,26 +12,36 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>insalign_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- Message slot definitions, used to zero CDR padding when writing bags. -->
+  <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <!-- rosbag2 QoS profile YAML in bags. -->
+  <exec_depend>python3-yaml</exec_depend>
   <!-- Plots of the demo and of `insalign montecarlo`. -->
   <exec_depend>python3-matplotlib</exec_depend>
   <!--
-    Also needed, but not declared because rosdep has no key for them (neither a
-    python3-mcap key nor a python3-mcap-pip key in ros/rosdistro rosdep/python.yaml, and
-    Debian 12 has no python3-mcap package):
-      mcap     (PyPI)  MCAP bag writing/reading, with zstandard for chunk compression
-      rosbags  (PyPI)  independent bag reader used by the tests
-    Install them with pip: `pip install -r requirements/python.txt` (pinned), which
-    `make setup` does. Declare them here once rosdep keys exist.
+    Also needed, but not declared because rosdep has no key for them (no python3-mcap or
+    python3-mcap-pip, no python3-zstandard, python3-lz4 or python3-rosbags key in
+    ros/rosdistro rosdep/python.yaml as of its 2025 revisions; Debian 12 has no
+    python3-mcap package either):
+      zstandard (PyPI)  zstd chunk (de)compression of the MCAP bags (insalign_ros.bag)
+      lz4       (PyPI)  lz4 chunks, when reading bags written by other tools
+      mcap      (PyPI)  the reference MCAP library, an independent reader for tests
+      rosbags   (PyPI)  an independent rosbag2 reader for tests
+    Install them with pip, pinned in requirements/python.txt (`make setup` does). On a
+    ROS 2 Jazzy install: pip install zstandard lz4 mcap rosbags (without upgrading numpy).
+    Declare them here once rosdep keys exist.
   -->
 
   <test_depend>python3-pytest</test_depend>

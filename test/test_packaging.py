@@ -35,7 +35,8 @@ CONSOLE_SCRIPTS = {
 EXEC_DEPENDS = {
     'rclpy', 'sensor_msgs', 'geometry_msgs', 'std_msgs', 'std_srvs', 'diagnostic_msgs',
     'rosgraph_msgs', 'builtin_interfaces', 'insalign_interfaces', 'python3-numpy',
-    'python3-scipy', 'python3-matplotlib',
+    'python3-scipy', 'python3-matplotlib', 'ament_index_python', 'rcl_interfaces',
+    'python3-yaml',
 }
 INTERFACE_FILES = ('srv/SetHeading.srv', 'msg/AlignmentStatus.msg')
 
