@@ -37,9 +37,9 @@ N_STATES = error_model.N_STATES + 1
 HEADING_REF = error_model.N_STATES
 """Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
-# Discretization is reused while F moves less than this (entries are at most ~g); the
-# resulting covariance error is below 1e-4 relative.
-_F_REUSE_TOL = 1e-6
+# Discretization is reused while F moves less than this. F changes only through C_nb (the
+# body-frame bias coupling), so this is a 1e-4 rad (0.006 deg) change of the bias directions.
+_F_REUSE_TOL = 1e-4
 
 
 @dataclasses.dataclass
@@ -61,8 +61,10 @@ class FineAlignmentFilter:
 
     def __init__(self, config: AlignmentConfig, rot_nb: Rotation, heading_known=True):
         self.config = config.validate()
-        self.rot_nb = rot_nb if not rot_nb.single else Rotation.concatenate([rot_nb])
-        runs = len(self.rot_nb)
+        # The attitude lives as a DCM stack in the hot loop (scipy Rotation objects cost
+        # ~20 us per operation); every exponential map still comes from Rotation.
+        self.C_nb = rot_nb.as_matrix().reshape(-1, 3, 3)
+        runs = self.C_nb.shape[0]
         self.runs = runs
         self.v_n = np.zeros((runs, 3))
         self.latitude_rad = np.full(runs, config.latitude_rad)
@@ -91,7 +93,9 @@ class FineAlignmentFilter:
         self._Qc = np.zeros((N_STATES, N_STATES))
         self._Qc[:12, :12] = error_model.process_noise_density(
             config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
-        self._cache = None  # (F, T, Phi, Qd)
+        self._cache = None  # (C_nb, T, Phi, Qd)
+        self._radii = earth.radii_of_curvature(config.latitude_rad)
+        self._steps = 0
         self._H_zupt = np.zeros((3, N_STATES))
         self._H_zupt[:, error_model.DV] = np.eye(3)
         self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
@@ -109,7 +113,7 @@ class FineAlignmentFilter:
         heading_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float), (self.runs,))
         sigma = float(sigma_rad)
         self._drop_reference_state()
-        innovation = frames.wrap_to_pi(frames.heading_from_rot_nb(self.rot_nb) - heading_rad)
+        innovation = frames.wrap_to_pi(self.heading_rad - heading_rad)
         P_psi = self._heading_variance()
         reset = (~np.isfinite(P_psi) | (np.abs(innovation) > 3.0 * np.sqrt(P_psi + sigma ** 2))
                  | (np.abs(innovation) > np.radians(5.0)))
@@ -147,7 +151,7 @@ class FineAlignmentFilter:
         """Rotate the INS about down so its heading equals the reference (selected runs)."""
         rotvec = np.zeros((self.runs, 3))
         rotvec[runs, 2] = -innovation[runs]
-        self.rot_nb = Rotation.from_rotvec(rotvec) * self.rot_nb
+        self.C_nb = Rotation.from_rotvec(rotvec).as_matrix() @ self.C_nb
         sel = np.flatnonzero(runs)
         self.P[sel, _PHI_D, :] = 0.0
         self.P[sel, :, _PHI_D] = 0.0
@@ -156,7 +160,7 @@ class FineAlignmentFilter:
         if model == 'constant':
             # The INS heading now carries the reference's own error: fully correlated, so that
             # H_psi phi + b has (almost) no variance right after the reset.
-            h_d = error_model.heading_jacobian(self.rot_nb.as_matrix()[sel])[:, 2]
+            h_d = error_model.heading_jacobian(self.C_nb[sel])[:, 2]
             self.P[sel, HEADING_REF, HEADING_REF] = sigma ** 2
             self.P[sel, _PHI_D, HEADING_REF] = -h_d * sigma ** 2
             self.P[sel, HEADING_REF, _PHI_D] = -h_d * sigma ** 2
@@ -165,17 +169,20 @@ class FineAlignmentFilter:
         """Variance of the INS heading error [rad^2], shape (runs,); inf when unknown."""
         if not self.heading_known:
             return np.full(self.runs, np.inf)
-        h = error_model.heading_jacobian(self.rot_nb.as_matrix())
+        h = error_model.heading_jacobian(self.C_nb)
         P_phi = self.P[:, error_model.PHI, error_model.PHI]
         return np.einsum('ri,rij,rj->r', h, P_phi, h)
 
     # -- the filter step ----------------------------------------------------------------
-    def _discretize(self, F, T):
+    def _discretize(self, C_nb, T):
+        """Phi and Qd over ``T`` [s]; F depends on the attitude only, so they are reused
+        while no DCM element moved by more than ``_F_REUSE_TOL``."""
         cache = self._cache
-        if cache is not None and cache[1] == T and np.max(np.abs(cache[0] - F)) < _F_REUSE_TOL:
+        if (cache is not None and cache[1] == T
+                and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL):
             return cache[2], cache[3]
-        Phi, Qd = kalman.van_loan(F, self._Qc, T)
-        self._cache = (F, T, Phi, Qd)
+        Phi, Qd = kalman.van_loan(self._system_matrix(C_nb), self._Qc, T)
+        self._cache = (C_nb, T, Phi, Qd)
         return Phi, Qd
 
     def step(self, rotvec_b, dv_b, duration_s) -> StepResult:
@@ -188,32 +195,30 @@ class FineAlignmentFilter:
         T = float(duration_s)
         rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
         dv_b = dv_b - self.accel_bias_feedback_b * T
-        omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m)
-        rot_start = self.rot_nb
-        self.v_n = strapdown.update_velocity(self.v_n, rot_start, dv_b, self._g_n,
+        omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m,
+                                                self._radii)
+        self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,
                                              self._omega_ie_n, omega_en_n, T)
-        self.rot_nb = strapdown.update_attitude(rot_start, rotvec_b,
-                                                self._omega_ie_n + omega_en_n, T)
+        self.C_nb = strapdown.update_attitude(self.C_nb, rotvec_b,
+                                              self._omega_ie_n + omega_en_n, T)
         self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
-            self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T)
+            self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
-        C_nb = self.rot_nb.as_matrix()
-        f_n = rot_start.apply(dv_b) / T
-        F = np.zeros((self.runs, N_STATES, N_STATES))
-        F[:, :12, :12] = error_model.system_matrix(C_nb, f_n, cfg.latitude_rad, cfg.height_m)
-        Phi, Qd = self._discretize(F, T)
+        C_nb = self.C_nb
+        Phi, Qd = self._discretize(C_nb, T)
         self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         if not self.heading_known:
             self._freeze_heading()
 
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
-        zupt_S = self.P[:, :3, :3] + self._R_zupt
-        zupt_innovation = innovation[:, :3]
-        zupt_nis = np.einsum('ri,ri->r', zupt_innovation,
-                             np.linalg.solve(zupt_S, zupt_innovation[..., None])[..., 0])
-        accepted = np.ones(self.runs, dtype=bool) if cfg.zupt_gate_nis <= 0.0 else \
-            zupt_nis <= cfg.zupt_gate_nis
+        if cfg.zupt_gate_nis > 0.0:
+            zupt_S_inv = np.linalg.inv(self.P[:, :3, :3] + self._R_zupt)
+            zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
+                                 innovation[:, :3])
+            accepted = zupt_nis <= cfg.zupt_gate_nis
+        else:
+            accepted = np.ones(self.runs, dtype=bool)
         self.x, self.P, nis = kalman.update(self.x, self.P, innovation, H, R,
                                             None if accepted.all() else accepted)
         self._feed_back()
@@ -237,7 +242,7 @@ class FineAlignmentFilter:
             R[3, 3] = (self.config.heading_white_fraction * sigma) ** 2
         else:
             R[3, 3] = sigma ** 2
-        psi_ins = frames.heading_from_rot_nb(self.rot_nb)
+        psi_ins = self.heading_rad
         predicted = np.einsum('ri,ri->r', H[:, 3], self.x)
         heading_innovation = frames.wrap_to_pi(psi_ins - self.heading_ref_rad - predicted)
         return H, R, np.concatenate([innovation, heading_innovation[:, None]], axis=1)
@@ -245,14 +250,27 @@ class FineAlignmentFilter:
     def _feed_back(self):
         """Closed loop: correct velocity and attitude, zero those states."""
         self.v_n = self.v_n - self.x[:, error_model.DV]
-        self.rot_nb = Rotation.from_rotvec(self.x[:, error_model.PHI]) * self.rot_nb
+        self.C_nb = Rotation.from_rotvec(self.x[:, error_model.PHI]).as_matrix() @ self.C_nb
         self.x[:, :6] = 0.0
+        self._steps += 1
+        if self._steps % 100 == 0:  # keep the DCM orthonormal against round-off
+            self.C_nb = Rotation.from_matrix(self.C_nb).as_matrix()
         if self.config.bias_feedback:
             self.accel_bias_feedback_b += self.x[:, error_model.BA]
             self.gyro_bias_feedback_b += self.x[:, error_model.BG]
             self.x[:, 6:12] = 0.0
 
     # -- outputs ------------------------------------------------------------------------
+    @property
+    def rot_nb(self) -> Rotation:
+        """Attitude FRD -> NED of every run."""
+        return Rotation.from_matrix(self.C_nb)
+
+    @property
+    def heading_rad(self):
+        """INS heading [rad] in [-pi, pi), shape (runs,)."""
+        return np.arctan2(self.C_nb[:, 1, 0], self.C_nb[:, 0, 0])
+
     @property
     def accel_bias_b(self):
         """Estimated accelerometer bias, FRD [m/s^2], shape (runs, 3)."""
@@ -263,13 +281,16 @@ class FineAlignmentFilter:
         """Estimated gyro drift, FRD [rad/s], shape (runs, 3)."""
         return self.gyro_bias_feedback_b + self.x[:, error_model.BG]
 
+    def _system_matrix(self, C_nb):
+        """F of eq. 22 with the rest specific force ``-g_n`` (the mean of any vibration)."""
+        F = np.zeros((self.runs, N_STATES, N_STATES))
+        F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n, self.config.latitude_rad,
+                                                   self.config.height_m)
+        return F
+
     def propagate_covariance(self, duration_s):
         """Grow the covariance over a data gap [s] without mechanizing (the INS is static)."""
-        C_nb = self.rot_nb.as_matrix()
-        f_n = -np.broadcast_to(self._g_n, (self.runs, 3))
-        F = np.zeros((self.runs, N_STATES, N_STATES))
-        F[:, :12, :12] = error_model.system_matrix(C_nb, f_n, self.config.latitude_rad,
-                                                   self.config.height_m)
+        F = self._system_matrix(self.C_nb)
         Phi, Qd = kalman.van_loan(F, self._Qc, float(duration_s))
         self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         if not self.heading_known:

@@ -39,7 +39,10 @@ def van_loan(F, Qc, T):
     M[..., :n, :n] = -F * T
     M[..., :n, n:] = np.asarray(Qc) * T
     M[..., n:, n:] = np.swapaxes(F, -1, -2) * T
-    E = linalg.expm(M)
+    # scipy's batched expm is ~80x slower than its 2-D path here: loop over leading axes.
+    E = np.empty_like(M)
+    for index in np.ndindex(M.shape[:-2]):
+        E[index] = linalg.expm(M[index])
     Phi = np.swapaxes(E[..., n:, n:], -1, -2)
     Qd = Phi @ E[..., :n, n:]
     return Phi, 0.5 * (Qd + np.swapaxes(Qd, -1, -2))
@@ -72,11 +75,10 @@ def update(x, P, innovation, H, R, accept=None):
         Normalized innovation squared ``innovation^T S^-1 innovation`` (chi-square with m
         degrees of freedom when the filter is consistent).
     """
-    Ht = np.swapaxes(H, -1, -2)
-    S = H @ P @ Ht + R
-    S_inv_innovation = np.linalg.solve(S, innovation[..., None])[..., 0]
-    nis = np.einsum('...i,...i->...', innovation, S_inv_innovation)
-    K = np.swapaxes(np.linalg.solve(S, H @ P), -1, -2)
+    PHt = P @ np.swapaxes(H, -1, -2)
+    S_inv = np.linalg.inv(H @ PHt + R)
+    nis = np.einsum('...i,...ij,...j->...', innovation, S_inv, innovation)
+    K = PHt @ S_inv
     if accept is not None:
         K = K * np.asarray(accept, dtype=float)[..., None, None]
     n = P.shape[-1]

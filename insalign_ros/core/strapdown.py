@@ -77,42 +77,59 @@ def _exclusive_at(cumulative, values, starts):
     return np.take(cumulative, starts, axis=-2) - np.take(values, starts, axis=-2)
 
 
-def transport_rate_n(v_n, latitude_rad, height_m):
-    """Turn rate of NED w.r.t. the Earth, omega_en_n [rad/s], shape ([runs,] 3)."""
-    r_n, r_e = earth.radii_of_curvature(latitude_rad)
+def cross(a, b):
+    """Cross product over the last axis; np.cross costs ~40 us per call on small arrays."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+
+
+def transport_rate_n(v_n, latitude_rad, height_m, radii=None):
+    """Turn rate of NED w.r.t. the Earth, omega_en_n [rad/s], shape ([runs,] 3).
+
+    ``radii`` are the meridian and prime-vertical radii [m] if already known.
+    """
+    r_n, r_e = earth.radii_of_curvature(latitude_rad) if radii is None else radii
     v_n = np.asarray(v_n)
     return np.stack([v_n[..., 1] / (r_e + height_m),
                      -v_n[..., 0] / (r_n + height_m),
                      -v_n[..., 1] * np.tan(latitude_rad) / (r_e + height_m)], axis=-1)
 
 
-def update_attitude(rot_nb: Rotation, rotvec_b, omega_in_n, duration_s) -> Rotation:
-    """Eq. 5 over one interval: C_nb <- C_nn C_nb C_bb.
+def update_attitude(C_nb, rotvec_b, omega_in_n, duration_s):
+    """Eq. 5 over one interval: ``C_nb <- C_nn C_nb C_bb``, shape ([runs,] 3, 3).
 
-    ``rotvec_b`` is the body rotation over the interval [rad] and ``omega_in_n`` the turn
-    rate of NED w.r.t. inertial space (Earth plus transport rate) [rad/s].
+    ``rotvec_b`` is the body rotation over the interval [rad], ``omega_in_n`` the turn rate of
+    NED w.r.t. inertial space (Earth plus transport rate) [rad/s]. Both exponential maps come
+    from one ``Rotation.from_rotvec`` call; the products are plain matrix products.
     """
-    zeta_n = np.asarray(omega_in_n) * np.asarray(duration_s)[..., None]
-    return Rotation.from_rotvec(-zeta_n) * rot_nb * Rotation.from_rotvec(rotvec_b)
+    rotvec_b = np.asarray(rotvec_b, dtype=float)
+    zeta_n = np.broadcast_to(np.asarray(omega_in_n) * np.asarray(duration_s)[..., None],
+                             rotvec_b.shape)
+    both = Rotation.from_rotvec(np.concatenate([-zeta_n.reshape(-1, 3),
+                                                rotvec_b.reshape(-1, 3)])).as_matrix()
+    C_nn, C_bb = both[:both.shape[0] // 2], both[both.shape[0] // 2:]
+    shape = np.shape(C_nb)
+    return (C_nn @ np.reshape(C_nb, (-1, 3, 3)) @ C_bb).reshape(shape)
 
 
-def update_velocity(v_n, rot_nb: Rotation, dv_b, g_n, omega_ie_n, omega_en_n, duration_s):
+def update_velocity(v_n, C_nb, dv_b, g_n, omega_ie_n, omega_en_n, duration_s):
     """Eq. 4 over one interval: specific-force, Coriolis and gravity terms [m/s], NED.
 
-    ``rot_nb`` is the attitude at the start of the interval; the half-interval rotation of
+    ``C_nb`` is the attitude at the start of the interval; the half-interval rotation of
     the navigation frame is compensated to first order.
     """
     T = np.asarray(duration_s)[..., None]
     zeta_n = (np.asarray(omega_ie_n) + omega_en_n) * T
-    dv_n = rot_nb.apply(dv_b)
-    dv_n = dv_n - 0.5 * np.cross(zeta_n, dv_n)
-    coriolis = np.cross(2.0 * np.asarray(omega_ie_n) + omega_en_n, v_n)
+    dv_n = np.einsum('...ij,...j->...i', C_nb, dv_b)
+    dv_n = dv_n - 0.5 * cross(zeta_n, dv_n)
+    coriolis = cross(2.0 * np.asarray(omega_ie_n) + omega_en_n, v_n)
     return v_n + dv_n + (np.asarray(g_n) - coriolis) * T
 
 
-def update_position(latitude_rad, longitude_rad, height_m, v_n, duration_s):
+def update_position(latitude_rad, longitude_rad, height_m, v_n, duration_s, radii=None):
     """Eq. 1-3 over one interval (rectangular rule) [rad, rad, m]."""
-    r_n, r_e = earth.radii_of_curvature(latitude_rad)
+    r_n, r_e = earth.radii_of_curvature(latitude_rad) if radii is None else radii
     T = np.asarray(duration_s)
     v_n = np.asarray(v_n)
     latitude = latitude_rad + v_n[..., 0] / (r_n + height_m) * T

@@ -1,0 +1,337 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The static aligner: input gate, coarse alignment, then fine alignment, fed sample by sample
+or in bulk with identical results.
+
+This is the one object the live node, offline bag alignment and the Monte Carlo share::
+
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=...))
+    for solution in aligner.add_samples(t_ns, f_b, omega_ib_b):   # FRD, SI
+        ...
+
+Filter intervals are fixed in integer nanoseconds from the first fine sample, and an
+interval is processed as soon as a sample reaches its end, so chunking the input (one
+message at a time, or a whole bag) does not change the result.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from insalign_ros.core import coarse, earth, frames, strapdown
+from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
+from insalign_ros.core.fine_filter import FineAlignmentFilter
+from insalign_ros.core.input_gate import InputGate
+from insalign_ros.core.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
+                                        PHASE_WAITING_FOR_DATA, Solution)
+
+_GRAVITY_TOLERANCE = 0.05  # relative: |mean f| must be within 5 % of normal gravity
+_MAX_REST_RATE = 0.05  # rad/s: mean rate above this is motion (or not rad/s)
+
+
+class StaticAligner:
+    """Coarse-then-fine static alignment of ``runs`` IMUs sharing one time base."""
+
+    def __init__(self, config: AlignmentConfig, runs: int | None = None):
+        self.config = config.validate()
+        self.runs = 1 if runs is None else int(runs)
+        self._batched = runs is not None
+        self.gate = InputGate(config.max_gap_s, config.time_jump_back_s)
+        self._period_ns = int(round(config.filter_period_s * 1e9))
+        self._heading_request = None
+        self.resets = 0
+        self.last_error = ''
+        self.samples_processed = 0
+        self._restart()
+
+    # -- public API -----------------------------------------------------------------------
+    @property
+    def phase(self) -> int:
+        """PHASE_WAITING_FOR_DATA, PHASE_COARSE, PHASE_FINE or PHASE_ALIGNED."""
+        return self._phase
+
+    @property
+    def filter(self) -> FineAlignmentFilter | None:
+        """The fine-alignment filter once coarse alignment is done."""
+        return self._filter
+
+    @property
+    def solution(self) -> Solution | None:
+        """The latest solution (None before the first filter step)."""
+        return self._solution
+
+    @property
+    def heading_aided(self) -> bool:
+        """Whether a heading reference is in use (or waiting for fine alignment)."""
+        return self._heading_request is not None
+
+    def reset(self, reason=''):
+        """Start over at coarse alignment; a heading request stays and is re-applied."""
+        self.resets += 1
+        self.last_error = reason
+        self.gate.restart()
+        self._restart()
+
+    def set_heading(self, heading_rad, sigma_rad, model=None) -> str:
+        """Use a known heading [rad] with 1-sigma ``sigma_rad`` from now on (case 2).
+
+        Raises ``ValueError`` on a non-finite heading or a non-positive sigma; the filter is
+        untouched then. Returns a human-readable description of what happened.
+        """
+        heading = np.asarray(heading_rad, dtype=float)
+        if not np.all(np.isfinite(heading)):
+            raise ValueError(f'`heading` must be finite, got {heading_rad}')
+        sigma = float(sigma_rad)
+        if not (np.isfinite(sigma) and sigma > 0.0):
+            raise ValueError(f'`sigma` must be a positive finite angle, got {sigma_rad}')
+        model = self.config.heading_model if model is None else model
+        if model not in HEADING_MODELS:
+            raise ValueError(f'`model` must be one of {HEADING_MODELS}, got {model!r}')
+        self._heading_request = (heading, sigma, model)
+        if self._filter is None:
+            return 'heading stored; it is applied when fine alignment starts'
+        reset = self._filter.set_heading(heading, sigma, model)
+        return ('heading aiding started; INS heading re-initialized to the reference'
+                if np.any(reset) else 'heading aiding started')
+
+    def clear_heading(self) -> str:
+        """Stop heading aiding (back to ZUPT only, case 1)."""
+        self._heading_request = None
+        if self._filter is not None:
+            self._filter.clear_heading()
+        return 'heading aiding stopped'
+
+    def add_samples(self, t_ns, f_b, omega_ib_b) -> list:
+        """Feed IMU samples; returns the solutions of the filter steps they completed.
+
+        Parameters
+        ----------
+        t_ns : array_like of int, shape (n,)
+            Sample stamps [ns]; sample k covers (t[k-1], t[k]].
+        f_b : array_like, shape ([runs,] n, 3)
+            Specific force, FRD [m/s^2].
+        omega_ib_b : array_like, shape ([runs,] n, 3)
+            Angular rate w.r.t. inertial space, FRD [rad/s].
+        """
+        t_ns = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+        f_b = np.asarray(f_b, dtype=float)
+        omega_ib_b = np.asarray(omega_ib_b, dtype=float)
+        if not self._batched:
+            f_b, omega_ib_b = f_b.reshape(1, -1, 3), omega_ib_b.reshape(1, -1, 3)
+        if f_b.shape != (self.runs, t_ns.size, 3) or omega_ib_b.shape != f_b.shape:
+            raise ValueError(f'`f_b` and `omega_ib_b` must have shape ([runs,] n, 3) with n = '
+                             f'{t_ns.size}, got {f_b.shape} and {omega_ib_b.shape}')
+        solutions = []
+        for segment in self.gate.split(t_ns, f_b, omega_ib_b):
+            if segment.kind == 'reset':
+                self.reset('time jumped backwards: alignment restarted')
+            elif segment.kind == 'gap':
+                self._on_gap(segment.gap_ns)
+            else:
+                i = segment.index
+                solutions += self._accept(t_ns[i], f_b[:, i], omega_ib_b[:, i])
+        return solutions
+
+    @property
+    def samples_rejected(self) -> int:
+        """Samples the input gate dropped."""
+        return self.gate.counters.rejected
+
+    # -- internals ----------------------------------------------------------------------
+    def _restart(self):
+        self._phase = PHASE_WAITING_FOR_DATA
+        self._filter = None
+        self._solution = None
+        self._t_prev_ns = None
+        self._coarse_sums = None
+        self._pending = []  # (t_ns, f_b, omega_ib_b, dt_s) chunks not yet in a full interval
+        self._motion_count = 0
+
+    def _accept(self, t_ns, f_b, omega_ib_b):
+        self.samples_processed += t_ns.size
+        if self._phase in (PHASE_WAITING_FOR_DATA, PHASE_COARSE):
+            return self._coarse(t_ns, f_b, omega_ib_b)
+        return self._fine(t_ns, f_b, omega_ib_b)
+
+    def _coarse(self, t_ns, f_b, omega_ib_b):
+        cfg = self.config
+        if cfg.coarse_duration_s == 0.0:
+            self._start_fine(t_ns[0], None, None)
+            return self._fine(t_ns[1:], f_b[:, 1:], omega_ib_b[:, 1:])
+        if self._coarse_sums is None:
+            self._phase = PHASE_COARSE
+            self._coarse_sums = [int(t_ns[0]), np.zeros((self.runs, 3)),
+                                 np.zeros((self.runs, 3)), 0]
+        t0, _, _, _ = self._coarse_sums
+        end_ns = t0 + int(round(cfg.coarse_duration_s * 1e9))
+        n_in = int(np.searchsorted(t_ns, end_ns, side='left')) + 1
+        n_in = min(n_in, t_ns.size)
+        self._coarse_sums[1] += f_b[:, :n_in].sum(axis=1)
+        self._coarse_sums[2] += omega_ib_b[:, :n_in].sum(axis=1)
+        self._coarse_sums[3] += n_in
+        if t_ns[n_in - 1] < end_ns:
+            return []
+        count = self._coarse_sums[3]
+        f_mean = self._coarse_sums[1] / count
+        omega_mean = self._coarse_sums[2] / count
+        problem = self._rest_check(f_mean, omega_mean)
+        if problem:
+            self.last_error = problem
+            self._coarse_sums = None
+            return self._coarse(t_ns[n_in:], f_b[:, n_in:], omega_ib_b[:, n_in:]) \
+                if n_in < t_ns.size else []
+        self._start_fine(t_ns[n_in - 1], f_mean, omega_mean)
+        return self._fine(t_ns[n_in:], f_b[:, n_in:], omega_ib_b[:, n_in:])
+
+    def _rest_check(self, f_mean, omega_mean) -> str:
+        g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)
+        f_norm = float(np.max(np.abs(np.linalg.norm(f_mean, axis=-1) - g)))
+        if f_norm > _GRAVITY_TOLERANCE * g:
+            return (f'mean specific force is {np.linalg.norm(f_mean[0]):.3f} m/s^2, not gravity '
+                    f'({g:.3f}): accelerations must be m/s^2 with gravity included (REP-145)')
+        if float(np.max(np.linalg.norm(omega_mean, axis=-1))) > _MAX_REST_RATE:
+            return (f'mean angular rate is {np.linalg.norm(omega_mean[0]):.4f} rad/s: the IMU '
+                    'is turning, or rates are not in rad/s')
+        return ''
+
+    def _start_fine(self, t_ns, f_mean, omega_mean):
+        cfg = self.config
+        sd = list(cfg.initial_attitude_sd_rad)
+        heading_known = True
+        if f_mean is None:
+            rot_nb = _rot_from_rph(cfg.initial_rph_rad, self.runs)
+        else:
+            predicted = coarse.coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw,
+                                                 cfg.coarse_duration_s, cfg.latitude_rad)
+            if cfg.initial_rph_rad is not None:
+                rot_nb = coarse.level(f_mean, cfg.initial_rph_rad[2])
+            elif predicted <= cfg.heading_resolvable_sd_rad:
+                rot_nb = coarse.coarse_align(f_mean, omega_mean, cfg.latitude_rad)
+                sd[2] = max(sd[2], predicted)
+            else:
+                rot_nb = coarse.level(f_mean, 0.0)
+                heading_known = False
+        filter_config = dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd))
+        self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
+        self._phase = PHASE_FINE
+        self._t_start_ns = int(t_ns)
+        self._t_prev_ns = int(t_ns)
+        self._fine_start_ns = int(t_ns)
+        self._pending = []
+        if self._heading_request is not None:
+            self._filter.set_heading(*self._heading_request)
+
+    def _fine(self, t_ns, f_b, omega_ib_b):
+        if self._t_prev_ns is None and t_ns.size:  # first sample after a gap: time origin
+            self._t_start_ns = self._t_prev_ns = int(t_ns[0])
+            t_ns, f_b, omega_ib_b = t_ns[1:], f_b[:, 1:], omega_ib_b[:, 1:]
+        if t_ns.size == 0:
+            return []
+        dt_s = np.diff(t_ns, prepend=self._t_prev_ns) * 1e-9
+        self._t_prev_ns = int(t_ns[-1])
+        self._pending.append((t_ns, f_b, omega_ib_b, dt_s))
+        last_interval = (int(t_ns[-1]) - self._t_start_ns - 1) // self._period_ns
+        last_end = self._t_start_ns + (last_interval + 1) * self._period_ns
+        # The interval holding the newest sample is complete only if that sample ends it.
+        n_complete = last_interval + 1 if int(t_ns[-1]) == last_end else last_interval
+        if n_complete <= 0:
+            return []
+        t_all = np.concatenate([p[0] for p in self._pending])
+        interval = (t_all - self._t_start_ns - 1) // self._period_ns
+        n_done = int(np.searchsorted(interval, n_complete, side='left'))
+        if n_done == 0:
+            return []
+        f_all = np.concatenate([p[1] for p in self._pending], axis=1)
+        w_all = np.concatenate([p[2] for p in self._pending], axis=1)
+        dt_all = np.concatenate([p[3] for p in self._pending])
+        self._pending = [] if n_done == t_all.size else [
+            (t_all[n_done:], f_all[:, n_done:], w_all[:, n_done:], dt_all[n_done:])]
+        done = interval[:n_done]
+        starts = np.flatnonzero(np.diff(done, prepend=done[0] - 1))
+        rotvec, dv, duration = strapdown.segment_increments(
+            w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts)
+        ends = np.append(starts[1:], n_done) - 1
+        self._t_start_ns += int(done[-1] + 1) * self._period_ns
+        solutions = []
+        for k in range(starts.size):
+            solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]]))
+            if self._filter is None:  # motion reset inside the batch
+                break
+        return solutions
+
+    def _step(self, rotvec_b, dv_b, duration_s, t_ns):
+        f = self._filter
+        result = f.step(rotvec_b, dv_b, duration_s)
+        stationary = bool(result.accepted.all())
+        self._motion_count = 0 if stationary else self._motion_count + 1
+        solution = self._make_solution(t_ns, result, stationary)
+        if self._motion_count >= self.config.motion_reset_count:
+            self.reset('not at rest: ZUPTs rejected repeatedly, alignment restarted')
+        return solution
+
+    def _make_solution(self, t_ns, result, stationary):
+        f = self._filter
+        solution = Solution(
+            t_ns=t_ns, phase=PHASE_FINE, C_nb=f.C_nb, P=f.P.copy(),
+            accel_bias_b=f.accel_bias_b, gyro_bias_b=f.gyro_bias_b,
+            velocity_n=result.velocity_n, nis=result.nis, nis_dof=result.nis_dof,
+            stationary=stationary, heading_known=f.heading_known,
+            heading_aided=f.heading_ref_rad is not None,
+            elapsed_s=(t_ns - self._fine_start_ns) * 1e-9, samples=self.samples_processed,
+            rejected=self.samples_rejected)
+        self._phase = PHASE_ALIGNED if self._is_aligned(solution) else PHASE_FINE
+        solution.phase = self._phase
+        self._solution = solution
+        return solution
+
+    def _is_aligned(self, solution) -> bool:
+        """Heading and tilt sigmas below the thresholds (tilt bounded by the largest
+        horizontal attitude-error eigenvalue, which bounds both roll and pitch sigmas)."""
+        if not (solution.heading_known and solution.stationary):
+            return False
+        cfg = self.config
+        P_h = solution.phi_cov_n[:, :2, :2]
+        half_trace = 0.5 * (P_h[:, 0, 0] + P_h[:, 1, 1])
+        spread = np.hypot(0.5 * (P_h[:, 0, 0] - P_h[:, 1, 1]), P_h[:, 0, 1])
+        tilt_sd = np.sqrt(half_trace + spread)
+        heading_sd = np.sqrt(self._filter._heading_variance())
+        return bool(np.all(tilt_sd < cfg.aligned_tilt_sd_rad)
+                    and np.all(heading_sd < cfg.aligned_heading_sd_rad))
+
+    def _on_gap(self, gap_ns):
+        """A long gap: finish the partial interval, grow the covariance, restart intervals."""
+        if self._filter is None:
+            self._coarse_sums = None
+            self._phase = PHASE_WAITING_FOR_DATA
+            return
+        self._flush_pending()
+        self._filter.propagate_covariance(gap_ns * 1e-9)
+        self._t_prev_ns = None
+
+    def _flush_pending(self):
+        if not self._pending:
+            return
+        t_all = np.concatenate([p[0] for p in self._pending])
+        f_all = np.concatenate([p[1] for p in self._pending], axis=1)
+        w_all = np.concatenate([p[2] for p in self._pending], axis=1)
+        dt_all = np.concatenate([p[3] for p in self._pending])
+        self._pending = []
+        rotvec, dv, duration = strapdown.segment_increments(w_all, f_all, dt_all,
+                                                            np.array([0]))
+        self._step(rotvec[:, 0], dv[:, 0], duration[0], t_all[-1])
+
+
+def _rot_from_rph(rph_rad, runs):
+    rph = np.broadcast_to(np.asarray(rph_rad, dtype=float), (runs, 3))
+    return frames.rot_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])
