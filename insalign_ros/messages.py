@@ -182,7 +182,8 @@ def imu_arrays_from_msgs(msgs) -> dict:
 def orientation_msg(stamp_ns: int, frame_id: str, rot_nb: Rotation) -> QuaternionStamped:
     """geometry_msgs/QuaternionStamped: the FLU sensor w.r.t. ENU (REP-103) of a core rot_nb."""
     msg = QuaternionStamped(header=header(stamp_ns, frame_id))
-    x, y, z, w = frames.rot_enu_flu_from_rot_nb(rot_nb).as_quat()
+    q = frames.rot_enu_flu_from_rot_nb(rot_nb).as_quat()
+    x, y, z, w = -q if q[3] < 0 else q  # the same rotation; w >= 0 reads better
     msg.quaternion.x, msg.quaternion.y, msg.quaternion.z, msg.quaternion.w = (
         float(x), float(y), float(z), float(w))
     return msg
