@@ -43,9 +43,18 @@ _MAX_REST_RATE = 0.05  # rad/s: mean rate above this is motion (or not rad/s)
 class StaticAligner:
     """Coarse-then-fine static alignment of ``runs`` IMUs sharing one time base."""
 
-    def __init__(self, config: AlignmentConfig, runs: int | None = None):
+    def __init__(self, config: AlignmentConfig, runs: int | None = None,
+                 initial_rot_nb=None):
+        """``initial_rot_nb`` (a Rotation stack over runs, FRD -> NED) overrides
+        ``config.initial_rph_rad`` when coarse alignment is off, e.g. per-run initial errors
+        of a Monte Carlo study."""
         self.config = config.validate()
         self.runs = 1 if runs is None else int(runs)
+        self._initial_rot_nb = initial_rot_nb
+        if (config.coarse_duration_s == 0.0 and config.initial_rph_rad is None
+                and initial_rot_nb is None):
+            raise ValueError('an initial attitude (`initial_rph_rad`) is required when '
+                             '`coarse_duration_s` is 0')
         self._batched = runs is not None
         self.gate = InputGate(config.max_gap_s, config.time_jump_back_s)
         self._period_ns = int(round(config.filter_period_s * 1e9))
@@ -210,7 +219,8 @@ class StaticAligner:
         sd = list(cfg.initial_attitude_sd_rad)
         heading_known = True
         if f_mean is None:
-            rot_nb = _rot_from_rph(cfg.initial_rph_rad, self.runs)
+            rot_nb = (_rot_from_rph(cfg.initial_rph_rad, self.runs)
+                      if self._initial_rot_nb is None else self._initial_rot_nb)
         else:
             predicted = coarse.coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw,
                                                  cfg.coarse_duration_s, cfg.latitude_rad)

@@ -111,8 +111,6 @@ class AlignmentConfig:
         if self.heading_model not in HEADING_MODELS:
             raise ValueError(f'`heading_model` must be one of {HEADING_MODELS}, got '
                              f'{self.heading_model!r}')
-        if self.coarse_duration_s == 0.0 and self.initial_rph_rad is None:
-            raise ValueError('`initial_rph_rad` is required when `coarse_duration_s` is 0')
         if self.initial_rph_rad is not None and (len(self.initial_rph_rad) != 3 or not all(
                 math.isfinite(v) for v in self.initial_rph_rad)):
             raise ValueError('`initial_rph_rad` must be three finite angles [rad]')
