@@ -114,6 +114,26 @@ class StaticAligner:
         return ('heading aiding started; INS heading re-initialized to the reference'
                 if np.any(reset) else 'heading aiding started')
 
+    def heading_measurement(self, heading_rad, sigma_rad, model=None) -> str:
+        """A reading of a continuous heading source (a heading topic, a dual-antenna GNSS).
+
+        The first reading starts aiding like :meth:`set_heading`; later readings with the
+        same model only replace the measured value, so a ``constant`` reference error stays
+        one state and a ``white`` one is a fresh independent error at every filter update.
+        """
+        model = self.config.heading_model if model is None else model
+        request = self._heading_request
+        if request is None or request[2] != model or self._filter is None \
+                or self._filter.heading_ref_rad is None:
+            return self.set_heading(heading_rad, sigma_rad, model)
+        heading = np.asarray(heading_rad, dtype=float)
+        sigma = float(sigma_rad)
+        if not (np.all(np.isfinite(heading)) and np.isfinite(sigma) and sigma > 0.0):
+            raise ValueError('`heading` must be finite and `sigma` positive')
+        self._heading_request = (heading, sigma, model)
+        self._filter.update_reference(heading, sigma)
+        return 'heading reading applied'
+
     def clear_heading(self) -> str:
         """Stop heading aiding (back to ZUPT only, case 1)."""
         self._heading_request = None

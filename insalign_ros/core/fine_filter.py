@@ -129,6 +129,16 @@ class FineAlignmentFilter:
         self.heading_known = True
         return reset
 
+    def update_reference(self, heading_rad, sigma_rad=None):
+        """A new reading of the same heading source [rad]: only the measured value (and
+        optionally its sigma) changes; a ``constant``-model reference error state is kept."""
+        if self.heading_ref_rad is None:
+            raise ValueError('no heading reference is set: call set_heading first')
+        self.heading_ref_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float),
+                                               (self.runs,)).copy()
+        if sigma_rad is not None:
+            self.heading_sigma_rad = float(sigma_rad)
+
     def clear_heading(self):
         """Stop heading aiding (the heading estimate and its covariance stay)."""
         self._drop_reference_state()
