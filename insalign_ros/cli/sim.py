@@ -133,22 +133,5 @@ def _write_truth(bag, messages, topics, config, block, i, stamp_ns) -> int:
                                                     block.accel_bias_b[i])),
             ('gyro_bias', messages.body_vector_msg(stamp_ns, config.frame_id,
                                                    block.gyro_bias_b[i]))):
-        bag.write(topics[key], serialize_stamped_float64(msg), stamp_ns)
+        bag.write_message(topics[key], msg, stamp_ns)
     return 3
-
-
-def serialize_stamped_float64(msg) -> bytes:
-    """rclpy CDR of a message that is a std_msgs/Header followed by float64 fields, with the
-    alignment padding after ``header.frame_id`` zeroed.
-
-    rclpy leaves those 0-7 padding bytes uninitialized (they differ from run to run), which
-    would break byte-for-byte reproducible bags. Layout: 4-byte encapsulation, then (offsets
-    from the payload start) stamp 0-8, string length 8-12, ``frame_id`` with its NUL from 12,
-    padding up to the next multiple of 8.
-    """
-    from rclpy.serialization import serialize_message
-    data = bytearray(serialize_message(msg))
-    string_end = 12 + len(msg.header.frame_id.encode('utf-8')) + 1
-    padded_end = (string_end + 7) & ~7
-    data[4 + string_end:4 + padded_end] = bytes(padded_end - string_end)
-    return bytes(data)
