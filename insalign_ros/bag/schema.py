@@ -85,7 +85,8 @@ def split_type_name(type_name):
 
     """
     if not isinstance(type_name, str):
-        raise ValueError(f'`type_name` must be a str like "sensor_msgs/msg/Imu", got {type_name!r}')
+        raise ValueError(
+            f'`type_name` must be a str like "sensor_msgs/msg/Imu", got {type_name!r}')
     match = _NO_NS_RE.match(type_name)
     if match:
         return match.group(1), 'msg', match.group(2)

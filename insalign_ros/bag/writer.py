@@ -502,7 +502,9 @@ class BagWriter:
     def _append_rows(self, cid, rows, log_t, pub_t, start):
         size = rows.shape[1]
         rec_size = MESSAGE_HEADER.size + size
-        room = (self._chunk_size - len(self._chunk)) // rec_size
+        # As many records as make the chunk reach chunk_size (the record that crosses it
+        # included), exactly as a sequence of write() calls would.
+        room = -(-(self._chunk_size - len(self._chunk)) // rec_size)
         if self._flush_messages is not None:
             room = min(room, self._flush_messages - self._chunk_messages)
         if room <= 0 and self._chunk_messages:
