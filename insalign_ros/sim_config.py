@@ -337,7 +337,8 @@ class SimConfig:
     def error_figures(self) -> dict:
         """The resolved error figures in the options' units, keyed by option name."""
         spec = self.spec()
-        return {name: getattr(spec, field) / scale
+        # Rounded to 12 digits so that 0.06 reads 0.06, not 0.060000000000000005.
+        return {name: float(f'{getattr(spec, field) / scale:.12g}')
                 for name, (field, scale) in FIGURE_OVERRIDES.items()}
 
     def disturbances(self) -> Disturbances:
