@@ -255,7 +255,7 @@ class _Frames:
     def __init__(self, n):
         self.n, self.common, self.per_message = n, None, None
 
-    def set(self, idx, values):
+    def assign(self, idx, values):
         if self.per_message is None:
             if len(values) == 1 and self.common in (None, values[0]):
                 self.common = values[0]
@@ -306,7 +306,7 @@ def _decode_segment(result, frames, base, u8, offsets, lengths):
                 values = [v.decode('utf-8', errors='replace') for v in names.tolist()]
         else:
             values = ['']
-        frames.set(base + idx, values)
+        frames.assign(base + idx, values)
 
 
 def decode_imu_segments(segments):

@@ -11,12 +11,12 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Message definitions and type hashes of installed ROS 2 interfaces, as rosbag2 stores them.
+r"""Message definitions and type hashes of installed ROS 2 interfaces, as rosbag2 stores them.
 
 :func:`message_definition` rebuilds the ``ros2msg`` text that rosbag2's
 ``LocalMessageDefinitionSource`` writes into every MCAP Schema record: the root ``.msg`` text,
 then every dependency depth-first in sorted order, each once, preceded by
-``"\\n" + "=" * 80 + "\\nMSG: <type as written>\\n"``. When a type has no ``.msg`` file the
+``"\n" + "=" * 80 + "\nMSG: <type as written>\n"``. When a type has no ``.msg`` file the
 ``ros2idl`` form is built the same way from the ``.idl`` files.
 
 Only the installed share directories are read (found with ``ament_index_python``); rclpy is not

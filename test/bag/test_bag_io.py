@@ -22,9 +22,8 @@ import numpy as np
 import pytest
 import yaml
 
-from insalign_ros.bag import imu_cdr, qos, reader, writer
 from insalign_ros.bag import bag_summary, BagReadError, BagWriteError, BagWriter, iter_bag
-from insalign_ros.bag import read_imu
+from insalign_ros.bag import imu_cdr, qos, read_imu, reader, writer
 
 T0 = 1_700_000_000_000_000_000
 N_IMU = 3000

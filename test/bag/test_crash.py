@@ -11,8 +11,10 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""A live writer killed with SIGKILL leaves a bag that rosbags reads; bytes do not depend on
-the process that wrote them."""
+"""Subprocess tests: a SIGKILLed live writer leaves a bag rosbags reads; bytes are stable.
+
+The bytes of a bag must not depend on the process that wrote it.
+"""
 
 import os
 import pathlib
@@ -30,7 +32,7 @@ from insalign_ros.bag import read_imu
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
-RECORDER = textwrap.dedent('''
+RECORDER = textwrap.dedent("""
     import sys, time
     import numpy as np
     from insalign_ros.bag import BagWriter, encode_imu_array
@@ -47,9 +49,9 @@ RECORDER = textwrap.dedent('''
             reported = bag.flushed_message_count
             print(reported, flush=True)
         time.sleep(0.005)
-''')
+""")
 
-DETERMINISTIC = textwrap.dedent('''
+DETERMINISTIC = textwrap.dedent("""
     import sys
     sys.path.insert(0, sys.argv[2])
     import numpy as np
@@ -57,7 +59,7 @@ DETERMINISTIC = textwrap.dedent('''
     rng = np.random.default_rng(7)
     stamps, fields = test_bag_io._imu_arrays(rng, 800)
     test_bag_io._write_bag(sys.argv[1], stamps, fields)
-''')
+""")
 
 
 def _stamp_ns(msg):
@@ -104,7 +106,7 @@ def test_sigkill_leaves_a_readable_bag(tmp_path):
 
 
 def test_bytes_do_not_depend_on_the_process(tmp_path):
-    """rclpy's uninitialized CDR padding differs between processes; write_message zeroes it."""
+    """Equal inputs give equal files in another process (write_message zeroes rclpy padding)."""
     pytest.importorskip('rclpy')
     from test_bag_io import _imu_arrays, _write_bag
     (tmp_path / 'here').mkdir()

@@ -38,7 +38,7 @@ def _stamps(rng, n):
 
 
 def _padding_mask(frame_id):
-    """True at the bytes that are alignment padding in an Imu CDR message."""
+    """Return a mask that is True at the alignment padding bytes of an Imu CDR message."""
     str_len = len(frame_id.encode()) + 1
     size = imu_cdr.message_size(str_len - 1)
     mask = np.zeros(size, dtype=bool)
