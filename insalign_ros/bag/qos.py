@@ -142,10 +142,8 @@ def _emit(value, indent, lines, prefix):
 
 
 def _emit_child(item, indent, lines, head):
-    if isinstance(item, dict) and item:
-        lines.append(head)
-        _emit(item, indent + 2, lines, ' ' * (indent + 2))
-    elif isinstance(item, (list, tuple)) and item:
+    if isinstance(item, (dict, list, tuple)):
+        # yaml-cpp puts a block collection, and an empty one ('[]', '{}'), on the next line.
         lines.append(head)
         _emit(item, indent + 2, lines, ' ' * (indent + 2))
     else:
@@ -163,8 +161,9 @@ def _flow_or_scalar(value):
 def yaml_cpp_dump(value):
     """Serialize dicts, lists and scalars the way yaml-cpp's ``YAML::Dump`` does (block style).
 
-    Maps keep their insertion order, nested sequences are indented by two spaces, empty strings
-    become ``""``, None becomes ``~``, and there is no trailing newline.
+    Maps keep their insertion order, nested sequences are indented by two spaces, an empty
+    collection goes on its own line as ``[]`` / ``{}``, empty strings become ``""``, None
+    becomes ``~``, and there is no trailing newline.
 
     Parameters
     ----------
@@ -222,7 +221,7 @@ def resolve_qos(qos):
     qos : str or list of dict
         ``'reliable'``, ``'sensor_data'`` (alias ``'best_effort'``), ``'transient_local'``,
         a YAML string in rosbag2's format, or a list of profile dicts. An empty string or list
-        means "no offered profile", which rosbag2 writes as an empty string.
+        means "no offered profile" (``'[]'``, what yaml-cpp makes of an empty list).
 
     Returns
     -------
@@ -241,7 +240,7 @@ def resolve_qos(qos):
         return offered_qos_yaml(profiles), profiles
     if isinstance(qos, str):
         if not qos.strip():
-            return '', []
+            return '[]', []
         try:
             profiles = yaml.safe_load(qos)
         except yaml.YAMLError as err:
@@ -252,6 +251,6 @@ def resolve_qos(qos):
         return qos, profiles
     if isinstance(qos, (list, tuple)) and all(isinstance(p, dict) for p in qos):
         profiles = [dict(p) for p in qos]
-        return (offered_qos_yaml(profiles) if profiles else ''), profiles
+        return offered_qos_yaml(profiles), profiles
     raise ValueError(
         f'`qos` must be one of {sorted(_NAMED)}, a YAML string or a list of dicts, got {qos!r}')

@@ -17,6 +17,7 @@ import errno
 import os
 import pathlib
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -359,3 +360,30 @@ def test_custom_interface_topic(tmp_path):
     summary = bag_summary(path)
     assert summary.topics[0].type_name == 'insalign_interfaces/msg/AlignmentStatus'
     assert summary.topics[0].type_hash.startswith('RIHS01_')
+
+
+def test_idle_writer_is_flushed_by_its_timer(tmp_path):
+    """Messages reach the disk within flush_period_s even if no further write comes."""
+    path = tmp_path / 'idle.mcap'
+    stamps = T0 + np.arange(10, dtype=np.int64)
+    bag = BagWriter(path, flush_period_s=0.2)
+    bag.add_topic(IMU, 'sensor_msgs/msg/Imu', 'sensor_data')
+    bag.write_many(IMU, imu_cdr.encode_imu(stamps, 'imu', gyro=[0, 0, 0], accel=[0, 0, 0]),
+                   stamps)
+    assert bag.flushed_message_count == 0
+    deadline = time.monotonic() + 5.0
+    while bag.flushed_message_count < 10 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    snapshot = tmp_path / 'snapshot.mcap'
+    shutil.copy(path, snapshot)
+    bag.close()
+    assert read_imu(snapshot)[1].message_count == 10
+
+
+def test_yaml_like_yaml_cpp():
+    text = qos.yaml_cpp_dump({'version': 9, 'files': [], 'topics': [{'name': '/a', 'q': []}],
+                              'empty': '', 'custom_data': None})
+    assert text == ('version: 9\nfiles:\n  []\ntopics:\n  - name: /a\n    q:\n      []\n'
+                    'empty: ""\ncustom_data: ~')
+    assert yaml.safe_load(text)['topics'][0] == {'name': '/a', 'q': []}
+    assert qos.resolve_qos('') == ('[]', [])
