@@ -1,0 +1,166 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The options of the aligner: one definition shared by ``insalign align`` and ``fine_alignment``.
+
+Every option is declared once in :data:`OPTIONS` with its unit in its name, as for the
+simulator (:mod:`insalign_ros.sim_config`, whose :class:`Option` we reuse): the CLI derives
+its flags from it, the node its ROS parameters, and :func:`alignment_config` turns the values
+into the core's SI :class:`~insalign_ros.core.config.AlignmentConfig`. This module is ROS-free.
+Defaults are the paper's (Table 1, eq. 33-36).
+"""
+
+import math
+
+from insalign_ros.core import imu_errors, units
+from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
+from insalign_ros.sim_config import ConfigError, Option
+
+INITIAL_ATTITUDE_MODES = ('coarse', 'given', 'coarse_with_heading')
+"""``coarse``: analytic coarse alignment; ``given``: initial_roll/pitch/heading_deg;
+``coarse_with_heading``: coarse roll and pitch, initial_heading_deg as heading."""
+
+_BIG = 1e9
+_PAPER = AlignmentConfig(latitude_rad=0.0)
+
+OPTIONS = (
+    Option('latitude_deg', float, None, 'deg', 'geodetic latitude of the IMU (required)',
+           -90.0, 90.0),
+    Option('longitude_deg', float, 0.0, 'deg', 'longitude, east positive', -180.0, 180.0),
+    Option('height_m', float, 0.0, 'm', 'height above the WGS-84 ellipsoid', -1e4, 1e5,
+           exclusive_minimum=True, exclusive_maximum=True),
+    Option('filter_period_s', float, 1.0, 's', 'Kalman filter period (the INS runs at the IMU '
+           'rate)', 0.0, 60.0, exclusive_minimum=True),
+    Option('grade', str, '', '', 'take every noise figure below from a sensor grade ('
+           + ', '.join(sorted(imu_errors.GRADES)) + '); empty = the figures as given'),
+    Option('accel_vrw_mps_sqrth', float, 0.06, 'm/s/sqrt(h)', 'velocity random walk (eq. 33)',
+           0.0, _BIG),
+    Option('gyro_arw_dpsh', float, 0.01, 'deg/sqrt(h)', 'angle random walk (eq. 33)', 0.0,
+           _BIG),
+    Option('accel_bias_sigma_ug', float, _PAPER.accel_bias_sd / units.MICRO_G, 'ug',
+           'initial 1-sigma of the accelerometer bias states (eq. 35: 0.001 m/s^2)', 0.0, _BIG),
+    Option('gyro_bias_sigma_dph', float, 0.01, 'deg/h', 'initial 1-sigma of the gyro drift '
+           'states (Table 1)', 0.0, _BIG),
+    Option('zupt_sigma_mps', float, 0.01, 'm/s', 'zero-velocity measurement 1-sigma (eq. 34)',
+           0.0, 100.0, exclusive_minimum=True),
+    Option('initial_tilt_sigma_deg', float, 1.0, 'deg', 'initial roll/pitch error 1-sigma '
+           '(eq. 35)', 0.0, 90.0, exclusive_minimum=True),
+    Option('initial_heading_sigma_deg', float, 1.0, 'deg', 'initial heading error 1-sigma '
+           '(eq. 35; coarse alignment may raise it)', 0.0, 180.0, exclusive_minimum=True),
+    Option('heading_model', str, 'constant', '', 'error model of heading references: '
+           'constant (a fixed unknown offset) or white (independent at every update, the '
+           "paper's)"),
+    Option('bias_feedback', bool, False, '', 'feed estimated biases back into the IMU data'),
+    Option('initial_attitude', str, 'coarse', '', 'how fine alignment starts: '
+           + ', '.join(INITIAL_ATTITUDE_MODES)),
+    Option('coarse_duration_s', float, 10.0, 's', 'length of the analytic coarse alignment',
+           0.0, 3600.0, exclusive_minimum=True),
+    Option('initial_roll_deg', float, 0.0, 'deg', 'initial roll (initial_attitude: given)',
+           -180.0, 180.0),
+    Option('initial_pitch_deg', float, 0.0, 'deg', 'initial pitch (initial_attitude: given)',
+           -90.0, 90.0, exclusive_minimum=True, exclusive_maximum=True),
+    Option('initial_heading_deg', float, 0.0, 'deg', 'initial heading, clockwise from true '
+           'north (initial_attitude: given, coarse_with_heading)', -360.0, 360.0),
+    Option('zupt_gate_nis', float, 30.0, '', 'ZUPTs with a larger NIS are rejected as motion '
+           '(chi-square, 3 dof; 0 = never)', 0.0, _BIG),
+    Option('aligned_tilt_sigma_deg', float, 0.5, 'deg', 'roll/pitch 1-sigma below which the '
+           'attitude counts as aligned', 0.0, 90.0, exclusive_minimum=True),
+    Option('aligned_heading_sigma_deg', float, 1.0, 'deg', 'heading 1-sigma below which the '
+           'heading counts as aligned', 0.0, 180.0, exclusive_minimum=True),
+    Option('max_gap_s', float, 1.0, 's', 'a stamp gap longer than this restarts the filter '
+           'intervals', 0.0, 3600.0, exclusive_minimum=True),
+    Option('time_jump_back_s', float, 1.0, 's', 'a stamp this far behind the last one resets '
+           'the alignment (looping bag)', 0.0, 3600.0, exclusive_minimum=True),
+)
+OPTIONS_BY_NAME = {option.name: option for option in OPTIONS}
+
+
+def check_values(values: dict) -> dict:
+    """Every option's value checked (``ConfigError`` on the first bad one), defaults filled."""
+    checked = {}
+    for option in OPTIONS:
+        checked[option.name] = option.check(values.get(option.name, option.default))
+    if checked['latitude_deg'] is None:
+        raise ConfigError(OPTIONS_BY_NAME['latitude_deg'],
+                          'is required: heading from gyrocompassing needs it (cos L)')
+    for name, choices in (('heading_model', HEADING_MODELS),
+                          ('initial_attitude', INITIAL_ATTITUDE_MODES)):
+        if checked[name] not in choices:
+            raise ConfigError(OPTIONS_BY_NAME[name],
+                              f'must be one of {", ".join(choices)}, got {checked[name]!r}')
+    if checked['grade'] and checked['grade'] not in imu_errors.GRADES:
+        raise ConfigError(OPTIONS_BY_NAME['grade'], 'must be empty or one of '
+                          f'{", ".join(sorted(imu_errors.GRADES))}, got {checked["grade"]!r}')
+    return checked
+
+
+def alignment_config(values: dict) -> AlignmentConfig:
+    """The core configuration (SI) from option values; ``ConfigError`` if any is invalid."""
+    v = check_values(values)
+    initial_rph = None
+    if v['initial_attitude'] == 'given':
+        initial_rph = (math.radians(v['initial_roll_deg']), math.radians(v['initial_pitch_deg']),
+                       math.radians(v['initial_heading_deg']))
+    elif v['initial_attitude'] == 'coarse_with_heading':
+        initial_rph = (0.0, 0.0, math.radians(v['initial_heading_deg']))
+    config = AlignmentConfig(
+        latitude_rad=math.radians(v['latitude_deg']),
+        longitude_rad=math.radians(v['longitude_deg']), height_m=v['height_m'],
+        filter_period_s=v['filter_period_s'],
+        accel_vrw=v['accel_vrw_mps_sqrth'] * units.MPS_PER_SQRT_HOUR,
+        gyro_arw=v['gyro_arw_dpsh'] * units.DEG_PER_SQRT_HOUR,
+        accel_bias_sd=v['accel_bias_sigma_ug'] * units.MICRO_G,
+        gyro_bias_sd=v['gyro_bias_sigma_dph'] * units.DEG_PER_HOUR,
+        initial_attitude_sd_rad=(math.radians(v['initial_tilt_sigma_deg']),) * 2
+        + (math.radians(v['initial_heading_sigma_deg']),),
+        zupt_sigma_mps=v['zupt_sigma_mps'], heading_model=v['heading_model'],
+        bias_feedback=v['bias_feedback'],
+        coarse_duration_s=0.0 if v['initial_attitude'] == 'given' else v['coarse_duration_s'],
+        initial_rph_rad=initial_rph, zupt_gate_nis=v['zupt_gate_nis'],
+        aligned_tilt_sd_rad=math.radians(v['aligned_tilt_sigma_deg']),
+        aligned_heading_sd_rad=math.radians(v['aligned_heading_sigma_deg']),
+        max_gap_s=v['max_gap_s'], time_jump_back_s=v['time_jump_back_s'])
+    if v['grade']:
+        config = config.with_sensor(imu_errors.grade(v['grade']))
+    try:
+        return config.validate()
+    except ValueError as err:
+        raise ConfigError(None, str(err)) from None
+
+
+def add_arguments(parser, skip=()) -> None:
+    """One argparse flag per option (dest = option name), defaults None = not given."""
+    for option in OPTIONS:
+        if option.name in skip:
+            continue
+        kwargs = {'dest': option.name, 'default': None, 'help': option.describe()
+                  + ('' if option.default in (None, '') else f' (default: {option.default})')}
+        if option.kind is bool:
+            kwargs['action'] = 'store_true'
+            kwargs['default'] = None
+        else:
+            kwargs['type'] = option.kind
+            kwargs['metavar'] = option.unit.upper().replace('/', '_').replace('(', '_') \
+                .replace(')', '') if option.unit else option.name.upper()
+        parser.add_argument(option.flag, **kwargs)
+
+
+def values_from_args(args) -> dict:
+    """Option values given on the command line (unset ones are left to the defaults)."""
+    values = {o.name: getattr(args, o.name) for o in OPTIONS
+              if getattr(args, o.name, None) is not None}
+    heading_given = 'initial_heading_deg' in values
+    tilt_given = 'initial_roll_deg' in values or 'initial_pitch_deg' in values
+    if 'initial_attitude' not in values and (heading_given or tilt_given):
+        values['initial_attitude'] = 'given' if tilt_given else 'coarse_with_heading'
+    return values

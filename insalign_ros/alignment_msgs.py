@@ -1,0 +1,86 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""ROS messages of the aligner's outputs (imu/data, AlignmentStatus) from report arrays.
+
+No frame conversion happens here: :mod:`insalign_ros.report` (through
+:mod:`insalign_ros.core.frames`) has already put everything on REP-103 axes.
+"""
+
+from geometry_msgs.msg import Vector3
+from insalign_interfaces.msg import AlignmentStatus
+from sensor_msgs.msg import Imu
+
+from insalign_ros import messages
+
+STATUS_TYPE = 'insalign_interfaces/msg/AlignmentStatus'
+IMU_TYPE = 'sensor_msgs/msg/Imu'
+
+
+def _vector3(values) -> Vector3:
+    return Vector3(x=float(values[0]), y=float(values[1]), z=float(values[2]))
+
+
+def status_msg(summary: dict, stamp_ns: int, frame_id: str) -> AlignmentStatus:
+    """AlignmentStatus from :func:`insalign_ros.report.summarize` (or a waiting summary)."""
+    msg = AlignmentStatus()
+    msg.header = messages.header(stamp_ns, frame_id)
+    msg.phase = int(summary['phase_id'])
+    msg.heading_aided = bool(summary['heading_aided'])
+    msg.heading_observable = bool(summary['heading_observable'])
+    msg.stationary = bool(summary['stationary'])
+    for name in ('roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg', 'pitch_sigma_deg',
+                 'heading_sigma_deg', 'heading_floor_deg', 'tilt_floor_deg', 'last_nis',
+                 'elapsed_s'):
+        setattr(msg, name, float(summary[name]))
+    msg.accel_bias = _vector3(summary['accel_bias_mps2'])
+    msg.accel_bias_sigma = _vector3(summary['accel_bias_sigma_mps2'])
+    msg.gyro_bias = _vector3(summary['gyro_bias_radps'])
+    msg.gyro_bias_sigma = _vector3(summary['gyro_bias_sigma_radps'])
+    msg.velocity_error = _vector3(summary['velocity_error_enu_mps'])
+    msg.last_nis_dof = int(summary['last_nis_dof'])
+    msg.samples_processed = int(summary['samples'])
+    msg.samples_rejected = int(summary['rejected_samples'])
+    msg.message = summary['message']
+    return msg
+
+
+def imu_data_msg(stamp, frame_id: str, gyro, accel, gyro_cov, accel_cov, outputs: dict,
+                 index: int) -> Imu:
+    """``imu/data``: one input sample with orientation, its covariance and bias-corrected
+    rate [rad/s] and specific force [m/s^2]; their covariances grow by the bias variances.
+
+    ``gyro``/``accel`` (3,) and ``gyro_cov``/``accel_cov`` (9,) are the input sample on the
+    output body axes (FLU, or FRD for ``world_frame: ned``; converted by the caller with
+    :mod:`insalign_ros.core.frames`); ``outputs`` is :func:`insalign_ros.report.output_arrays`
+    on the same axes and ``index`` the solution in force.
+    """
+    out = Imu()
+    out.header.stamp = stamp
+    out.header.frame_id = frame_id
+    q = outputs['orientation_xyzw'][index]
+    out.orientation.x, out.orientation.y = float(q[0]), float(q[1])
+    out.orientation.z, out.orientation.w = float(q[2]), float(q[3])
+    out.orientation_covariance = outputs['orientation_covariance'][index].tolist()
+    g = gyro - outputs['gyro_bias'][index]
+    a = accel - outputs['accel_bias'][index]
+    out.angular_velocity = _vector3(g)
+    out.linear_acceleration = _vector3(a)
+    gyro_cov = [float(v) for v in gyro_cov]
+    accel_cov = [float(v) for v in accel_cov]
+    for k in range(3):
+        gyro_cov[4 * k] += float(outputs['gyro_bias_var'][index][k])
+        accel_cov[4 * k] += float(outputs['accel_bias_var'][index][k])
+    out.angular_velocity_covariance = gyro_cov
+    out.linear_acceleration_covariance = accel_cov
+    return out

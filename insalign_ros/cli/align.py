@@ -1,0 +1,195 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""``insalign align``: align a recorded bag offline, as fast as the machine allows.
+
+The bag's ``sensor_msgs/Imu`` (REP-145: FLU, specific force with gravity, rate w.r.t. inertial
+space) is read in bulk and fed to the same :class:`~insalign_ros.core.aligner.StaticAligner`
+the live ``fine_alignment`` node runs, with time from the message stamps. ``--output`` writes
+what the node publishes (``/imu/data`` and ``/fine_alignment/status``) as a ROS 2 bag.
+"""
+
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+from insalign_ros import align_config, report
+from insalign_ros.core import frames
+from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.config import HEADING_MODELS
+from insalign_ros.sim_config import ConfigError
+
+NODE_NAME = 'fine_alignment'
+OUTPUT_IMU_TOPIC = '/imu/data'
+OUTPUT_STATUS_TOPIC = f'/{NODE_NAME}/status'
+
+
+def add_parser(subparsers, name, help_text):
+    """Register ``insalign align``."""
+    parser = subparsers.add_parser(
+        name, help=help_text, description=__doc__.split('\n\n')[0],
+        epilog='Angles are degrees, aerospace convention (FRD body in NED): heading clockwise '
+               'from true north. JSON orientation and covariance are REP-103 (ENU, FLU).')
+    parser.add_argument('bag', metavar='BAG', help='input bag (.mcap)')
+    parser.add_argument('--topic', default=None,
+                        help='sensor_msgs/Imu topic (default: the only Imu topic, or '
+                             '/imu/data_raw)')
+    parser.add_argument('--heading-deg', type=float, default=None,
+                        help='known heading of the body x axis, degrees clockwise from true '
+                             'north, used from the start (case 2)')
+    parser.add_argument('--heading-sigma-deg', type=float, default=0.1,
+                        help='1-sigma of --heading-deg [deg] (default: 0.1)')
+    parser.add_argument('--output', '-o', default=None, metavar='OUT.mcap',
+                        help='write /imu/data and /fine_alignment/status to this bag')
+    parser.add_argument('--world-frame', choices=('enu', 'ned'), default='enu',
+                        help='world frame of --output orientations (default: enu, REP-103)')
+    parser.add_argument('--json', action='store_true',
+                        help='make the last line of stdout one JSON object')
+    align_config.add_arguments(parser)
+    parser.set_defaults(func=run)
+    return parser
+
+
+def _fail(text, code=1):
+    print(f'insalign align: error: {text}', file=sys.stderr)
+    return code
+
+
+def run(args) -> int:
+    """Align the bag; print the result; exit code (0 ok, 1 data problem, 2 bad options)."""
+    try:
+        config = align_config.alignment_config(align_config.values_from_args(args))
+    except ConfigError as err:
+        return _fail(str(err), 2)
+    model = args.heading_model or config.heading_model
+    if args.heading_deg is not None:
+        if not (math.isfinite(args.heading_deg) and abs(args.heading_deg) <= 360.0):
+            return _fail(f'--heading-deg must be within [-360, 360], got {args.heading_deg}', 2)
+        if not (math.isfinite(args.heading_sigma_deg) and args.heading_sigma_deg > 0.0):
+            return _fail(f'--heading-sigma-deg must be positive, got {args.heading_sigma_deg}',
+                         2)
+        if model not in HEADING_MODELS:
+            return _fail(f'--heading-model must be one of {HEADING_MODELS}', 2)
+    from insalign_ros.bag import BagReadError, read_imu
+    try:
+        data, bag_report = read_imu(args.bag, args.topic)
+    except (BagReadError, OSError) as err:
+        return _fail(str(err).splitlines()[0] if str(err) else repr(err))
+    if bag_report.warnings:
+        print(f'insalign align: warning: {bag_report.warning}', file=sys.stderr)
+    result = align_arrays(data, config, args.heading_deg, args.heading_sigma_deg, model)
+    if result['solutions'] == []:
+        return _fail(f'no alignment: {result["reason"]}')
+    summary = result['summary']
+    summary.update({'bag': os.fspath(args.bag), 'topic': bag_report.topic,
+                    'truncated': bag_report.truncated, 'warnings': bag_report.warnings,
+                    'latitude_deg': math.degrees(config.latitude_rad)})
+    if args.output:
+        try:
+            write_output(args.output, data, result, config, args.world_frame)
+        except OSError as err:
+            return _fail(f'cannot write {args.output}: {err}')
+        summary['output'] = os.fspath(args.output)
+    print_summary(summary, args.json)
+    return 0
+
+
+def align_arrays(data: dict, config, heading_deg=None, heading_sigma_deg=0.1, model=None):
+    """Run the aligner over decoded Imu arrays (REP-145 FLU); returns solutions and summary."""
+    aligner = StaticAligner(config)
+    if heading_deg is not None:
+        aligner.set_heading(math.radians(heading_deg), math.radians(heading_sigma_deg), model)
+    t_ns = data['stamp_ns']
+    f_b = frames.frd_from_flu(data['linear_acceleration'])
+    omega_ib_b = frames.frd_from_flu(data['angular_velocity'])
+    solutions = aligner.add_samples(t_ns, f_b, omega_ib_b)
+    duration_s = float(t_ns[-1] - t_ns[0]) * 1e-9 if t_ns.size else 0.0
+    result = {'solutions': solutions, 'aligner': aligner, 'duration_s': duration_s}
+    if not solutions:
+        result['reason'] = (aligner.last_error or
+                            f'{t_ns.size} samples over {duration_s:.1f} s were not enough '
+                            f'(coarse alignment takes {config.coarse_duration_s:g} s, then one '
+                            f'filter period of {config.filter_period_s:g} s)')
+        return result
+    summary = report.summarize(solutions[-1], config)
+    summary['samples'] = int(t_ns.size)
+    summary['rejected_samples'] = aligner.samples_rejected
+    summary['duration_s'] = duration_s
+    summary['resets'] = aligner.resets
+    summary['input_counters'] = dict(vars(aligner.gate.counters))
+    result['summary'] = summary
+    return result
+
+
+def print_summary(summary: dict, as_json: bool) -> None:
+    """A readable table, or (``as_json``) one JSON object on the last line."""
+    if as_json:
+        print(json.dumps(summary, sort_keys=True))
+        return
+    s = summary
+    print(f'bag       {s["bag"]}  ({s["topic"]}, {s["samples"]} samples, '
+          f'{s["duration_s"]:.1f} s, {s["rejected_samples"]} rejected)')
+    print(f'phase     {s["phase"]}   heading aided: {s["heading_aided"]}   '
+          f'heading observable: {s["heading_observable"]}')
+    for name in ('roll', 'pitch', 'heading'):
+        print(f'{name:9s} {s[name + "_deg"]:12.5f} deg  +- {s[name + "_sigma_deg"]:.5f} deg')
+    print(f'floors    heading {s["heading_floor_deg"]:.4f} deg, tilt {s["tilt_floor_deg"]:.5f} '
+          'deg')
+    print('accel bias (FLU) ' + ' '.join(f'{v:+.3e}' for v in s['accel_bias_mps2'])
+          + ' m/s^2  +- ' + ' '.join(f'{v:.1e}' for v in s['accel_bias_sigma_mps2']))
+    print('gyro bias  (FLU) ' + ' '.join(f'{v:+.3e}' for v in s['gyro_bias_radps'])
+          + ' rad/s  +- ' + ' '.join(f'{v:.1e}' for v in s['gyro_bias_sigma_radps']))
+    if s.get('output'):
+        print(f'output    {s["output"]}')
+    print(s['message'])
+
+
+def write_output(path, data: dict, result: dict, config, world_frame='enu') -> None:
+    """Write ``/imu/data`` (every input sample once a solution exists) and the status."""
+    from insalign_ros import alignment_msgs
+    from insalign_ros.bag import BagWriter, encode_imu_array
+    solutions = result['solutions']
+    outputs = report.output_arrays(solutions, world_frame)
+    t_ns = data['stamp_ns']
+    solution_t = np.array([s.t_ns for s in solutions], dtype=np.int64)
+    # The solution in force at each sample: the latest one stamped at or before it.
+    index = np.searchsorted(solution_t, t_ns, side='right') - 1
+    keep = index >= 0
+    index = index[keep]
+    frame_id = data['frame_id'] if isinstance(data['frame_id'], str) else data['frame_id'][-1]
+    gyro = data['angular_velocity'][keep]
+    accel = data['linear_acceleration'][keep]
+    if world_frame == 'ned':
+        frame_id += '_ned'
+        gyro, accel = frames.frd_from_flu(gyro), frames.frd_from_flu(accel)
+    gyro_cov = data['angular_velocity_covariance'][keep].copy()
+    accel_cov = data['linear_acceleration_covariance'][keep].copy()
+    gyro_cov[:, [0, 4, 8]] += outputs['gyro_bias_var'][index]
+    accel_cov[:, [0, 4, 8]] += outputs['accel_bias_var'][index]
+    rows = encode_imu_array(
+        t_ns[keep], frame_id, gyro=gyro - outputs['gyro_bias'][index],
+        accel=accel - outputs['accel_bias'][index],
+        orientation_xyzw=outputs['orientation_xyzw'][index],
+        orientation_cov=outputs['orientation_covariance'][index], gyro_cov=gyro_cov,
+        accel_cov=accel_cov)
+    with BagWriter(path, flush_period_s=None) as writer:
+        writer.add_topic(OUTPUT_IMU_TOPIC, alignment_msgs.IMU_TYPE, 'reliable')
+        writer.add_topic(OUTPUT_STATUS_TOPIC, alignment_msgs.STATUS_TYPE, 'reliable')
+        writer.write_many(OUTPUT_IMU_TOPIC, rows, t_ns[keep])
+        for solution in solutions:
+            summary = report.summarize(solution, config)
+            writer.write_message(OUTPUT_STATUS_TOPIC, alignment_msgs.status_msg(
+                summary, solution.t_ns, frame_id), solution.t_ns)

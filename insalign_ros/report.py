@@ -1,0 +1,139 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""What an alignment reports, in REP-103 terms and in people's units (ROS-free).
+
+:func:`summarize` turns a core :class:`~insalign_ros.core.solution.Solution` into one flat
+dict: the JSON of ``insalign align --json``, the fields of ``AlignmentStatus`` and the values
+of ``/diagnostics`` all come from it, so they cannot disagree. Frames are converted with
+:mod:`insalign_ros.core.frames` only: orientation of the FLU sensor w.r.t. ENU, covariance about
+the fixed ENU axes, biases in the FLU frame of the input message.
+"""
+
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from insalign_ros.core import coarse, frames, solution as solution_mod
+from insalign_ros.core.config import AlignmentConfig
+
+
+def floors(config: AlignmentConfig) -> dict:
+    """Theoretical 1-sigma floors of static alignment for this IMU and latitude [deg]."""
+    return {
+        'heading_floor_deg': math.degrees(coarse.heading_floor(config.gyro_bias_sd,
+                                                               config.latitude_rad)),
+        'tilt_floor_deg': math.degrees(coarse.tilt_floor(config.accel_bias_sd,
+                                                         config.latitude_rad, config.height_m)),
+    }
+
+
+def orientation_covariance_enu(solution, run=0) -> np.ndarray:
+    """Attitude-error covariance about ENU axes [rad^2], (3, 3); yaw variance pi^2 when the
+    heading is unknown."""
+    return frames.cov_enu_from_ned(_reported_phi_cov(solution, run))
+
+
+def summarize(solution, config: AlignmentConfig, run=0) -> dict:
+    """Flat dict of one run's solution; angles in degrees, everything else SI."""
+    rph = np.degrees(solution.rph[run])
+    rph_sd = np.degrees(solution.rph_sd[run])
+    q = frames.rot_enu_flu_from_rot_nb(solution.rot_nb[run]).as_quat()
+    if q[3] < 0.0:
+        q = -q  # the same rotation; w >= 0 reads better
+    summary = {
+        'roll_deg': float(frames.wrap_to_pi(math.radians(rph[0])) * 180.0 / math.pi),
+        'pitch_deg': float(rph[1]),
+        'heading_deg': float(rph[2]) % 360.0,
+        'roll_sigma_deg': float(rph_sd[0]),
+        'pitch_sigma_deg': float(rph_sd[1]),
+        'heading_sigma_deg': float(rph_sd[2]),
+        'orientation_enu_xyzw': [float(v) for v in q],
+        'orientation_covariance_enu': [float(v) for v in
+                                       orientation_covariance_enu(solution, run).ravel()],
+        'accel_bias_mps2': frames.flu_from_frd(solution.accel_bias_b[run]).tolist(),
+        'accel_bias_sigma_mps2': solution.accel_bias_sd_b[run].tolist(),
+        'gyro_bias_radps': frames.flu_from_frd(solution.gyro_bias_b[run]).tolist(),
+        'gyro_bias_sigma_radps': solution.gyro_bias_sd_b[run].tolist(),
+        'velocity_error_enu_mps': frames.enu_from_ned(solution.velocity_n[run]).tolist(),
+        'phase': solution.phase_name,
+        'phase_id': solution.phase,
+        'heading_aided': solution.heading_aided,
+        'heading_observable': solution.heading_known,
+        'stationary': solution.stationary,
+        'last_nis': float(np.asarray(solution.nis).reshape(-1)[run]),
+        'last_nis_dof': solution.nis_dof,
+        'elapsed_s': solution.elapsed_s,
+        'samples': solution.samples,
+        'rejected_samples': solution.rejected,
+        'stamp_ns': solution.t_ns,
+    }
+    summary.update(floors(config))
+    summary['message'] = describe(summary)
+    return summary
+
+
+def describe(summary: dict) -> str:
+    """One human-readable line for a summary."""
+    phase = summary['phase']
+    if not summary['heading_observable']:
+        return (f'{phase}: roll/pitch sigma {summary["roll_sigma_deg"]:.3g}/'
+                f'{summary["pitch_sigma_deg"]:.3g} deg; heading unknown (the gyros cannot '
+                'resolve Earth rate): call ~/set_heading')
+    source = 'reference' if summary['heading_aided'] else 'gyrocompass'
+    text = (f'{phase}: heading {summary["heading_deg"]:.3f} +- '
+            f'{summary["heading_sigma_deg"]:.3g} deg ({source}), roll/pitch sigma '
+            f'{summary["roll_sigma_deg"]:.3g}/{summary["pitch_sigma_deg"]:.3g} deg')
+    if not summary['stationary']:
+        text += '; NOT STATIONARY: ZUPT rejected'
+    return text
+
+
+def output_arrays(solutions, world_frame='enu') -> dict:
+    """What ``imu/data`` carries after each solution, stacked over solutions (run 0).
+
+    Returns arrays: ``orientation_xyzw`` (E, 4) of the sensor w.r.t. the world (ENU/FLU, or
+    NED/FRD for ``world_frame='ned'``); ``orientation_covariance`` (E, 9) about the world axes
+    [rad^2]; ``accel_bias``/``gyro_bias`` (E, 3) [m/s^2, rad/s] and their variances
+    ``accel_bias_var``/``gyro_bias_var`` (E, 3), in the output body frame (FLU, or FRD).
+    """
+    if world_frame not in ('enu', 'ned'):
+        raise ValueError(f"`world_frame` must be 'enu' or 'ned', got {world_frame!r}")
+    C_nb = np.stack([s.C_nb[0] for s in solutions])
+    rot_nb = Rotation.from_matrix(C_nb)
+    P_ned = np.stack([_reported_phi_cov(s) for s in solutions])
+    accel = np.stack([s.accel_bias_b[0] for s in solutions])
+    gyro = np.stack([s.gyro_bias_b[0] for s in solutions])
+    accel_var = np.stack([s.accel_bias_sd_b[0] for s in solutions]) ** 2
+    gyro_var = np.stack([s.gyro_bias_sd_b[0] for s in solutions]) ** 2
+    if world_frame == 'enu':
+        q = frames.rot_enu_flu_from_rot_nb(rot_nb).as_quat()
+        cov = frames.cov_enu_from_ned(P_ned)
+        accel, gyro = frames.flu_from_frd(accel), frames.flu_from_frd(gyro)
+    else:
+        q = rot_nb.as_quat()
+        cov = P_ned
+    q = np.where(q[:, 3:] < 0.0, -q, q)
+    return {'orientation_xyzw': q, 'orientation_covariance': cov.reshape(-1, 9),
+            'accel_bias': accel, 'gyro_bias': gyro, 'accel_bias_var': accel_var,
+            'gyro_bias_var': gyro_var}
+
+
+def _reported_phi_cov(solution, run=0):
+    """NED attitude-error covariance, yaw variance pi^2 when the heading is unknown."""
+    P_ned = np.array(solution.phi_cov_n[run], dtype=float)
+    if not solution.heading_known:
+        P_ned[2, :] = P_ned[:, 2] = 0.0
+        P_ned[2, 2] = solution_mod.UNKNOWN_HEADING_SD ** 2
+    return P_ned
