@@ -81,14 +81,17 @@ def canonical(q):
 
 def test_quaternions_of_named_attitudes():
     east = frames.rot_enu_flu_from_rot_nb(frames.rot_nb_from_rph(0.0, 0.0, D(90)))
-    np.testing.assert_allclose(canonical(east.as_quat()), [0, 0, 0, 1], atol=1e-12)  # identity
+    # Level facing east: FLU coincides with ENU, the identity.
+    np.testing.assert_allclose(canonical(east.as_quat()), [0, 0, 0, 1], atol=1e-12)
     north = frames.rot_enu_flu_from_rot_nb(frames.rot_nb_from_rph(0.0, 0.0, 0.0))
-    np.testing.assert_allclose(canonical(north.as_quat()), [0, 0, S45, S45], atol=1e-12)  # yaw +90 deg
+    # Facing north: ENU yaw +90 deg.
+    np.testing.assert_allclose(canonical(north.as_quat()), [0, 0, S45, S45], atol=1e-12)
     assert north.as_euler('ZYX', degrees=True)[0] == pytest.approx(90.0)
     h137 = frames.rot_enu_flu_from_rot_nb(frames.rot_nb_from_rph(0.0, 0.0, D(137)))
     assert h137.as_euler('ZYX', degrees=True)[0] == pytest.approx(-47.0)
     upside = frames.rot_enu_flu_from_rot_nb(frames.rot_nb_from_rph(D(180), 0.0, 0.0))
-    np.testing.assert_allclose(canonical(upside.as_quat()), [S45, S45, 0, 0], atol=1e-12)  # 180 deg about (1, 1, 0)
+    # Upside down facing north: 180 deg about (1, 1, 0) / sqrt(2).
+    np.testing.assert_allclose(canonical(upside.as_quat()), [S45, S45, 0, 0], atol=1e-12)
 
 
 def test_rot_ned_flu_level_north():
