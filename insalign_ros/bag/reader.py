@@ -151,7 +151,7 @@ class _Bag:
         if self.buf[:8] != MAGIC:
             raise BagReadError(f'{self.path!r} is not an MCAP file (bad magic bytes)')
         self.schemas, self.channels, self.metadata = {}, {}, {}
-        self.chunks, self.loose, self.warnings = [], [], []
+        self.chunks, self.warnings = [], []
         self.truncated = False
         self.summary = None
         self.profile = self.library = ''
