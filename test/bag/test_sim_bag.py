@@ -208,3 +208,29 @@ def test_existing_output_needs_overwrite(tmp_path, capsys):
     assert 'exists' in capsys.readouterr().err
     assert main(['sim', '--output', str(path), '--duration', '1', '--overwrite']) == 0
     assert path.stat().st_size > 4
+
+
+def _regenerate_lines():
+    script = pathlib.Path(__file__).resolve().parents[2] / 'bags' / 'regenerate.sh'
+    lines = [line.split()[1:] for line in script.read_text().splitlines()
+             if line.startswith('sim_bag ')]
+    assert len(lines) >= 2
+    return lines
+
+
+def _contents(path):
+    """Every message of a bag as (topic, log time, raw CDR), read with rosbags."""
+    with rosbags_highlevel.AnyReader([pathlib.Path(path)]) as reader:
+        return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
+
+
+@pytest.mark.parametrize('line', _regenerate_lines(), ids=lambda line: line[0])
+def test_sample_bags_are_what_regenerate_sh_makes(tmp_path, line):
+    name, *args = line
+    shipped = pathlib.Path(__file__).resolve().parents[2] / 'bags' / name
+    assert shipped.stat().st_size < 3_000_000
+    fresh = tmp_path / name
+    assert main(['sim', '--output', str(fresh)] + args) == 0
+    # The messages, not the container bytes: a change in the MCAP layout alone is no reason to
+    # regenerate, a change in the simulated data is (run bags/regenerate.sh).
+    assert _contents(fresh) == _contents(shipped)
