@@ -104,5 +104,9 @@ def heading_jacobian(C_nb):
     """
     C = np.asarray(C_nb, dtype=float)
     c00, c10, c20 = C[..., 0, 0], C[..., 1, 0], C[..., 2, 0]
-    den = c00 ** 2 + c10 ** 2
-    return np.stack([c00 * c20 / den, c10 * c20 / den, -np.ones_like(den)], axis=-1)
+    scale = c20 / (c00 ** 2 + c10 ** 2)
+    h = np.empty(C.shape[:-2] + (3,))
+    h[..., 0] = c00 * scale
+    h[..., 1] = c10 * scale
+    h[..., 2] = -1.0
+    return h

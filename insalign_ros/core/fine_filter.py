@@ -38,8 +38,9 @@ HEADING_REF = error_model.N_STATES
 """Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
 # Discretization is reused while F moves less than this. F changes only through C_nb (the
-# body-frame bias coupling), so this is a 1e-4 rad (0.006 deg) change of the bias directions.
-_F_REUSE_TOL = 1e-4
+# body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
+# which the bias states act: a relative covariance error of order 1e-3.
+_F_REUSE_TOL = 1e-3
 
 
 @dataclasses.dataclass
@@ -203,8 +204,9 @@ class FineAlignmentFilter:
         """
         cfg = self.config
         T = float(duration_s)
-        rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
-        dv_b = dv_b - self.accel_bias_feedback_b * T
+        if cfg.bias_feedback:
+            rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
+            dv_b = dv_b - self.accel_bias_feedback_b * T
         omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m,
                                                 self._radii)
         self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,

@@ -79,9 +79,12 @@ def _exclusive_at(cumulative, values, starts):
 
 def cross(a, b):
     """Cross product over the last axis; np.cross costs ~40 us per call on small arrays."""
-    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
-    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+    a, b = np.broadcast_arrays(a, b)
+    out = np.empty(a.shape)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 def transport_rate_n(v_n, latitude_rad, height_m, radii=None):
@@ -121,7 +124,7 @@ def update_velocity(v_n, C_nb, dv_b, g_n, omega_ie_n, omega_en_n, duration_s):
     """
     T = np.asarray(duration_s)[..., None]
     zeta_n = (np.asarray(omega_ie_n) + omega_en_n) * T
-    dv_n = np.einsum('...ij,...j->...i', C_nb, dv_b)
+    dv_n = (C_nb @ dv_b[..., None])[..., 0]
     dv_n = dv_n - 0.5 * cross(zeta_n, dv_n)
     coriolis = cross(2.0 * np.asarray(omega_ie_n) + omega_en_n, v_n)
     return v_n + dv_n + (np.asarray(g_n) - coriolis) * T
