@@ -14,7 +14,7 @@
 """The options of the aligner: one definition shared by ``insalign align`` and ``fine_alignment``.
 
 Every option is declared once in :data:`OPTIONS` with its unit in its name, as for the
-simulator (:mod:`insalign_ros.sim_config`, whose :class:`Option` we reuse): the CLI derives
+simulator (:mod:`insalign_ros.sim_config`; both use :class:`insalign_ros.options.Option`): the CLI derives
 its flags from it, the node its ROS parameters, and :func:`alignment_config` turns the values
 into the core's SI :class:`~insalign_ros.core.config.AlignmentConfig`. This module is ROS-free.
 Defaults are the paper's (Table 1, eq. 33-36).
@@ -24,7 +24,7 @@ import math
 
 from insalign_ros.core import imu_errors, units
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
-from insalign_ros.sim_config import ConfigError, Option
+from insalign_ros.options import ConfigError, Option
 
 INITIAL_ATTITUDE_MODES = ('coarse', 'given', 'coarse_with_heading')
 """``coarse``: analytic coarse alignment; ``given``: initial_roll/pitch/heading_deg;

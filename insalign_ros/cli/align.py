@@ -30,7 +30,7 @@ from insalign_ros import align_config, report
 from insalign_ros.core import frames
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.config import HEADING_MODELS
-from insalign_ros.sim_config import ConfigError
+from insalign_ros.options import ConfigError
 
 NODE_NAME = 'fine_alignment'
 OUTPUT_IMU_TOPIC = '/imu/data'
@@ -54,6 +54,8 @@ def add_parser(subparsers, name, help_text):
                         help='1-sigma of --heading-deg [deg] (default: 0.1)')
     parser.add_argument('--output', '-o', default=None, metavar='OUT.mcap',
                         help='write /imu/data and /fine_alignment/status to this bag')
+    parser.add_argument('--overwrite', action='store_true',
+                        help='replace an existing --output file')
     parser.add_argument('--world-frame', choices=('enu', 'ned'), default='enu',
                         help='world frame of --output orientations (default: enu, REP-103)')
     parser.add_argument('--json', action='store_true',
@@ -99,7 +101,7 @@ def run(args) -> int:
                     'latitude_deg': math.degrees(config.latitude_rad)})
     if args.output:
         try:
-            write_output(args.output, data, result, config, args.world_frame)
+            write_output(args.output, data, result, config, args.world_frame, args.overwrite)
         except OSError as err:
             return _fail(f'cannot write {args.output}: {err}')
         summary['output'] = os.fspath(args.output)
@@ -157,7 +159,8 @@ def print_summary(summary: dict, as_json: bool) -> None:
     print(s['message'])
 
 
-def write_output(path, data: dict, result: dict, config, world_frame='enu') -> None:
+def write_output(path, data: dict, result: dict, config, world_frame='enu',
+                 overwrite=False) -> None:
     """Write ``/imu/data`` (every input sample once a solution exists) and the status."""
     from insalign_ros import alignment_msgs
     from insalign_ros.bag import BagWriter, encode_imu_array
@@ -185,7 +188,7 @@ def write_output(path, data: dict, result: dict, config, world_frame='enu') -> N
         orientation_xyzw=outputs['orientation_xyzw'][index],
         orientation_cov=outputs['orientation_covariance'][index], gyro_cov=gyro_cov,
         accel_cov=accel_cov)
-    with BagWriter(path, flush_period_s=None) as writer:
+    with BagWriter(path, flush_period_s=None, overwrite=overwrite) as writer:
         writer.add_topic(OUTPUT_IMU_TOPIC, alignment_msgs.IMU_TYPE, 'reliable')
         writer.add_topic(OUTPUT_STATUS_TOPIC, alignment_msgs.STATUS_TYPE, 'reliable')
         writer.write_many(OUTPUT_IMU_TOPIC, rows, t_ns[keep])

@@ -34,7 +34,6 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy import signal
 from scipy.spatial.transform import Rotation
 
 from insalign_ros.core import earth, frames
@@ -401,6 +400,7 @@ def _gauss_markov(x_prev, w, sd, tau_s, dt_s):
     """
     if sd == 0.0 or w.shape[-2] == 0:
         return np.zeros(w.shape), x_prev
+    from scipy import signal  # lazily: importing scipy.signal takes over a second
     a = math.exp(-dt_s / tau_s)
     x = signal.lfilter([1.0], [1.0, -a], w * (sd * math.sqrt(1.0 - a * a)), axis=-2,
                        zi=(a * x_prev)[..., None, :])[0]
