@@ -11,69 +11,368 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``make demo``: simulate a 600 s paper-grade static IMU bag and print what it holds.
+"""``make demo``: the live two-node alignment, case 1 (ZUPT only) then case 2 (+ heading).
 
-This is the first stage of the demo: the offline simulator and the bag module. A later issue
-turns it into the live two-node demo (imu_sim -> fine alignment).
+Two processes in a ROS domain of their own (loopback discovery only): ``imu_sim`` publishes a
+static paper-grade IMU (Table 1) on ``imu/data_raw`` and the simulated time on ``/clock``,
+``time_scale`` times faster than real time; ``fine_alignment`` (``use_sim_time:=true``)
+aligns it and records to an MCAP bag. This process watches ``/fine_alignment/status``, prints
+a line every 10 s of simulated time, and half way through calls
+``/fine_alignment/set_heading`` with the true heading plus a small offset (sigma 0.1 deg):
+before, the heading comes from gyrocompassing alone (case 1 of the paper); after, from the
+reference too (case 2). At the end both nodes are stopped with SIGINT and a table compares the
+truth with the estimates of both cases.
 
-Usage: ``python -m insalign_ros.demo [--output BAG.mcap] [--duration-s S]``. Without
-``--output`` the bag goes to ``<tmp>/insalign_demo/demo_sim.mcap`` (kept, so it can be opened
-with ``insalign info``, Foxglove or ``ros2 bag info``).
+Usage: ``python -m insalign_ros.demo [--quick] [--record BAG.mcap] [--time-scale X]
+[--duration-s S] [--heading-at-s S] [--verbose]``. Exit code 0 only if every step worked.
 """
 
 import argparse
+import math
 import os
+import signal
 import sys
-import tempfile
 import time
 
-from insalign_ros import sim_config
+from insalign_ros import ros_process
 
-DEMO_OPTIONS = dict(duration_s=600.0, rate_hz=100.0, grade='paper', seed=1, roll_deg=1.0,
-                    pitch_deg=-0.5, heading_deg=30.0, latitude_deg=45.0, longitude_deg=7.0,
-                    height_m=250.0)
-"""The demo's simulator options (``insalign sim`` names)."""
+REPO = ros_process.REPO
+DEFAULT_RECORD = REPO / 'bags' / 'demo.mcap'
+SITE = dict(latitude_deg=35.7, longitude_deg=51.4, height_m=1190.0)
+TRUTH = dict(roll_deg=1.0, pitch_deg=-2.0, heading_deg=137.0)
+SIM = dict(grade='paper', seed=1, rate_hz=100.0, start_time_s=1_700_000_000.0,
+           publish_clock=True, publish_truth=True)
+HEADING_OFFSET_DEG = 0.05
+"""The reference heading given in case 2 is off the truth by this much [deg]."""
+HEADING_SIGMA_DEG = 0.1
+PRINT_EVERY_S = 10.0
+NODE_START_TIMEOUT_S = 60.0
+PHASES = {0: 'WAITING', 1: 'COARSE', 2: 'FINE', 3: 'ALIGNED'}
+NODE_MODULE = 'insalign_ros.fine_alignment_node'
+SIM_MODULE = 'sim_node.imu_sim_node'
+ALIGN_NODE = 'fine_alignment'
+SIM_NODE = 'imu_sim'
 
 
-def default_output() -> str:
-    """``<tmp>/insalign_demo/demo_sim.mcap``."""
-    return os.path.join(tempfile.gettempdir(), 'insalign_demo', 'demo_sim.mcap')
+class DemoError(RuntimeError):
+    """A step of the demo failed (message printed, exit code 1)."""
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(prog='python -m insalign_ros.demo',
+                                     description=__doc__.split('\n\n')[0].replace('``', ''))
+    parser.add_argument('--quick', action='store_true',
+                        help='120 s of simulated time at 20x (heading given at 60 s)')
+    parser.add_argument('--duration-s', type=float, default=None, metavar='S',
+                        help='simulated time [s] (default 600; --quick 120)')
+    parser.add_argument('--heading-at-s', type=float, default=None, metavar='S',
+                        help='simulated time of the set_heading call [s] (default: half way)')
+    parser.add_argument('--time-scale', type=float, default=None, metavar='X',
+                        help='simulated seconds per wall second (default 10; --quick 20)')
+    parser.add_argument('--record', default=None, metavar='BAG.mcap',
+                        help=f'bag the node records (default {DEFAULT_RECORD})')
+    parser.add_argument('--verbose', '-v', action='store_true', help="show the nodes' logs")
+    args = parser.parse_args(argv)
+    args.duration_s = args.duration_s or (120.0 if args.quick else 600.0)
+    args.time_scale = args.time_scale or (20.0 if args.quick else 10.0)
+    if args.heading_at_s is None:
+        args.heading_at_s = args.duration_s / 2.0
+    if not (args.duration_s > 0 and args.time_scale > 0
+            and 0 < args.heading_at_s < args.duration_s):
+        parser.error('need duration_s > 0, time_scale > 0 and 0 < heading_at_s < duration_s')
+    args.record = os.path.abspath(args.record or DEFAULT_RECORD)
+    return args
+
+
+def wrap_deg(angle):
+    """Angle in (-180, 180] [deg]."""
+    return -((-angle + 180.0) % 360.0 - 180.0)
+
+
+class Monitor:
+    """The demo's own node: latest status, simulated time from /clock, service calls."""
+
+    def __init__(self, domain_id):
+        import rclpy
+        from insalign_interfaces.msg import AlignmentStatus
+        from insalign_interfaces.srv import SetHeading
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.signals import SignalHandlerOptions
+        from rosgraph_msgs.msg import Clock
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(f'insalign_demo_{os.getpid()}', context=self.context,
+                                      start_parameter_services=False)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.status = None
+        self.status_count = 0
+        self.clock_ns = None
+        latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.node.create_subscription(AlignmentStatus, f'/{ALIGN_NODE}/status',
+                                      self._on_status, latched)
+        self.node.create_subscription(Clock, '/clock', self._on_clock,
+                                      QoSProfile(depth=1,
+                                                 reliability=ReliabilityPolicy.BEST_EFFORT))
+        self.set_heading = self.node.create_client(SetHeading, f'/{ALIGN_NODE}/set_heading')
+        self.SetHeading = SetHeading
+
+    def _on_status(self, msg):
+        self.status = msg
+        self.status_count += 1
+
+    def _on_clock(self, msg):
+        self.clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+
+    def spin(self, seconds):
+        end = time.monotonic() + seconds
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            self.executor.spin_once(timeout_sec=min(left, 0.05))
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def status_line(t_s, status, note=''):
+    """One live line: sim time, phase, roll/pitch/heading +- sigma."""
+    s = status
+    phase = PHASES.get(s.phase, str(s.phase))
+    case = 'case 2' if s.heading_aided else 'case 1'
+    return (f'  t = {t_s:5.0f} s  {phase:8s} {case}  roll {s.roll_deg:8.4f} +- '
+            f'{s.roll_sigma_deg:.4f}  pitch {s.pitch_deg:8.4f} +- {s.pitch_sigma_deg:.4f}  '
+            f'heading {s.heading_deg:9.4f} +- {s.heading_sigma_deg:.4f} deg{note}')
+
+
+def snapshot(status):
+    """{name: (estimate, sigma)} of roll, pitch, heading [deg]."""
+    return {name: (getattr(status, f'{name}_deg'), getattr(status, f'{name}_sigma_deg'))
+            for name in ('roll', 'pitch', 'heading')}
+
+
+def result_table(case1, case2, t1, t2) -> str:
+    """True vs estimated attitude of both cases, sigmas and errors in sigmas."""
+    head = (f'{"":8s} {"true":>9s} | {f"case 1, ZUPT only (t = {t1:.0f} s)":^36s} | '
+            f'{f"case 2, + heading (t = {t2:.0f} s)":^36s}')
+    sub = (f'{"[deg]":8s} {"":>9s} | {"estimate":>10s} {"sigma":>8s} {"error":>8s} {"err/sig":>7s}'
+           f' | {"estimate":>10s} {"sigma":>8s} {"error":>8s} {"err/sig":>7s}')
+    lines = [head, sub, '-' * len(sub)]
+    for name in ('roll', 'pitch', 'heading'):
+        true = TRUTH[f'{name}_deg']
+        row = f'{name:8s} {true:9.4f}'
+        for case in (case1, case2):
+            est, sigma = case[name]
+            err = wrap_deg(est - true)
+            ratio = err / sigma if sigma > 0 else math.nan
+            row += f' | {est:10.4f} {sigma:8.4f} {err:+8.4f} {ratio:+7.2f}'
+        lines.append(row)
+    return '\n'.join(lines)
+
+
+def _echo_factory(verbose):
+    def echo(label, stream, line):
+        if verbose or ' ERROR' in line or '[ERROR]' in line or 'Traceback' in line:
+            print(f'    [{label}] {line}', flush=True)
+    return echo
+
+
+class Demo:
+    """The demo's steps; every failure raises DemoError."""
+
+    def __init__(self, args):
+        self.args = args
+        self.processes = {}
+        self.monitor = None
+        self.domain_id = None
+
+    # -------------------------------------------------------------- processes
+    def start(self, key, module, name, params):
+        env = ros_process.ros_environment(self.domain_id)
+        self.processes[key] = ros_process.RosProcess.node(
+            module, name, ros_process.parameter_args(params), env=env, label=name,
+            echo=_echo_factory(self.args.verbose))
+
+    def check_alive(self, key, allow_exit_zero=False):
+        process = self.processes[key]
+        code = process.returncode
+        if code is None or (allow_exit_zero and code == 0):
+            return
+        raise DemoError(f'{process.label} exited with code {code}; its last output:\n'
+                        + _indent(process.tail(20) or process.tail(20, 'stdout')))
+
+    def stop_all(self):
+        codes = {}
+        for key in reversed(list(self.processes)):
+            process = self.processes[key]
+            codes[process.label] = process.stop(signal.SIGINT, timeout_s=15.0)
+        return codes
+
+    # -------------------------------------------------------------- steps
+    def run(self):
+        a = self.args
+        wall0 = time.monotonic()
+        print(f'insalign demo: live static fine alignment, {a.duration_s:g} s of simulated time '
+              f'at {a.time_scale:g}x real time (about {a.duration_s / a.time_scale:.0f} s)')
+        self.domain_id = ros_process.free_domain_id()
+        print(f'  ROS_DOMAIN_ID={self.domain_id}, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST')
+        self.monitor = Monitor(self.domain_id)
+        os.makedirs(os.path.dirname(a.record), exist_ok=True)
+        if os.path.exists(a.record):
+            os.remove(a.record)
+        node_params = dict(SITE, grade=SIM['grade'], use_sim_time=True, record_path=a.record)
+        self.start('node', NODE_MODULE, ALIGN_NODE, node_params)
+        print(f'  started {ALIGN_NODE} (pid {self.processes["node"].pid}): latitude '
+              f'{SITE["latitude_deg"]} deg, use_sim_time, recording to {a.record}')
+        self.wait_for_node()
+        sim_params = dict(SIM, **SITE, **TRUTH, time_scale=a.time_scale,
+                          duration_s=a.duration_s)
+        self.start('sim', SIM_MODULE, SIM_NODE, sim_params)
+        print(f'  started {SIM_NODE} (pid {self.processes["sim"].pid}): {SIM["grade"]}-grade '
+              f'IMU at {SIM["rate_hz"]:g} Hz, true roll {TRUTH["roll_deg"]:g}, pitch '
+              f'{TRUTH["pitch_deg"]:g}, heading {TRUTH["heading_deg"]:g} deg, seed {SIM["seed"]}')
+        print(f'\ncase 1: zero-velocity updates only; the heading comes from gyrocompassing '
+              f'(Earth rate).')
+        case1, case2, t1, t2 = self.watch()
+        codes = self.stop_all()
+        bad = {label: code for label, code in codes.items() if code != 0}
+        print(f'\nstopped both nodes with SIGINT: exit codes '
+              + ', '.join(f'{label} {code}' for label, code in codes.items()))
+        if bad:
+            raise DemoError(f'a node did not exit cleanly: {bad}')
+        print(f'\nresult (paper-grade IMU, latitude {SITE["latitude_deg"]} deg; '
+              f'reference heading {TRUTH["heading_deg"] + HEADING_OFFSET_DEG:g} +- '
+              f'{HEADING_SIGMA_DEG:g} deg given at t = {a.heading_at_s:.0f} s):')
+        print(result_table(case1, case2, t1, t2))
+        floor = self.monitor.status
+        print(f'theoretical floors: heading {floor.heading_floor_deg:.4f} deg, tilt '
+              f'{floor.tilt_floor_deg:.4f} deg; samples {floor.samples_processed} processed, '
+              f'{floor.samples_rejected} rejected')
+        self.print_bag()
+        print(f'\ndemo finished in {time.monotonic() - wall0:.0f} s')
+
+    def wait_for_node(self):
+        end = time.monotonic() + NODE_START_TIMEOUT_S
+        while time.monotonic() < end:
+            self.check_alive('node')
+            if self.monitor.set_heading.service_is_ready():
+                return
+            self.monitor.spin(0.1)
+        raise DemoError(f'{ALIGN_NODE} did not offer /{ALIGN_NODE}/set_heading within '
+                        f'{NODE_START_TIMEOUT_S:g} s')
+
+    def watch(self):
+        """Follow the alignment to the end; returns both cases' snapshots and times."""
+        a, m = self.args, self.monitor
+        t0_ns = int(SIM['start_time_s'] * 1e9)
+        limit = time.monotonic() + NODE_START_TIMEOUT_S + 3.0 * a.duration_s / a.time_scale
+        next_print, future, case1, t1 = PRINT_EVERY_S, None, None, None
+        while True:
+            if time.monotonic() > limit:
+                raise DemoError('the alignment did not reach the end in time')
+            m.spin(0.02)
+            self.check_alive('node')
+            self.check_alive('sim', allow_exit_zero=True)
+            t_s = (self._status_time(t0_ns) if m.clock_ns is None
+                   else (m.clock_ns - t0_ns) / 1e9)
+            if m.status is not None and t_s >= next_print - 1e-6:
+                print(status_line(self._status_time(t0_ns), m.status), flush=True)
+                next_print += PRINT_EVERY_S
+            if future is None and t_s >= a.heading_at_s:
+                if m.status is None:
+                    raise DemoError(f'no /{ALIGN_NODE}/status received by t = {t_s:.0f} s')
+                case1, t1 = snapshot(m.status), self._status_time(t0_ns)
+                future = self.call_set_heading()
+            if future is not None and future is not True and future.done():
+                self.report_set_heading(future)
+                future = True
+            if self.processes['sim'].returncode == 0:
+                break
+        if future is not True:
+            raise DemoError('the set_heading call did not complete')
+        self.wait_final_status(t0_ns)
+        return case1, snapshot(m.status), t1, self._status_time(t0_ns)
+
+    def _status_time(self, t0_ns):
+        s = self.monitor.status
+        if s is None:
+            return 0.0
+        return (s.header.stamp.sec * 1_000_000_000 + s.header.stamp.nanosec - t0_ns) / 1e9
+
+    def call_set_heading(self):
+        heading = TRUTH['heading_deg'] + HEADING_OFFSET_DEG
+        print(f'\ncase 2: calling /{ALIGN_NODE}/set_heading heading_deg={heading:g} '
+              f'sigma_deg={HEADING_SIGMA_DEG:g} (true heading + {HEADING_OFFSET_DEG:g} deg)',
+              flush=True)
+        request = self.monitor.SetHeading.Request(heading_deg=heading,
+                                                  sigma_deg=HEADING_SIGMA_DEG)
+        return self.monitor.set_heading.call_async(request)
+
+    def report_set_heading(self, future):
+        response = future.result()
+        if response is None or not response.success:
+            raise DemoError(f'set_heading refused: {getattr(response, "message", None)}')
+        print(f'  -> accepted: {response.message}', flush=True)
+
+    def wait_final_status(self, t0_ns, timeout_s=10.0):
+        """After the sim's last sample, wait for the status that covers it."""
+        end_s = self.args.duration_s - 1.5
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and self._status_time(t0_ns) < end_s:
+            self.check_alive('node')
+            self.monitor.spin(0.05)
+        self.monitor.spin(0.3)
+        print(status_line(self._status_time(t0_ns), self.monitor.status, '  (last)'))
+
+    def print_bag(self):
+        from insalign_ros.bag.reader import BagReadError, bag_summary
+        from insalign_ros.cli.info import format_info
+
+        path = self.args.record
+        try:
+            summary = bag_summary(path)
+        except BagReadError as err:
+            raise DemoError(f'the recorded bag cannot be read: {err}') from None
+        shown = os.path.relpath(path) if path.startswith(os.getcwd() + os.sep) else path
+        print(f'\nbag: {path}\n  insalign info {shown}:')
+        print(_indent(format_info(summary).strip('\n')))
+
+    def close(self):
+        for process in self.processes.values():
+            if process.running():
+                process.stop(signal.SIGINT, timeout_s=10.0)
+        if self.monitor is not None:
+            self.monitor.close()
+
+
+def _indent(text, prefix='    '):
+    return '\n'.join(prefix + line for line in text.splitlines())
 
 
 def main(argv=None) -> int:
-    """Write the demo bag, print its summary (as ``insalign info``); exit code."""
-    parser = argparse.ArgumentParser(prog='python -m insalign_ros.demo',
-                                     description=__doc__.split('\n\n')[0])
-    parser.add_argument('--output', default=None, metavar='BAG.mcap',
-                        help=f'output bag (default: {default_output()})')
-    parser.add_argument('--duration-s', type=float, default=DEMO_OPTIONS['duration_s'],
-                        help='simulated duration [s] (default: %(default)g)')
-    args = parser.parse_args(argv)
-    from insalign_ros.bag.reader import bag_summary
-    from insalign_ros.cli.info import format_info
-    from insalign_ros.cli.sim import write_sim_bag
-
+    """Run the demo; exit code (0: every step worked)."""
+    args = parse_args(argv)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    demo = Demo(args)
     try:
-        config = sim_config.SimConfig(
-            'cli', **{**DEMO_OPTIONS, 'duration_s': args.duration_s}).validate()
-        if config.duration_s <= 0.0:
-            raise sim_config.ConfigError(None, '`--duration-s` must be positive seconds')
-    except sim_config.ConfigError as err:
-        print(f'demo: error: {err}', file=sys.stderr)
-        return 2
-    path = args.output or default_output()
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    print(f'Simulating {config.duration_s:g} s of a static {config.grade}-grade IMU at '
-          f'{config.rate_hz:g} Hz: roll {config.roll_deg:g}, pitch {config.pitch_deg:g}, '
-          f'heading {config.heading_deg:g} deg at latitude {config.latitude_deg:g} deg '
-          f'(seed {config.seed}) ...')
-    started = time.perf_counter()
-    write_sim_bag(config, path, overwrite=True)
-    print(f'Wrote {path} in {time.perf_counter() - started:.2f} s.')
-    print(format_info(bag_summary(path)))
-    print('\nIMU on /imu/data_raw (REP-145, FLU, specific force and inertial rate); ground '
-          'truth on /imu/truth/* (see /imu/truth/config for every figure).')
-    return 0
+        demo.run()
+        return 0
+    except DemoError as err:
+        print(f'\ndemo: FAILED: {err}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('\ndemo: interrupted', file=sys.stderr)
+        return 130
+    finally:
+        demo.close()
 
 
 if __name__ == '__main__':
