@@ -1,0 +1,438 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The paper's Monte Carlo study (section "Simulation Results", Figs. 1-8), vectorized over runs.
+
+One :class:`~insalign_ros.core.aligner.StaticAligner` with ``runs`` independent alignments is
+fed a static IMU simulated in chunks (memory stays bounded for long records)::
+
+    result = run_study(2, runs=25, duration_s=600.0, seed=1)
+    for row in result.statistics():
+        print(row.quantity, row.t_s, row.ratio, row.consistent)
+
+The set-up is the paper's: true attitude zero (any attitude may be given), IMU at 100 Hz,
+1 s filter period, Table 1 sensor (turn-on biases drawn per run), initial attitude errors drawn
+from N(0, 1 deg) per axis per run (eq. 35), case 1 = ZUPT, case 2 = ZUPT + heading. With the
+``white`` heading model (the paper's eq. 36) every filter update gets a fresh reading, the true
+heading plus N(0, sigma_ref).
+
+Rest is violated the way the paper's measurement model says (eq. 28, 34): the body's true
+velocity at each filter update is white, N(0, R), and the IMU senses that motion, so the ZUPT
+noise the filter assumes is really there (``rest_motion=False`` keeps the body still).
+
+Randomness: ``seed`` gives four independent streams (IMU, initial errors, heading readings,
+rest motion), so case 1 and case 2 of the same seed see the same sensors, initial errors and
+motion.
+
+Consistency: if the filter is consistent, ``sum_r (e_r / sigma)^2`` over ``R`` runs is
+chi-square with ``R`` degrees of freedom, so RMS error over mean sigma lies in
+``sqrt(chi2.ppf([0.025, 0.975], R) / R)`` (0.72 to 1.28 for 25 runs) 95 % of the time; the mean
+attitude NEES (3 dof) lies in ``chi2.ppf([0.025, 0.975], 3 R) / R``.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy import stats
+from scipy.spatial.transform import Rotation
+
+from insalign_ros.core import error_model, frames
+from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
+from insalign_ros.core.imu_errors import GRADES, ImuErrorSpec
+from insalign_ros.core.imu_sim import Site, StaticImuSimulator
+from insalign_ros.core.solution import PHASE_FINE, Solution
+
+CASES = {1: 'zupt', 2: 'zupt_heading'}
+"""The paper's two cases: ZUPT (eq. 31), ZUPT and a known heading (eq. 32)."""
+TABLE_TIMES_S = (10.0, 30.0, 60.0, 120.0, 300.0, 600.0)
+"""Times of the consistency table [s]."""
+QUANTITIES = ('roll', 'pitch', 'heading', 'B_D')
+"""Quantities checked for consistency: attitude [rad] and the down accel bias [m/s^2]."""
+CHUNK_S = 60.0
+"""Simulated seconds per chunk (bounds memory)."""
+_EPOCH_NS = 1_000_000_000  # the input gate rejects stamp 0: time origin of the record
+
+
+@dataclasses.dataclass(frozen=True)
+class Consistency:
+    """RMS error over runs against the filter's mean sigma at one time (SI units)."""
+
+    quantity: str
+    t_s: float
+    rms: float
+    sigma: float
+    low: float
+    high: float
+
+    @property
+    def ratio(self) -> float:
+        """RMS error over mean sigma (1 for a consistent filter)."""
+        return self.rms / self.sigma
+
+    @property
+    def consistent(self) -> bool:
+        """The ratio lies in the chi-square band."""
+        return self.low <= self.ratio <= self.high
+
+
+@dataclasses.dataclass(frozen=True)
+class NeesStatistic:
+    """Mean attitude NEES over runs at one time and its chi-square band."""
+
+    t_s: float
+    mean: float
+    dof: int
+    low: float
+    high: float
+
+    @property
+    def consistent(self) -> bool:
+        """The mean NEES lies in the chi-square band."""
+        return self.low <= self.mean <= self.high
+
+
+@dataclasses.dataclass
+class StudyResult:
+    """Histories of one case over all runs; arrays have shape (runs, steps, ...).
+
+    Angles in rad, accelerometer bias in m/s^2, gyro drift in rad/s, velocity in m/s. Errors are
+    estimate minus truth (angles wrapped to [-pi, pi)); sigmas are the filter's 1-sigma.
+    """
+
+    case: int
+    runs: int
+    seed: int | None
+    latitude_rad: float
+    heading_sigma_rad: float
+    heading_model: str
+    rest_motion_sd_mps: float
+    """Sigma of the body's true velocity at each update (0: perfectly still) [m/s]."""
+    t_s: np.ndarray
+    """Time since the start [s], shape (steps,): 0 (the initial state, before any update),
+    then the end of every filter step."""
+    rph_true: np.ndarray
+    """True roll, pitch, heading [rad], shape (3,)."""
+    rph: np.ndarray
+    """Estimated roll, pitch, heading [rad] (heading in [-pi, pi)), shape (runs, steps, 3)."""
+    rph_error: np.ndarray
+    rph_sd: np.ndarray
+    attitude_nees: np.ndarray
+    """phi^T P_phi^-1 phi of the true attitude error (3 dof), shape (runs, steps)."""
+    velocity_n: np.ndarray
+    """INS velocity before each ZUPT, NED [m/s] (Fig. 1)."""
+    accel_bias_n: np.ndarray
+    """Accelerometer bias estimate in NED, B = C_nb B_b (eq. 16) [m/s^2]."""
+    accel_bias_n_sd: np.ndarray
+    accel_bias_n_true: np.ndarray
+    """True accelerometer bias in NED [m/s^2], shape (runs, 3)."""
+    gyro_drift_n: np.ndarray
+    """Gyro drift estimate in NED, D = C_nb D_b (eq. 17) [rad/s]."""
+    gyro_drift_n_sd: np.ndarray
+    gyro_drift_n_true: np.ndarray
+    """True gyro drift in NED [rad/s], shape (runs, 3)."""
+    nis: np.ndarray
+    """Normalized innovation squared of each update, shape (runs, steps) (NaN at 0)."""
+    nis_dof: int
+    rejected_steps: int
+    """Filter steps in which a run's ZUPT failed the motion gate."""
+
+    @property
+    def name(self) -> str:
+        """'zupt' or 'zupt_heading'."""
+        return CASES[self.case]
+
+    @property
+    def accel_bias_n_error(self) -> np.ndarray:
+        """Accelerometer bias estimation error, NED [m/s^2], shape (runs, steps, 3)."""
+        return self.accel_bias_n - self.accel_bias_n_true[:, None]
+
+    @property
+    def gyro_drift_n_error(self) -> np.ndarray:
+        """Gyro drift estimation error, NED [rad/s], shape (runs, steps, 3)."""
+        return self.gyro_drift_n - self.gyro_drift_n_true[:, None]
+
+    def index_at(self, t_s: float) -> int:
+        """Index of the filter step ending at ``t_s`` [s]; ValueError if there is none."""
+        i = int(np.argmin(np.abs(self.t_s - t_s)))
+        if abs(self.t_s[i] - t_s) > 1e-6:
+            raise ValueError(f'`t_s` {t_s} s is not a filter step of this study')
+        return i
+
+    def error_and_sd(self, quantity: str):
+        """Error and sigma histories of a quantity of :data:`QUANTITIES`, shape (runs, steps)."""
+        if quantity in ('roll', 'pitch', 'heading'):
+            axis = ('roll', 'pitch', 'heading').index(quantity)
+            return self.rph_error[..., axis], self.rph_sd[..., axis]
+        if quantity == 'B_D':
+            return self.accel_bias_n_error[..., 2], self.accel_bias_n_sd[..., 2]
+        raise ValueError(f'`quantity` must be one of {QUANTITIES}, got {quantity!r}')
+
+    def table_times(self, times=TABLE_TIMES_S) -> list:
+        """The times of ``times`` [s] that this study reached."""
+        return [float(t) for t in times if t <= self.t_s[-1] + 1e-6]
+
+    def statistics(self, times=TABLE_TIMES_S, quantities=QUANTITIES, level=0.95) -> list:
+        """:class:`Consistency` of every quantity at every reached time."""
+        low, high = ratio_band(self.runs, level)
+        rows = []
+        for quantity in quantities:
+            error, sd = self.error_and_sd(quantity)
+            for t in self.table_times(times):
+                i = self.index_at(t)
+                rows.append(Consistency(quantity, t, float(np.sqrt(np.mean(error[:, i] ** 2))),
+                                        float(np.mean(sd[:, i])), low, high))
+        return rows
+
+    def nees_statistics(self, times=TABLE_TIMES_S, level=0.95) -> list:
+        """:class:`NeesStatistic` of the attitude at every reached time."""
+        low, high = nees_band(self.runs, 3, level)
+        return [NeesStatistic(t, float(np.mean(self.attitude_nees[:, self.index_at(t)])), 3,
+                              low, high) for t in self.table_times(times)]
+
+
+def ratio_band(runs: int, level: float = 0.95):
+    """Two-sided chi-square band of RMS error over sigma for ``runs`` runs."""
+    q = np.array([(1.0 - level) / 2.0, (1.0 + level) / 2.0])
+    low, high = np.sqrt(stats.chi2.ppf(q, runs) / runs)
+    return float(low), float(high)
+
+
+def nees_band(runs: int, dof: int = 3, level: float = 0.95):
+    """Two-sided chi-square band of the mean NEES (``dof`` each) over ``runs`` runs."""
+    q = np.array([(1.0 - level) / 2.0, (1.0 + level) / 2.0])
+    low, high = stats.chi2.ppf(q, dof * runs) / runs
+    return float(low), float(high)
+
+
+def _check(case, runs, duration_s, rate_hz, heading_sigma_deg, heading_model, period_s):
+    if case not in CASES:
+        raise ValueError(f'`case` must be 1 (ZUPT) or 2 (ZUPT + heading), got {case!r}')
+    if int(runs) != runs or runs < 2:
+        raise ValueError(f'`runs` must be an integer of at least 2, got {runs}')
+    if not (math.isfinite(duration_s) and duration_s >= period_s):
+        raise ValueError(f'`duration_s` must be at least one filter period ({period_s} s), '
+                         f'got {duration_s}')
+    per_period = rate_hz * period_s
+    if not (math.isfinite(per_period) and per_period >= 1
+            and abs(per_period - round(per_period)) < 1e-9):
+        raise ValueError(f'`rate_hz` must give a whole number of samples per filter period '
+                         f'({period_s} s), got {rate_hz} Hz')
+    if not (math.isfinite(heading_sigma_deg) and heading_sigma_deg > 0.0):
+        raise ValueError(f'`heading_sigma_deg` must be positive degrees, got {heading_sigma_deg}')
+    if heading_model not in HEADING_MODELS:
+        raise ValueError(f'`heading_model` must be one of {HEADING_MODELS}, got '
+                         f'{heading_model!r}')
+    return int(round(per_period))
+
+
+def run_study(case: int, runs: int = 25, duration_s: float = 600.0, seed: int | None = 1,
+              rate_hz: float = 100.0, latitude_deg: float = 35.7,
+              spec: ImuErrorSpec = GRADES['paper'], heading_sigma_deg: float = 0.1,
+              heading_model: str = 'white', rph_true_deg=(0.0, 0.0, 0.0),
+              rest_motion: bool = True, progress=None) -> StudyResult:
+    """Run ``runs`` static alignments of one case and collect their histories.
+
+    Parameters
+    ----------
+    case : int
+        1 (ZUPT) or 2 (ZUPT and a heading reference of ``heading_sigma_deg`` [deg]).
+    runs : int
+        Monte Carlo runs, all in one batched aligner.
+    duration_s, rate_hz : float
+        Record length [s] (whole filter periods are used) and IMU rate [Hz].
+    seed : int or None
+        Seed of the three random streams (IMU, initial errors, heading readings).
+    latitude_deg : float
+        Latitude of the site [deg].
+    spec : ImuErrorSpec
+        Sensor errors. The paper's grade keeps the filter at the paper's defaults (eq. 33-35,
+        Table 1 gyro figure); any other grade sets the filter to that sensor's figures.
+    heading_model : str
+        ``'white'`` (a fresh reading every update, the paper) or ``'constant'`` (one fixed
+        reference error per run, the same reading every update).
+    rph_true_deg : sequence of 3 floats
+        True roll, pitch, heading [deg].
+    rest_motion : bool
+        Make the ZUPT noise real: the body's true velocity at every filter update is drawn
+        from N(0, R) of eq. 34 (the rest condition "violated due to vibrations", which eq. 28
+        models as white noise) and the IMU senses the motion. Without it the true velocity
+        is exactly zero and the filter's sigmas are pessimistic early on (over 400 runs,
+        RMS error / sigma is about 0.7 for roll and pitch at 10 s and for the down accel
+        bias at 10-30 s; with it every ratio is 0.95-1.07).
+    progress : callable, optional
+        Called as ``progress(done_s, duration_s)`` after each chunk.
+    """
+    config = AlignmentConfig(latitude_rad=math.radians(latitude_deg), coarse_duration_s=0.0,
+                             heading_model=heading_model)
+    if spec != GRADES['paper']:
+        config = config.with_sensor(spec)
+    config.validate()
+    period_s = config.filter_period_s
+    per_period = _check(case, runs, float(duration_s), float(rate_hz), heading_sigma_deg,
+                        heading_model, period_s)
+    runs = int(runs)
+    sim_seed, init_seed, heading_seed, motion_seed = np.random.SeedSequence(seed).spawn(4)
+    rph_true = np.radians(np.asarray(rph_true_deg, dtype=float))
+    simulator = StaticImuSimulator(Site(config.latitude_rad), rph_true, rate_hz, spec,
+                                   np.random.default_rng(sim_seed), runs=runs)
+    rot_true = frames.rot_nb_from_rph(*rph_true)
+    init_rng = np.random.default_rng(init_seed)
+    phi0 = init_rng.standard_normal((runs, 3)) * np.asarray(config.initial_attitude_sd_rad)
+    # C_est = (I - [phi x]) C_true, i.e. rot_true = exp(phi) rot_est (core/__init__.py).
+    aligner = StaticAligner(config, runs=runs,
+                            initial_rot_nb=Rotation.from_rotvec(-phi0) * rot_true)
+    heading_rng = np.random.default_rng(heading_seed)
+    heading_sigma = math.radians(heading_sigma_deg)
+    fixed_reference = rph_true[2] + heading_sigma * heading_rng.standard_normal(runs)
+
+    def reading():
+        if heading_model == 'constant':
+            return fixed_reference
+        return rph_true[2] + heading_sigma * heading_rng.standard_normal(runs)
+
+    n_periods = int(math.floor(duration_s / period_s + 1e-9))
+    n_total = n_periods * per_period
+    chunk_n = max(1, int(round(CHUNK_S / period_s))) * per_period
+    done, chunks = 0, []
+    collector = _Collector(rot_true, simulator)
+    motion = _RestMotion(np.random.default_rng(motion_seed), runs, rot_true, per_period,
+                         period_s, config.zupt_sigma_mps if rest_motion else 0.0)
+    while done < n_total:
+        block = simulator.next_block(min(chunk_n, n_total - done))
+        block.f_b = block.f_b + motion.next_specific_force(block.t_s.size)
+        k = done + 1 + np.arange(block.t_s.size)
+        t_ns = _EPOCH_NS + np.round(k * (1e9 / rate_hz)).astype(np.int64)
+        if done == 0:  # the first stamp is the time origin of fine alignment
+            if case == 2:
+                aligner.heading_measurement(reading(), heading_sigma, heading_model)
+            aligner.add_samples([_EPOCH_NS], block.f_b[:, :1], block.omega_ib_b[:, :1])
+            chunks.append(collector.collect([_initial_solution(aligner.filter)]))
+        if case == 1:
+            solutions = aligner.add_samples(t_ns, block.f_b, block.omega_ib_b)
+        else:
+            solutions = []
+            for start in range(0, t_ns.size, per_period):
+                if done + start > 0:
+                    aligner.heading_measurement(reading(), heading_sigma, heading_model)
+                stop = start + per_period
+                solutions += aligner.add_samples(t_ns[start:stop], block.f_b[:, start:stop],
+                                                 block.omega_ib_b[:, start:stop])
+        if aligner.resets:
+            raise RuntimeError(f'the aligner restarted during the study: {aligner.last_error}')
+        chunks.append(collector.collect(solutions))
+        done += block.t_s.size
+        if progress is not None:
+            progress(done / rate_hz, n_total / rate_hz)
+    fields = {name: np.concatenate([c[name] for c in chunks], axis=1 if name != 't_s' else 0)
+              for name in chunks[0] if name not in ('rejected', 'nis_dof')}
+    return StudyResult(
+        case=case, runs=runs, seed=seed, latitude_rad=config.latitude_rad,
+        heading_sigma_rad=heading_sigma, heading_model=heading_model,
+        rest_motion_sd_mps=motion.sd, rph_true=rph_true,
+        accel_bias_n_true=collector.accel_bias_n_true,
+        gyro_drift_n_true=collector.gyro_drift_n_true,
+        nis_dof=chunks[-1]['nis_dof'], rejected_steps=sum(c['rejected'] for c in chunks),
+        **fields)
+
+
+def _initial_solution(f) -> Solution:
+    """The filter's state at the time origin (before the first step) as a Solution."""
+    return Solution(
+        t_ns=_EPOCH_NS, phase=PHASE_FINE, C_nb=f.C_nb.copy(), P=f.P.copy(),
+        accel_bias_b=f.accel_bias_b, gyro_bias_b=f.gyro_bias_b, velocity_n=f.v_n.copy(),
+        nis=np.full(f.runs, np.nan), nis_dof=0, stationary=True, heading_known=f.heading_known,
+        heading_aided=f.heading_ref_rad is not None, elapsed_s=0.0, samples=1, rejected=0)
+
+
+class _RestMotion:
+    """A body nominally at rest whose true velocity at every filter update is N(0, sd^2).
+
+    Between updates the velocity changes linearly, so the IMU senses the constant specific
+    force ``(v_k - v_(k-1)) / T`` (NED, rotated into the body) over period ``k``.
+    """
+
+    def __init__(self, rng, runs, rot_nb_true, per_period, period_s, sd_mps):
+        self.rng, self.runs, self.per_period = rng, runs, per_period
+        self.period_s, self.sd = period_s, sd_mps
+        self.C_bn = rot_nb_true.inv().as_matrix()
+        self.v_n = np.zeros((runs, 3))  # at rest at the start, like the INS
+
+    def next_specific_force(self, n):
+        """Extra specific force of the next ``n`` samples (whole periods), FRD [m/s^2]."""
+        if self.sd == 0.0:
+            return 0.0
+        periods = n // self.per_period
+        v = self.rng.standard_normal((self.runs, periods, 3)) * self.sd
+        dv = np.diff(np.concatenate([self.v_n[:, None], v], axis=1), axis=1)
+        self.v_n = v[:, -1]
+        a_b = (dv / self.period_s) @ self.C_bn.T
+        return np.repeat(a_b, self.per_period, axis=1)
+
+
+class _Collector:
+    """Turns the solutions of one chunk into arrays, vectorized over runs and steps."""
+
+    def __init__(self, rot_true, simulator):
+        self.rot_true = rot_true
+        C_true = rot_true.as_matrix()
+        self.accel_bias_n_true = simulator.accel_turn_on_bias_b @ C_true.T
+        self.gyro_drift_n_true = simulator.gyro_turn_on_bias_b @ C_true.T
+
+    def collect(self, solutions) -> dict:
+        if not all(s.heading_known for s in solutions):
+            raise RuntimeError('heading unknown during the study: its sigma is undefined')
+        runs = solutions[0].C_nb.shape[0]
+        k = len(solutions)
+
+        def stack(name):
+            return np.stack([getattr(s, name) for s in solutions], axis=1)
+
+        # One Solution over runs x steps reuses the core's derived angles and sigmas.
+        flat = Solution(
+            t_ns=0, phase=solutions[-1].phase, C_nb=stack('C_nb').reshape(-1, 3, 3),
+            P=stack('P').reshape((runs * k,) + solutions[0].P.shape[1:]),
+            accel_bias_b=stack('accel_bias_b').reshape(-1, 3),
+            gyro_bias_b=stack('gyro_bias_b').reshape(-1, 3), velocity_n=None, nis=None,
+            nis_dof=solutions[-1].nis_dof, stationary=True, heading_known=True,
+            heading_aided=solutions[-1].heading_aided, elapsed_s=0.0, samples=0, rejected=0)
+        C = flat.C_nb
+        rph = flat.rph.copy()
+        rph[:, 2] = frames.wrap_to_pi(rph[:, 2])
+        rph_true = np.stack(frames.rph_from_rot_nb(self.rot_true))
+        error = frames.wrap_to_pi(rph - rph_true)
+        phi = (self.rot_true * flat.rot_nb.inv()).as_rotvec()
+        nees = np.einsum('ri,rij,rj->r', phi, np.linalg.inv(flat.phi_cov_n), phi)
+        P_ba = flat.P[:, error_model.BA, error_model.BA]
+        P_bg = flat.P[:, error_model.BG, error_model.BG]
+
+        def shaped(a):
+            return a.reshape((runs, k) + a.shape[1:])
+
+        return {
+            't_s': np.array([s.elapsed_s for s in solutions]),
+            'rph': shaped(rph), 'rph_error': shaped(error), 'rph_sd': shaped(flat.rph_sd),
+            'attitude_nees': shaped(nees), 'velocity_n': stack('velocity_n'),
+            'accel_bias_n': shaped(np.einsum('rij,rj->ri', C, flat.accel_bias_b)),
+            'accel_bias_n_sd': shaped(_rotated_sd(C, P_ba)),
+            'gyro_drift_n': shaped(np.einsum('rij,rj->ri', C, flat.gyro_bias_b)),
+            'gyro_drift_n_sd': shaped(_rotated_sd(C, P_bg)),
+            'nis': stack('nis'), 'nis_dof': solutions[-1].nis_dof,
+            'rejected': sum(not s.stationary for s in solutions),
+        }
+
+
+def _rotated_sd(C, P_b):
+    """1-sigma of ``C v`` for ``v`` with covariance ``P_b``: sqrt(diag(C P_b C^T))."""
+    return np.sqrt(np.einsum('rij,rjk,rik->ri', C, P_b, C))
