@@ -48,6 +48,9 @@ HEADING_SIGMA_DEG = 0.1
 PRINT_EVERY_S = 10.0
 NODE_START_TIMEOUT_S = 60.0
 PHASES = {0: 'WAITING', 1: 'COARSE', 2: 'FINE', 3: 'ALIGNED'}
+PHASE_FINE = 2
+MIN_PROCESSED_SHARE = 0.9
+"""Below this share of the published samples processed, the demo warns of drops."""
 NODE_MODULE = 'insalign_ros.fine_alignment_node'
 SIM_MODULE = 'sim_node.imu_sim_node'
 ALIGN_NODE = 'fine_alignment'
@@ -62,19 +65,19 @@ def parse_args(argv):
     parser = argparse.ArgumentParser(prog='python -m insalign_ros.demo',
                                      description=__doc__.split('\n\n')[0].replace('``', ''))
     parser.add_argument('--quick', action='store_true',
-                        help='120 s of simulated time at 20x (heading given at 60 s)')
+                        help='120 s of simulated time (heading given at 60 s)')
     parser.add_argument('--duration-s', type=float, default=None, metavar='S',
                         help='simulated time [s] (default 600; --quick 120)')
     parser.add_argument('--heading-at-s', type=float, default=None, metavar='S',
                         help='simulated time of the set_heading call [s] (default: half way)')
     parser.add_argument('--time-scale', type=float, default=None, metavar='X',
-                        help='simulated seconds per wall second (default 10; --quick 20)')
+                        help='simulated seconds per wall second (default 10)')
     parser.add_argument('--record', default=None, metavar='BAG.mcap',
                         help=f'bag the node records (default {DEFAULT_RECORD})')
     parser.add_argument('--verbose', '-v', action='store_true', help="show the nodes' logs")
     args = parser.parse_args(argv)
     args.duration_s = args.duration_s or (120.0 if args.quick else 600.0)
-    args.time_scale = args.time_scale or (20.0 if args.quick else 10.0)
+    args.time_scale = args.time_scale or 10.0
     if args.heading_at_s is None:
         args.heading_at_s = args.duration_s / 2.0
     if not (args.duration_s > 0 and args.time_scale > 0
@@ -147,6 +150,8 @@ def status_line(t_s, status, note=''):
     s = status
     phase = PHASES.get(s.phase, str(s.phase))
     case = 'case 2' if s.heading_aided else 'case 1'
+    if s.phase < PHASE_FINE or not math.isfinite(s.heading_deg):
+        return f'  t = {t_s:5.0f} s  {phase:8s} {case}  {s.message}{note}'
     return (f'  t = {t_s:5.0f} s  {phase:8s} {case}  roll {s.roll_deg:8.4f} +- '
             f'{s.roll_sigma_deg:.4f}  pitch {s.pitch_deg:8.4f} +- {s.pitch_sigma_deg:.4f}  '
             f'heading {s.heading_deg:9.4f} +- {s.heading_sigma_deg:.4f} deg{note}')
@@ -196,6 +201,7 @@ class Demo:
     # -------------------------------------------------------------- processes
     def start(self, key, module, name, params):
         env = ros_process.ros_environment(self.domain_id)
+        env.setdefault('OPENBLAS_NUM_THREADS', '1')  # 3x3 algebra: BLAS threads only spin
         self.processes[key] = ros_process.RosProcess.node(
             module, name, ros_process.parameter_args(params), env=env, label=name,
             echo=_echo_factory(self.args.verbose))
@@ -251,10 +257,19 @@ class Demo:
               f'reference heading {TRUTH["heading_deg"] + HEADING_OFFSET_DEG:g} +- '
               f'{HEADING_SIGMA_DEG:g} deg given at t = {a.heading_at_s:.0f} s):')
         print(result_table(case1, case2, t1, t2))
-        floor = self.monitor.status
-        print(f'theoretical floors: heading {floor.heading_floor_deg:.4f} deg, tilt '
-              f'{floor.tilt_floor_deg:.4f} deg; samples {floor.samples_processed} processed, '
-              f'{floor.samples_rejected} rejected')
+        last = self.monitor.status
+        published = int(round(a.duration_s * SIM['rate_hz']))
+        print(f'theoretical floors: heading {last.heading_floor_deg:.4f} deg, tilt '
+              f'{last.tilt_floor_deg:.4f} deg; IMU samples: {last.samples_processed} of '
+              f'{published} processed ({last.samples_processed / published:.0%}), '
+              f'{last.samples_rejected} rejected')
+        if last.samples_processed < MIN_PROCESSED_SHARE * published:
+            print(f'warning: the node processed only {last.samples_processed / published:.0%} '
+                  'of the samples (best-effort drops: the machine is too slow for '
+                  f'--time-scale {a.time_scale:g})')
+        if not all(math.isfinite(v) for case in (case1, case2) for pair in case.values()
+                   for v in pair):
+            raise DemoError('the node reported a non-finite attitude or sigma')
         self.print_bag()
         print(f'\ndemo finished in {time.monotonic() - wall0:.0f} s')
 
@@ -288,6 +303,11 @@ class Demo:
             if future is None and t_s >= a.heading_at_s:
                 if m.status is None:
                     raise DemoError(f'no /{ALIGN_NODE}/status received by t = {t_s:.0f} s')
+                if m.status.phase < PHASE_FINE:
+                    raise DemoError(f'no fine alignment by t = {t_s:.0f} s (phase '
+                                    f'{PHASES.get(m.status.phase)}, {m.status.samples_processed}'
+                                    ' samples processed): the node does not keep up with '
+                                    'the input; try a lower --time-scale')
                 case1, t1 = snapshot(m.status), self._status_time(t0_ns)
                 future = self.call_set_heading()
             if future is not None and future is not True and future.done():
@@ -301,10 +321,13 @@ class Demo:
         return case1, snapshot(m.status), t1, self._status_time(t0_ns)
 
     def _status_time(self, t0_ns):
-        s = self.monitor.status
-        if s is None:
-            return 0.0
-        return (s.header.stamp.sec * 1_000_000_000 + s.header.stamp.nanosec - t0_ns) / 1e9
+        """Sim time of the latest status [s]: its stamp, or /clock before the first sample."""
+        m = self.monitor
+        stamp_ns = (0 if m.status is None
+                    else m.status.header.stamp.sec * 1_000_000_000 + m.status.header.stamp.nanosec)
+        if stamp_ns == 0:
+            stamp_ns = m.clock_ns if m.clock_ns is not None else t0_ns
+        return (stamp_ns - t0_ns) / 1e9
 
     def call_set_heading(self):
         heading = TRUTH['heading_deg'] + HEADING_OFFSET_DEG
