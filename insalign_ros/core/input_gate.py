@@ -82,7 +82,7 @@ class InputGate:
             finite, plausible = finite.all(axis=0), plausible.all(axis=0)
         dt = np.diff(t_ns, prepend=t_ns[0] - 1 if self.last_t_ns is None else self.last_t_ns)
         if (finite.all() and plausible.all() and (t_ns > 0).all() and (dt > 0).all()
-                and (self.last_t_ns is None or dt.max() <= self.max_gap_ns)):
+                and dt.max() <= self.max_gap_ns):
             self.last_t_ns = int(t_ns[-1])
             return [Segment('data', np.arange(t_ns.size))]
         return self._split_slowly(t_ns, finite, plausible)
