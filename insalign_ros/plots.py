@@ -74,13 +74,16 @@ def _figure(rows, results, title, height_per_row=2.6):
 
 
 def _save(fig, directory, name, legend_handles=None):
+    # Fixed margins [inch] instead of tight_layout, which draws the figure once more.
+    height = fig.get_figheight()
+    fig.subplots_adjust(left=0.075, right=0.985, top=1.0 - 0.75 / height,
+                        bottom=(0.95 if legend_handles else 0.6) / height,
+                        hspace=0.12 + 0.25 / fig.axes[0].get_subplotspec().get_geometry()[0],
+                        wspace=0.17)
     if legend_handles:
         handles, labels = legend_handles
         fig.legend(handles, labels, loc='lower center', ncol=len(labels), fontsize=9,
                    frameon=False)
-        fig.tight_layout(rect=(0, 0.05, 1, 0.97))
-    else:
-        fig.tight_layout(rect=(0, 0, 1, 0.97))
     path = os.path.join(directory, name)
     fig.savefig(path)
     return path
@@ -202,7 +205,6 @@ def fig6_accel_bias_down(results, directory):
         _histories(axes[0, col], res.t_s, res.accel_bias_n[..., 2] * _MPS2_TO_UG,
                    res.accel_bias_n_true[:, 2] * _MPS2_TO_UG)
         axes[0, col].set_ylabel('B_D [\u00b5g]')
-        axes[0, col].set_ylim(-400.0, 400.0)
     return _save(fig, directory, FIGURES[5], _history_legend(axes[0, 0]))
 
 

@@ -14,8 +14,10 @@
 """``insalign observability``: the paper's ranks and unobservable states, text and JSON."""
 
 import json
+import os
 import shutil
 import subprocess
+import sys
 
 import pytest
 
@@ -59,7 +61,9 @@ def test_bad_latitude_is_one_line_and_exit_2(capsys, latitude_deg):
 
 
 def test_console_script():
-    exe = shutil.which('insalign')
+    # On PATH, or beside this interpreter (a venv used without activating it).
+    exe = shutil.which('insalign') or shutil.which('insalign',
+                                                    path=os.path.dirname(sys.executable))
     if exe is None:
         pytest.skip('the insalign console script is not installed')
     done = subprocess.run([exe, 'observability', '--json'], capture_output=True, text=True,

@@ -374,7 +374,8 @@ class _RestMotion:
         if self.sd == 0.0:
             return 0.0
         periods = n // self.per_period
-        v = self.rng.standard_normal((self.runs, periods, 3)) * self.sd
+        # Drawn period-major so that the realization does not depend on the chunk size.
+        v = np.swapaxes(self.rng.standard_normal((periods, self.runs, 3)), 0, 1) * self.sd
         dv = np.diff(np.concatenate([self.v_n[:, None], v], axis=1), axis=1)
         self.v_n = v[:, -1]
         a_b = (dv / self.period_s) @ self.C_bn.T
