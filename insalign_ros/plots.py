@@ -103,7 +103,7 @@ def _histories(ax, t, estimate, truth=None, zoom=None):
         ax.axhline(truth, color='black', lw=1.0, ls='--')
 
 
-def _errors(ax, t, error, sd, scale):
+def _errors(ax, t, error, sd, scale, settle_s=3.0):
     """Every run's error (thin), RMS over runs, mean +-1 sigma; log time axis (t > 0)."""
     keep = t > 0.0
     t, error, sd = t[keep], error[:, keep], sd[:, keep]
@@ -116,8 +116,8 @@ def _errors(ax, t, error, sd, scale):
     ax.plot(t, -sigma, color='tab:red', lw=1.4, ls='--')
     ax.set_xscale('log')
     ax.set_xlim(t[0], t[-1])
-    # Fit the y range to the envelope after the first seconds (the start is off-scale).
-    late = t >= min(3.0, t[-1])
+    # Fit the y range to the envelope after ``settle_s`` (the start may be off-scale).
+    late = t >= min(settle_s, t[-1])
     limit = 3.0 * float(np.max(sigma[late]))
     ax.set_ylim(-limit, limit)
 
@@ -182,7 +182,7 @@ def fig4_roll_pitch_error(results, directory):
     for col, res in enumerate(results):
         for i, label in enumerate(('roll', 'pitch')):
             _errors(axes[i, col], res.t_s, res.rph_error[..., i], res.rph_sd[..., i],
-                    _RAD_TO_DEG)
+                    _RAD_TO_DEG, settle_s=8.0)
             axes[i, col].set_ylabel(f'{label} error [deg]')
     return _save(fig, directory, FIGURES[3], _error_legend(axes[0, 0]))
 
