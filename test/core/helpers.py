@@ -144,3 +144,21 @@ def run_aligner(config, t_ns, f_b, omega_ib_b, runs=None, initial_rot_nb=None, h
 MICRO_G = units.MICRO_G
 DEG = units.DEG
 DEG_PER_HOUR = units.DEG_PER_HOUR
+
+
+
+def rest_motion_specific_force(rng, runs, intervals, per_interval, period_s, sd_mps, rot_bn):
+    """Specific force of the rest motion the paper's ZUPT noise stands for (eq. 28, 34).
+
+    The body's true velocity at each filter update (every ``per_interval`` samples after
+    sample 0, ``period_s`` apart) is white, N(0, sd^2) per NED axis, and linear in between;
+    sample ``j >= 1`` covers interval ``(j - 1) // per_interval``. Returns the extra FRD
+    specific force, shape (runs, 1 + intervals * per_interval, 3).
+    """
+    v = rng.standard_normal((runs, intervals, 3)) * sd_mps
+    a_n = np.diff(np.concatenate([np.zeros((runs, 1, 3)), v], axis=1), axis=1) / period_s
+    a_b = rot_bn.apply(a_n.reshape(-1, 3)).reshape(a_n.shape)
+    n = 1 + intervals * per_interval
+    extra = np.zeros((runs, n, 3))
+    extra[:, 1:] = a_b[:, (np.arange(1, n) - 1) // per_interval]
+    return extra
