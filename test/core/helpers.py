@@ -51,7 +51,7 @@ def perfect_measurements(rot_nb, latitude_rad, height_m=0.0):
 
 def perfect_imu(rph_rad, latitude_rad, duration_s, rate_hz, accel_bias_b=None,
                 gyro_bias_b=None, height_m=0.0):
-    """A noise-free static record with constant biases.
+    """Make a noise-free static record with constant biases.
 
     ``accel_bias_b``/``gyro_bias_b`` of shape (runs, 3) give a batched record of shape
     (runs, n, 3); without them the record has shape (n, 3).
@@ -74,15 +74,15 @@ def perfect_imu(rph_rad, latitude_rad, duration_s, rate_hz, accel_bias_b=None,
 
 
 def paper_config(latitude_rad=PAPER_LATITUDE_RAD, **overrides):
-    """The paper's defaults for a fine alignment started at a given attitude, no motion gate."""
-    kwargs = dict(latitude_rad=latitude_rad, coarse_duration_s=0.0,
-                  initial_rph_rad=(0.0, 0.0, 0.0), zupt_gate_nis=0.0)
+    """Return the paper's defaults for a fine alignment from a given attitude, no motion gate."""
+    kwargs = {'latitude_rad': latitude_rad, 'coarse_duration_s': 0.0,
+              'initial_rph_rad': (0.0, 0.0, 0.0), 'zupt_gate_nis': 0.0}
     kwargs.update(overrides)
     return AlignmentConfig(**kwargs)
 
 
 def solutions_at(solutions, times_s):
-    """The solutions whose elapsed fine-alignment time is closest to each of ``times_s``."""
+    """Pick the solutions whose elapsed fine-alignment time is nearest each of ``times_s``."""
     elapsed = np.array([s.elapsed_s for s in solutions])
     out = []
     for t in times_s:
@@ -144,7 +144,6 @@ def run_aligner(config, t_ns, f_b, omega_ib_b, runs=None, initial_rot_nb=None, h
 MICRO_G = units.MICRO_G
 DEG = units.DEG
 DEG_PER_HOUR = units.DEG_PER_HOUR
-
 
 
 def rest_motion_specific_force(rng, runs, intervals, per_interval, period_s, sd_mps, rot_bn):

@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 import pytest
-from helpers import (DEG, PAPER_LATITUDE_RAD, T0_NS, perfect_imu, rms_ratio_band, rph_errors,
-                     stamps_ns)
 
+from helpers import (DEG, PAPER_LATITUDE_RAD, perfect_imu, rms_ratio_band, rph_errors, stamps_ns,
+                     T0_NS)
 from insalign_ros.core import coarse, fine_filter, frames, imu_errors, imu_sim, solution
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig

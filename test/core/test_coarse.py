@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 import pytest
-from helpers import perfect_measurements
 from scipy.spatial.transform import Rotation
 
+from helpers import perfect_measurements
 from insalign_ros.core import coarse, earth, frames, units
 
 ATTITUDES_DEG = [(0.0, 0.0, 0.0),        # level, north

@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Small seeded Monte Carlo: is the filter's sigma the size of its error (NEES)?
+"""Small seeded Monte Carlo: is the filter's sigma the size of its error (NEES).
 
 The paper's set-up (section "Simulation Results"): Table 1 sensor with per-run turn-on
 biases, initial attitude errors drawn from P0 (1 deg per axis, eq. 35), 1 s filter period,
@@ -29,10 +29,10 @@ import math
 
 import numpy as np
 import pytest
-from helpers import (initial_rot_with_errors, mean_nees_band, nees, PAPER_LATITUDE_RAD,
-                     paper_config, phi_errors, rest_motion_specific_force, rms_ratio_band,
-                     rph_errors, solutions_at, stamps_ns)
 
+from helpers import (initial_rot_with_errors, mean_nees_band, nees, paper_config,
+                     PAPER_LATITUDE_RAD, phi_errors, rest_motion_specific_force, rms_ratio_band,
+                     rph_errors, solutions_at, stamps_ns)
 from insalign_ros.core import error_model, frames, imu_errors, imu_sim
 from insalign_ros.core.aligner import StaticAligner
 
@@ -45,8 +45,10 @@ QUANTITIES = ('roll', 'pitch', 'heading', 'B_D')
 
 
 def monte_carlo(case, rph_rad, latitude_rad, seed, runs=RUNS, duration_s=DURATION_S):
-    """RMS(error / sigma) per quantity and the mean attitude NEES at TIMES_S (and at the
-    end), as {t_s: (ratios in QUANTITIES order, mean NEES)}."""
+    """Run one seeded scenario: RMS(error / sigma) and mean attitude NEES over time.
+
+    Returns {t_s: (ratios in QUANTITIES order, mean NEES)} at TIMES_S and at the end.
+    """
     rng = np.random.default_rng(seed)
     rot_true = frames.rot_nb_from_rph(*rph_rad)
     per = int(RATE_HZ)
@@ -89,8 +91,7 @@ def monte_carlo(case, rph_rad, latitude_rad, seed, runs=RUNS, duration_s=DURATIO
 
 
 def assert_consistent(result, runs=RUNS):
-    """Every figure inside the family-wise 95 % band, at most two RMS figures outside the
-    per-figure 95 % band.
+    """Check every figure is in the family-wise band, at most two RMS ones outside 95 %.
 
     One scenario has 12 RMS figures and 3 NEES figures. If each were required inside its own
     95 % band, a perfectly consistent filter would fail somewhere for about half the seeds

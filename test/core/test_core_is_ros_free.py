@@ -27,12 +27,10 @@ EXPECTED = {'aligner', 'coarse', 'config', 'earth', 'error_model', 'fine_filter'
             'imu_errors', 'imu_sim', 'input_gate', 'kalman', 'observability', 'solution',
             'strapdown', 'units'}
 
-_PROBE = '''
-import importlib, json, sys
-for name in {modules!r}:
-    importlib.import_module('insalign_ros.core.' + name)
-print(json.dumps(sorted(sys.modules)))
-'''
+_PROBE = ('import importlib, json, sys\n'
+          'for name in {modules!r}:\n'
+          "    importlib.import_module('insalign_ros.core.' + name)\n"
+          'print(json.dumps(sorted(sys.modules)))\n')
 
 
 def test_every_expected_module_exists():

@@ -21,11 +21,11 @@ import math
 
 import numpy as np
 import pytest
-from helpers import (DEG, DEG_PER_HOUR, MICRO_G, PAPER_LATITUDE_RAD, initial_rot_with_errors,
-                     paper_config, perfect_imu, perfect_measurements, rms_ratio_band,
-                     rph_errors, run_aligner, solutions_at, stamps_ns)
 from scipy.spatial.transform import Rotation
 
+from helpers import (DEG, DEG_PER_HOUR, initial_rot_with_errors, MICRO_G, paper_config,
+                     PAPER_LATITUDE_RAD, perfect_imu, perfect_measurements, rms_ratio_band,
+                     rph_errors, run_aligner, solutions_at, stamps_ns)
 from insalign_ros.core import earth, error_model, fine_filter, frames, imu_errors, imu_sim
 from insalign_ros.core.fine_filter import FineAlignmentFilter
 
@@ -39,7 +39,7 @@ DOWN_ACCEL_BIAS_SD_UG = [77.1, 15.9, 10.1, 6.1, 4.2]
 
 
 def _perfect_filter_run(config, steps, heading=None):
-    """FineAlignmentFilter driven by perfect increments (level, north); P after each step."""
+    """Drive FineAlignmentFilter with perfect increments (level, north); P after each step."""
     rot = Rotation.identity(1)
     filt = FineAlignmentFilter(config, rot)
     if heading is not None:
@@ -158,9 +158,12 @@ def floor_run():
 
 
 def test_tilt_floor_is_horizontal_accel_bias_over_g(floor_run):
-    """psi-angle convention: dV_N' = g phi_E + B_N, dV_E' = -g phi_N + B_E. ZUPTs null the
+    """Check roll error = -B_E/g and pitch error = +B_N/g.
+
+    psi-angle convention: dV_N' = g phi_E + B_N, dV_E' = -g phi_N + B_E. ZUPTs null the
     velocity, so phi_E = -B_N/g and phi_N = +B_E/g; rot_est = exp(-phi) rot_true gives
-    roll error = -phi_N = -B_E/g and pitch error = -phi_E = +B_N/g."""
+    roll error = -phi_N = -B_E/g and pitch error = -phi_E = +B_N/g.
+    """
     ba, _, err, _ = floor_run
     g = earth.normal_gravity(L)
     expected_roll = np.degrees(-ba[:, 1] / g)
@@ -178,7 +181,9 @@ def test_tilt_floor_is_horizontal_accel_bias_over_g(floor_run):
 
 
 def test_heading_floor_is_east_gyro_drift_over_horizontal_earth_rate(floor_run):
-    """phi_E' = -w_D phi_N + w_N phi_D - D_E = 0 at rest, so phi_D = (D_E + w_D phi_N)/w_N
+    """Check heading error = -(D_E + w_D B_E/g) / (Omega cos L).
+
+    phi_E' = -w_D phi_N + w_N phi_D - D_E = 0 at rest, so phi_D = (D_E + w_D phi_N)/w_N
     and the heading error is -phi_D: an east drift turns the INS heading west (negative).
 
     With phi_N = B_E/g the tilt couples in: for the brief's biases (B_E = -150 ug, D_E =

@@ -40,7 +40,7 @@ def test_as_dict_is_the_cli_json():
 
 
 def _null_vectors(latitude_rad):
-    """The unobservable directions worked out from eq. 9-14 (level, north, at rest).
+    """Return the unobservable directions worked out from eq. 9-14 (level, north, at rest).
 
     dV stays zero for all time iff g phi_E + B_N = 0, -g phi_N + B_E = 0, B_D = 0 and phi is
     constant, which fixes D_N = w_D phi_E, D_D = -w_N phi_E, w_N phi_D = D_E + w_D phi_N.
@@ -77,10 +77,12 @@ def test_unobservable_directions_span_the_null_space(latitude_deg):
     assert _cancellation(O2, d_e).max() == pytest.approx(1.0)
 
 
-def _cancellation(O, v):
-    """|sum_j O_ij v_j| / sum_j |O_ij v_j| per row (0: exact null vector; rows with no
-    contribution count as 0)."""
-    terms = O * v
+def _cancellation(obs, v):
+    """Return |sum_j O_ij v_j| / sum_j |O_ij v_j| per row (0: v is a null vector).
+
+    Rows with no contribution count as 0.
+    """
+    terms = obs * v
     total = np.abs(terms).sum(axis=1)
     return np.abs(terms.sum(axis=1)) / np.where(total > 0, total, 1.0)
 
@@ -91,21 +93,21 @@ def test_observability_matrix_shape_and_blocks():
     H2 = observability.measurement_matrix(True)
     assert H1.shape == (3, 12) and H2.shape == (4, 12)
     np.testing.assert_array_equal(H2[3], [0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 0])
-    O = observability.observability_matrix(F, H2)
-    assert O.shape == (48, 12)
+    obs = observability.observability_matrix(F, H2)
+    assert obs.shape == (48, 12)
     assert observability.observability_matrix(F, H1).shape == (36, 12)
-    np.testing.assert_array_equal(O[:4], H2)
-    np.testing.assert_allclose(O[4:8], H2 @ F, rtol=1e-15)
-    np.testing.assert_allclose(O[44:48], H2 @ np.linalg.matrix_power(F, 11), rtol=1e-12)
+    np.testing.assert_array_equal(obs[:4], H2)
+    np.testing.assert_allclose(obs[4:8], H2 @ F, rtol=1e-15)
+    np.testing.assert_allclose(obs[44:48], H2 @ np.linalg.matrix_power(F, 11), rtol=1e-12)
 
 
 def test_stripped_observability_zupt_then_heading():
     F = observability.paper_model(math.radians(35.7))
     segments = [(F, observability.measurement_matrix(False)),
                 (F, observability.measurement_matrix(True))]
-    O = observability.stripped_observability_matrix(segments)
-    assert O.shape == (36 + 48, 12)
-    result = observability.analyse('zupt_then_heading', O)
+    obs = observability.stripped_observability_matrix(segments)
+    assert obs.shape == (36 + 48, 12)
+    result = observability.analyse('zupt_then_heading', obs)
     assert result.rank == 10
     assert result.unobservable == ('B_N', 'B_E')
     # ZUPT twice gains nothing.
