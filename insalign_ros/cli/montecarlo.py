@@ -29,13 +29,12 @@ import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
-DEFAULT_SEED = 2
-"""Seed of the committed study (docs/montecarlo)."""
+from insalign_ros.core import units  # noqa: E402  (math only: no numpy at --help)
 TABLE_NAME = 'results.md'
-_UNITS = {'roll': ('roll [deg]', 1.0 / (math.pi / 180.0), '.4g'),
-          'pitch': ('pitch [deg]', 1.0 / (math.pi / 180.0), '.4g'),
-          'heading': ('heading [deg]', 1.0 / (math.pi / 180.0), '.4g'),
-          'B_D': ('B_D [\u00b5g]', 1.0 / (1e-6 * 9.80665), '.1f')}
+_UNITS = {'roll': ('roll [deg]', 1.0 / units.DEG, '.4g'),
+          'pitch': ('pitch [deg]', 1.0 / units.DEG, '.4g'),
+          'heading': ('heading [deg]', 1.0 / units.DEG, '.4g'),
+          'B_D': ('B_D [\u00b5g]', 1.0 / units.MICRO_G, '.1f')}
 
 
 def add_parser(subparsers, name, help_text):
@@ -51,8 +50,9 @@ def add_parser(subparsers, name, help_text):
     parser.add_argument('--table', metavar='FILE',
                         help=f'write the Markdown table here (default: DIR/{TABLE_NAME} '
                              'with --plots, else not written)')
-    parser.add_argument('--seed', type=int, default=DEFAULT_SEED,
-                        help=f'random seed (default {DEFAULT_SEED})')
+    parser.add_argument('--seed', type=int, default=None,
+                        help='random seed (default: that of the committed study, '
+                             'docs/montecarlo)')
     parser.add_argument('--latitude-deg', type=float, default=35.7, metavar='L',
                         help='latitude [deg] (default 35.7)')
     parser.add_argument('--heading-sigma-deg', type=float, default=0.1, metavar='S',
@@ -179,6 +179,8 @@ def run(args) -> int:
         print(f'insalign montecarlo: error: {problem}', file=sys.stderr)
         return 2
     from insalign_ros.core import montecarlo
+    if args.seed is None:
+        args.seed = montecarlo.DEFAULT_SEED
     cases = sorted(set(args.case))
     args.case = cases
     results = []

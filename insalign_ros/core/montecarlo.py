@@ -60,6 +60,8 @@ TABLE_TIMES_S = (10.0, 30.0, 60.0, 120.0, 300.0, 600.0)
 """Times of the consistency table [s]."""
 QUANTITIES = ('roll', 'pitch', 'heading', 'B_D')
 """Quantities checked for consistency: attitude [rad] and the down accel bias [m/s^2]."""
+DEFAULT_SEED = 2
+"""Seed of the committed study (docs/montecarlo)."""
 CHUNK_S = 60.0
 """Simulated seconds per chunk (bounds memory)."""
 _EPOCH_NS = 1_000_000_000  # the input gate rejects stamp 0: time origin of the record
@@ -237,7 +239,8 @@ def _check(case, runs, duration_s, rate_hz, heading_sigma_deg, heading_model, pe
     return int(round(per_period))
 
 
-def run_study(case: int, runs: int = 25, duration_s: float = 600.0, seed: int | None = 1,
+def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
+              seed: int | None = DEFAULT_SEED,
               rate_hz: float = 100.0, latitude_deg: float = 35.7,
               spec: ImuErrorSpec = GRADES['paper'], heading_sigma_deg: float = 0.1,
               heading_model: str = 'white', rph_true_deg=(0.0, 0.0, 0.0),
@@ -253,7 +256,8 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0, seed: int | 
     duration_s, rate_hz : float
         Record length [s] (whole filter periods are used) and IMU rate [Hz].
     seed : int or None
-        Seed of the three random streams (IMU, initial errors, heading readings).
+        Seed of the four random streams (IMU, initial errors, heading readings, rest
+        motion); the default is the seed of the committed study (docs/montecarlo).
     latitude_deg : float
         Latitude of the site [deg].
     spec : ImuErrorSpec

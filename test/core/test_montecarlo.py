@@ -166,9 +166,8 @@ def test_cli_errors(capsys, argv, message):
 @pytest.mark.timeout(600)
 def test_paper_study_is_consistent():
     """The committed study: 25 runs x 600 s x both cases, every check inside its band."""
-    from insalign_ros.cli.montecarlo import DEFAULT_SEED
     for case in (1, 2):
-        res = mc.run_study(case, runs=25, duration_s=600.0, seed=DEFAULT_SEED)
+        res = mc.run_study(case, runs=25, duration_s=600.0, seed=mc.DEFAULT_SEED)
         rows = res.statistics()
         assert len(rows) == 24
         for row in rows:
