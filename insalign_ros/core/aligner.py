@@ -189,6 +189,11 @@ class StaticAligner:
 
     def _accept(self, t_ns, f_b, omega_ib_b):
         self.samples_processed += t_ns.size
+        return self._route(t_ns, f_b, omega_ib_b)
+
+    def _route(self, t_ns, f_b, omega_ib_b):
+        if t_ns.size == 0:
+            return []
         if self._phase in (PHASE_WAITING_FOR_DATA, PHASE_COARSE):
             return self._coarse(t_ns, f_b, omega_ib_b)
         return self._fine(t_ns, f_b, omega_ib_b)
@@ -296,8 +301,11 @@ class StaticAligner:
         solutions = []
         for k in range(starts.size):
             solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]]))
-            if self._filter is None:  # motion reset inside the batch
-                break
+            if self._filter is None:
+                # A motion reset inside the batch: what follows starts coarse alignment again,
+                # exactly as if it had arrived in later calls.
+                rest = slice(ends[k] + 1, None)
+                return solutions + self._route(t_all[rest], f_all[:, rest], w_all[:, rest])
         return solutions
 
     def _step(self, rotvec_b, dv_b, duration_s, t_ns):

@@ -159,10 +159,22 @@ class FineAlignmentFilter:
         self.P[:, :, _PHI_D] = 0.0
 
     def _reset_heading(self, runs, innovation, sigma, model):
-        """Rotate the INS about down so its heading equals the reference (selected runs)."""
+        """Rotate the INS about down so its heading equals the reference (selected runs).
+
+        The velocity and attitude errors live on the INS's own NED axes, which turn with it:
+        they and their covariance rotate too (``T P T^T``), so the learnt tilt/accelerometer-
+        bias correlation (``g phi_E + (C_nb B)_N`` is what ZUPTs see) stays consistent.
+        """
         rotvec = np.zeros((self.runs, 3))
         rotvec[runs, 2] = -innovation[runs]
-        self.C_nb = Rotation.from_rotvec(rotvec).as_matrix() @ self.C_nb
+        C_turn = Rotation.from_rotvec(rotvec).as_matrix()
+        self.C_nb = C_turn @ self.C_nb
+        T = np.broadcast_to(np.eye(N_STATES), self.P.shape).copy()
+        T[:, error_model.DV, error_model.DV] = C_turn
+        T[:, error_model.PHI, error_model.PHI] = C_turn
+        self.P = T @ self.P @ np.swapaxes(T, -1, -2)
+        self.x = (T @ self.x[..., None])[..., 0]
+        self.v_n = (C_turn @ self.v_n[..., None])[..., 0]
         sel = np.flatnonzero(runs)
         self.P[sel, _PHI_D, :] = 0.0
         self.P[sel, :, _PHI_D] = 0.0
