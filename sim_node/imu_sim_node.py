@@ -185,6 +185,16 @@ class ImuSimNode(Node):
         self._timer = self.create_timer(period, self._tick)
 
     def _tick(self):
+        try:
+            self._publish_due()
+        except Exception:  # noqa: B902 - re-raised unless the context is being shut down
+            if self.context.ok():
+                raise
+            # SIGINT/SIGTERM shut the context down while this callback was publishing
+            # ("publisher's context is invalid"): that is a normal stop, not an error.
+
+    def _publish_due(self):
+        """Publish every sample due by now (several per tick when faster than one per tick)."""
         if self.done.done():
             return
         c, sim = self._config, self._simulator
@@ -249,6 +259,12 @@ def main(args=None) -> int:
         pass
     except StartupError:
         code = 1
+    except Exception:  # noqa: B902 - re-raised unless a signal shut the context down
+        # SIGTERM shuts the context down from rclpy's signal thread; an executor caught between
+        # its context check and building its wait set then raises RCLError ("the given context
+        # is not valid") instead of ExternalShutdownException. That is a normal stop.
+        if node is None or node.context.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
