@@ -15,7 +15,7 @@
 
 The fast loop is vectorized: for each filter interval the body angle increments and velocity
 increments of its IMU samples are combined with coning and sculling sums (Savage's
-formulation, exact to first order for piecewise-constant rates within a sample). The slow
+formulation, carried to second order in the body rotation within the interval). The slow
 loop then applies one attitude and one velocity update per interval. With one sample per
 interval this is the plain per-sample integration, which the tests compare against.
 """
@@ -29,10 +29,20 @@ from insalign_ros.core import earth
 def segment_increments(omega_ib_b, f_b, dt_s, starts):
     """Rotation vector and velocity increment of each segment of consecutive samples.
 
+    Sample k holds a constant rate and specific force over ``dt_s[k]``; within a segment the
+    body's rotation since the segment start is the running rotation vector
+    ``phi = alpha + beta`` (angle sum plus coning sum). The sums are consistent to second
+    order in that rotation, which matters under sway (a 3 deg sway moves the body ~0.07 rad in
+    a 1 s interval: a first-order velocity sum is then off by ~phi^2 g / 2 = 0.02 m/s)::
+
+        rotvec = sum dth + 1/2 phi x dth + 1/12 (phi x (phi x dth) + dth x (dth x phi))
+        w      = dv + 1/2 dth x dv + 1/6 dth x (dth x dv)      (rotation within the sample)
+        dv_b   = sum w + phi x w + 1/2 phi x (phi x w)          (to the segment-start frame)
+
     Parameters
     ----------
     omega_ib_b : ndarray, shape ([runs,] N, 3)
-        Angular rate w.r.t. inertial space, FRD [rad/s]; sample k holds over ``dt_s[k]``.
+        Angular rate w.r.t. inertial space, FRD [rad/s].
     f_b : ndarray, shape ([runs,] N, 3)
         Specific force, FRD [m/s^2].
     dt_s : ndarray, shape (N,)
@@ -44,37 +54,37 @@ def segment_increments(omega_ib_b, f_b, dt_s, starts):
     Returns
     -------
     rotvec_b : ndarray, shape ([runs,] K, 3)
-        Body rotation vector over each segment (angle increments plus coning) [rad].
+        Body rotation vector over each segment [rad].
     dv_b : ndarray, shape ([runs,] K, 3)
-        Velocity increment in the body frame at the segment start (sum plus rotation
-        compensation plus sculling) [m/s].
+        Velocity increment in the body frame at the segment start [m/s].
     duration_s : ndarray, shape (K,)
         Time each segment covers [s].
     """
     dt = np.asarray(dt_s, dtype=float)
+    starts = np.asarray(starts)
     dtheta = omega_ib_b * dt[:, None]
     dv = f_b * dt[:, None]
-    # Exclusive running sums inside each segment: global cumsum minus its value at the start.
-    cum_theta = np.cumsum(dtheta, axis=-2)
-    cum_v = np.cumsum(dv, axis=-2)
     counts = np.diff(np.append(starts, dt.shape[0]))
-    offset_theta = np.repeat(_exclusive_at(cum_theta, dtheta, starts), counts, axis=-2)
-    offset_v = np.repeat(_exclusive_at(cum_v, dv, starts), counts, axis=-2)
-    alpha_prev = cum_theta - dtheta - offset_theta
-    nu_prev = cum_v - dv - offset_v
-    alpha = np.add.reduceat(dtheta, starts, axis=-2)
-    nu = np.add.reduceat(dv, starts, axis=-2)
-    coning = 0.5 * np.add.reduceat(np.cross(alpha_prev, dtheta), starts, axis=-2)
-    sculling = 0.5 * np.add.reduceat(
-        np.cross(alpha_prev, dv) + np.cross(nu_prev, dtheta), starts, axis=-2)
-    rotvec_b = alpha + coning
-    dv_b = nu + 0.5 * np.cross(alpha, nu) + sculling
-    return rotvec_b, dv_b, np.add.reduceat(dt, starts)
+    alpha_prev = _exclusive_segment_sum(dtheta, starts, counts)
+    phi_prev = alpha_prev + _exclusive_segment_sum(0.5 * cross(alpha_prev, dtheta), starts,
+                                                   counts)
+    rot_terms = (dtheta + 0.5 * cross(phi_prev, dtheta)
+                 + (cross(phi_prev, cross(phi_prev, dtheta))
+                    + cross(dtheta, cross(dtheta, phi_prev))) / 12.0)
+    theta_dv = cross(dtheta, dv)
+    w = dv + 0.5 * theta_dv + cross(dtheta, theta_dv) / 6.0
+    phi_w = cross(phi_prev, w)
+    dv_terms = w + phi_w + 0.5 * cross(phi_prev, phi_w)
+    return (np.add.reduceat(rot_terms, starts, axis=-2),
+            np.add.reduceat(dv_terms, starts, axis=-2), np.add.reduceat(dt, starts))
 
 
-def _exclusive_at(cumulative, values, starts):
-    """Running sum just before each segment start, shape ([runs,] K, 3)."""
-    return np.take(cumulative, starts, axis=-2) - np.take(values, starts, axis=-2)
+def _exclusive_segment_sum(values, starts, counts):
+    """Running sum of ``values`` along axis -2 that restarts at each segment and excludes
+    the current sample, shape of ``values``."""
+    cumulative = np.cumsum(values, axis=-2)
+    before_start = np.take(cumulative, starts, axis=-2) - np.take(values, starts, axis=-2)
+    return cumulative - values - np.repeat(before_start, counts, axis=-2)
 
 
 def cross(a, b):

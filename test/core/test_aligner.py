@@ -56,7 +56,9 @@ def assert_same_solutions(a, b):
         assert sa.t_ns == sb.t_ns and sa.phase == sb.phase
         np.testing.assert_allclose(sa.C_nb, sb.C_nb, rtol=0, atol=1e-12)
         np.testing.assert_allclose(sa.P, sb.P, rtol=0, atol=1e-15)
-        np.testing.assert_allclose(sa.accel_bias_b, sb.accel_bias_b, rtol=0, atol=1e-15)
+        # Chunking changes only the summation order of the running sums (round-off, ~1e-16
+        # relative per sum): far below the 1e-9 that node and `insalign align` must agree to.
+        np.testing.assert_allclose(sa.accel_bias_b, sb.accel_bias_b, rtol=1e-10, atol=1e-15)
 
 
 @pytest.fixture(scope='module')

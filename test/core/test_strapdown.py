@@ -26,23 +26,29 @@ PERFECT = imu_errors.ImuErrorSpec(0.0, 0.0, 0.0, 0.0)
 
 
 def brute_force_increments(omega, f, dt, starts):
-    """Per-sample loop of the sums segment_increments documents (Savage's first-order form).
+    """Per-sample loop of the sums segment_increments documents (second order in phi).
 
-    rotvec = alpha + 1/2 sum alpha_prev x dtheta
-    dv     = nu + 1/2 alpha x nu + 1/2 sum (alpha_prev x dv + nu_prev x dtheta)
+    phi    = alpha_prev + beta_prev (running angle sum plus running coning sum)
+    rotvec = sum dth + 1/2 phi x dth + 1/12 (phi x (phi x dth) + dth x (dth x phi))
+    w      = dv + 1/2 dth x dv + 1/6 dth x (dth x dv)
+    dv_b   = sum w + phi x w + 1/2 phi x (phi x w)
     """
     ends = list(starts[1:]) + [len(dt)]
     rot, vel, dur = [], [], []
     for s, e in zip(starts, ends):
-        alpha, nu = np.zeros(3), np.zeros(3)
-        coning, sculling = np.zeros(3), np.zeros(3)
+        alpha, beta = np.zeros(3), np.zeros(3)
+        rotvec, dv_b = np.zeros(3), np.zeros(3)
         for k in range(s, e):
             dth, dvk = omega[k] * dt[k], f[k] * dt[k]
-            coning += 0.5 * np.cross(alpha, dth)
-            sculling += 0.5 * (np.cross(alpha, dvk) + np.cross(nu, dth))
-            alpha, nu = alpha + dth, nu + dvk
-        rot.append(alpha + coning)
-        vel.append(nu + 0.5 * np.cross(alpha, nu) + sculling)
+            phi = alpha + beta
+            rotvec += dth + 0.5 * np.cross(phi, dth) + (
+                np.cross(phi, np.cross(phi, dth)) + np.cross(dth, np.cross(dth, phi))) / 12
+            w = dvk + 0.5 * np.cross(dth, dvk) + np.cross(dth, np.cross(dth, dvk)) / 6
+            dv_b += w + np.cross(phi, w) + 0.5 * np.cross(phi, np.cross(phi, w))
+            beta = beta + 0.5 * np.cross(alpha, dth)
+            alpha = alpha + dth
+        rot.append(rotvec)
+        vel.append(dv_b)
         dur.append(dt[s:e].sum())
     return np.array(rot), np.array(vel), np.array(dur)
 
@@ -88,15 +94,16 @@ def test_single_segment_and_single_samples():
     rot_ref, dv_ref, _ = brute_force_increments(omega, f, dt, [0])
     np.testing.assert_allclose(rot, rot_ref, atol=1e-14)
     np.testing.assert_allclose(dv, dv_ref, atol=1e-13)
-    # One sample per segment: no coning, rotation compensation only.
+    # One sample per segment: no coning, the within-sample rotation only.
     rot, dv, dur = strapdown.segment_increments(omega, f, dt, np.arange(17))
     dth, dvk = omega * dt[:, None], f * dt[:, None]
     np.testing.assert_allclose(rot, dth, atol=1e-16)
-    np.testing.assert_allclose(dv, dvk + 0.5 * np.cross(dth, dvk), atol=1e-15)
+    np.testing.assert_allclose(dv, dvk + 0.5 * np.cross(dth, dvk)
+                               + np.cross(dth, np.cross(dth, dvk)) / 6, atol=1e-15)
     np.testing.assert_array_equal(dur, dt)
 
 
-def test_constant_rate_segment_first_order_terms():
+def test_constant_rate_segment_terms():
     omega = np.array([0.02, -0.05, 0.1])
     f = np.array([0.3, -0.2, -9.8])
     n, dt = 100, 0.01
@@ -104,8 +111,12 @@ def test_constant_rate_segment_first_order_terms():
                                                 np.full(n, dt), np.array([0]))
     T = n * dt
     np.testing.assert_allclose(rot[0], omega * T, rtol=0, atol=1e-16)  # no coning
-    # Constant rates: the sculling sum vanishes, the rotation compensation is 1/2 alpha x nu.
-    np.testing.assert_allclose(dv[0], f * T + np.cross(omega, f) * T ** 2 / 2, atol=1e-13)
+    # Constant rates: the velocity increment is int exp(t [omega x]) f dt, whose series is
+    # f T + omega x f T^2 / 2 + omega x (omega x f) T^3 / 6 + O(T^4); the scheme keeps the
+    # first three terms exactly up to its own sample-sum error, O(T^3 dt).
+    expected = (f * T + np.cross(omega, f) * T ** 2 / 2
+                + np.cross(omega, np.cross(omega, f)) * T ** 3 / 6)
+    np.testing.assert_allclose(dv[0], expected, atol=2e-5)
     assert dur[0] == pytest.approx(T, abs=1e-15)
 
 
