@@ -78,9 +78,9 @@ def add_parser(subparsers, name, help_text):
                         help='publish topic OLD on NEW')
     parser.add_argument('--delay', type=_non_negative, default=0.5, metavar='S',
                         help='wait S seconds after creating the publishers (discovery)')
-    parser.add_argument('--wait-for-subscribers', action='store_true',
-                        help='before starting, wait until every replayed topic has a '
-                        'subscriber')
+    parser.add_argument('--wait-for-subscribers', nargs='*', default=None, metavar='TOPIC',
+                        help='before starting, wait until each TOPIC (default: every replayed '
+                        'topic, and /clock with --clock) has a subscriber')
     parser.add_argument('--quiet', '-q', action='store_true', help='no progress on stderr')
     parser.set_defaults(func=run)
     return parser
@@ -231,7 +231,7 @@ class Plan:
             self.topics[name] = {'type': topic.type_name, 'qos': settings,
                                  'output': remaps.get(name, name),
                                  'count': topic.message_count}
-        self.raw_names = {t.name: _slash(t.name) for t in summary.topics}
+        self.wait_topics = self._wait_topics(args)
         self.bag_start_ns = summary.start_ns
         self.window_start_ns = summary.start_ns + int(round(args.start * 1e9))
         self.window_end_ns = (summary.end_ns if args.duration is None
@@ -240,6 +240,23 @@ class Plan:
         if not summary.message_count or self.window_start_ns > self.window_end_ns:
             raise ReplayError(f'no messages to replay in {self.path} (bag '
                               f'{summary.duration_ns / 1e9:.3f} s long, --start {args.start:g})')
+
+    def _wait_topics(self, args):
+        """Bag names (or '/clock') of the topics to wait for; None: do not wait."""
+        if args.wait_for_subscribers is None:
+            return None
+        if not args.wait_for_subscribers:
+            return list(self.topics) + (['/clock'] if args.clock is not None else [])
+        by_output = {topic['output']: name for name, topic in self.topics.items()}
+        out = []
+        for topic in map(_slash, args.wait_for_subscribers):
+            if topic == '/clock' and args.clock is not None:
+                out.append(topic)
+            elif topic in self.topics or topic in by_output:
+                out.append(by_output.get(topic, topic))
+            else:
+                raise ReplayError(f'--wait-for-subscribers: {topic} is not replayed')
+        return out
 
     @property
     def window_s(self) -> float:
@@ -278,10 +295,15 @@ class Player:
         self.bag_now_ns = plan.window_start_ns
         self._last_progress = time.monotonic()
 
-    def wait_for_subscribers(self):
-        """Block until every publisher has a subscriber (or ``stop``)."""
+    def waited_publishers(self):
+        """The publishers of ``plan.wait_topics``."""
+        return [self.clock_pub if name == '/clock' else self.publishers[name]
+                for name in self.plan.wait_topics]
+
+    def wait_for_subscribers(self, publishers):
+        """Block until each of `publishers` has a subscriber (or ``stop``)."""
         while not self.stop.is_set():
-            if all(p.get_subscription_count() > 0 for p in self.publishers.values()):
+            if all(p.get_subscription_count() > 0 for p in publishers):
                 return
             self.stop.wait(0.05)
 
@@ -399,10 +421,12 @@ def _run(args, stop, received) -> int:
         node = rclpy.create_node(f'{NODE_NAME}_{os.getpid()}', context=context,
                                  start_parameter_services=False)
         player = Player(node, plan, args, stop)
-        if args.wait_for_subscribers:
+        if plan.wait_topics is not None:
+            publishers = player.waited_publishers()
             if not args.quiet:
-                print('replay: waiting for subscribers ...', file=sys.stderr, flush=True)
-            player.wait_for_subscribers()
+                print('replay: waiting for subscribers on '
+                      + ', '.join(p.topic_name for p in publishers), file=sys.stderr, flush=True)
+            player.wait_for_subscribers(publishers)
         if args.delay and not stop.is_set():
             stop.wait(args.delay)
         started = time.monotonic()

@@ -131,8 +131,10 @@ def test_clock_and_window(graph, bag):
 
 def test_clock_per_message_and_transient_local_late_joiner(graph, bag):
     clock = collect(graph, Clock, '/clock', RELIABLE)
-    process = start_replay(bag, '--rate', '2', '--clock', '0', '--topics', CONFIG, IMU)
-    assert graph.spin_until(lambda: len(clock) > 50, RUN_TIMEOUT_S), process.stderr
+    process = start_replay(bag, '--rate', '2', '--clock', '0', '--topics', CONFIG, IMU,
+                           '--wait-for-subscribers', '/clock')
+    assert graph.spin_until(lambda: len(clock) > 50, RUN_TIMEOUT_S), (
+        len(clock), process.returncode, process.stdout, process.stderr)
     # The config message went out at the start; a late transient-local subscriber gets it.
     config = collect(graph, String, CONFIG, LATCHED)
     assert graph.spin_until(lambda: config, 5.0)
@@ -170,6 +172,7 @@ def test_remap(graph, bag):
     (['--remap', '/imu/data_raw=/x'], '--remap expects OLD:=NEW'),
     (['--remap', '/nope:=/x'], '--remap of topic(s) not replayed: /nope'),
     (['--start', '100'], 'no messages to replay'),
+    (['--wait-for-subscribers', '/nope'], '--wait-for-subscribers: /nope is not replayed'),
 ])
 def test_bad_arguments_one_line_exit_1(bag, capsys, extra, text):
     assert cli.main(['replay', str(bag), *extra]) == 1
