@@ -250,7 +250,7 @@ class SimConfig:
         return int(round(self.start_time_s * 1e9))
 
     def stamps_ns(self, first_index: int, n: int, origin_ns: int | None = None) -> np.ndarray:
-        """Stamps [ns] of samples first_index .. first_index + n - 1 at rate_hz, int64 (n,).
+        """Return the stamps [ns] of samples first_index .. first_index + n - 1, int64 (n,).
 
         ``origin_ns`` is the stamp of sample 0 (default ``start_time_ns``). Each stamp is
         rounded on its own, so no error accumulates at rates that do not divide 1e9.
@@ -324,7 +324,7 @@ def add_arguments(parser) -> None:
 
 
 def config_from_args(args) -> SimConfig:
-    """SimConfig('cli') from an argparse namespace filled by :func:`add_arguments`."""
+    """Build SimConfig('cli') from an argparse namespace filled by :func:`add_arguments`."""
     return SimConfig('cli', **{o.name: getattr(args, o.name) for o in OPTIONS if o.in_cli})
 
 

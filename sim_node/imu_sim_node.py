@@ -202,6 +202,10 @@ class ImuSimNode(Node):
         n = math.floor((sim_now - sim.t_next_s) * sim.rate_hz + 1e-9) + 1
         if c.duration_s > 0.0:
             n = min(n, math.ceil((c.duration_s - sim.t_next_s) * sim.rate_hz - 1e-9))
+        if n > MAX_SAMPLES_PER_TICK:
+            self.get_logger().warn(
+                f'falling behind: {n} samples due in one tick; publishing '
+                f'{MAX_SAMPLES_PER_TICK} (lower rate_hz or time_scale)', throttle_duration_sec=5.0)
         n = max(0, min(n, MAX_SAMPLES_PER_TICK))
         if self._clock_pub is not None:
             self._clock_pub.publish(messages.clock_msg(self._stamp_ns(sim_now)))

@@ -115,7 +115,10 @@ class NodeProcess:
 
 @pytest.fixture
 def start_node():
-    """start_node(module, *parameters, name=None) -> NodeProcess; all are stopped at the end."""
+    """Start nodes: ``start_node(module, *parameters, name=None) -> NodeProcess``.
+
+    Every node still running at the end of the test gets SIGINT (then SIGKILL).
+    """
     started = []
 
     def start(module, *parameters, name=None):
