@@ -313,7 +313,7 @@ def add_arguments(parser) -> None:
         default = option.default
         help_text = option.describe()
         if default is not None:
-            help_text += f' (default: {default:g})' if option.kind is float else \
+            help_text += f' (default: {default:.10g})' if option.kind is float else \
                 f' (default: {default})'
         metavar = option.unit.upper().replace('/', '_').replace('^', '').replace('(', '_') \
             .replace(')', '') if option.unit else None
