@@ -38,10 +38,10 @@ from insalign_ros import ros_process
 
 REPO = ros_process.REPO
 DEFAULT_RECORD = REPO / 'bags' / 'demo.mcap'
-SITE = dict(latitude_deg=35.7, longitude_deg=51.4, height_m=1190.0)
-TRUTH = dict(roll_deg=1.0, pitch_deg=-2.0, heading_deg=137.0)
-SIM = dict(grade='paper', seed=1, rate_hz=100.0, start_time_s=1_700_000_000.0,
-           publish_clock=True, publish_truth=True)
+SITE = {'latitude_deg': 35.7, 'longitude_deg': 51.4, 'height_m': 1190.0}
+TRUTH = {'roll_deg': 1.0, 'pitch_deg': -2.0, 'heading_deg': 137.0}
+SIM = {'grade': 'paper', 'seed': 1, 'rate_hz': 100.0, 'start_time_s': 1_700_000_000.0,
+       'publish_clock': True, 'publish_truth': True}
 HEADING_OFFSET_DEG = 0.05
 """The reference heading given in case 2 is off the truth by this much [deg]."""
 HEADING_SIGMA_DEG = 0.1
@@ -164,7 +164,7 @@ def snapshot(status):
 
 
 def result_table(case1, case2, t1, t2) -> str:
-    """True vs estimated attitude of both cases, sigmas and errors in sigmas."""
+    """Tabulate true vs estimated attitude of both cases, sigmas and errors in sigmas."""
     head = (f'{"":8s} {"true":>9s} | {f"case 1, ZUPT only (t = {t1:.0f} s)":^36s} | '
             f'{f"case 2, + heading (t = {t2:.0f} s)":^36s}')
     sub = (f'{"[deg]":8s} {"":>9s} | {"estimate":>10s} {"sigma":>8s} {"error":>8s} {"err/sig":>7s}'
@@ -244,12 +244,12 @@ class Demo:
         print(f'  started {SIM_NODE} (pid {self.processes["sim"].pid}): {SIM["grade"]}-grade '
               f'IMU at {SIM["rate_hz"]:g} Hz, true roll {TRUTH["roll_deg"]:g}, pitch '
               f'{TRUTH["pitch_deg"]:g}, heading {TRUTH["heading_deg"]:g} deg, seed {SIM["seed"]}')
-        print(f'\ncase 1: zero-velocity updates only; the heading comes from gyrocompassing '
-              f'(Earth rate).')
+        print('\ncase 1: zero-velocity updates only; the heading comes from gyrocompassing '
+              '(Earth rate).')
         case1, case2, t1, t2 = self.watch()
         codes = self.stop_all()
         bad = {label: code for label, code in codes.items() if code != 0}
-        print(f'\nstopped both nodes with SIGINT: exit codes '
+        print('\nstopped both nodes with SIGINT: exit codes '
               + ', '.join(f'{label} {code}' for label, code in codes.items()))
         if bad:
             raise DemoError(f'a node did not exit cleanly: {bad}')

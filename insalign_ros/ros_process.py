@@ -80,7 +80,7 @@ def candidate_domain_ids(seed=None):
 
 
 def domain_is_quiet(domain_id: int, listen_s: float = 0.5) -> bool:
-    """True if no ROS node shows up on `domain_id` within `listen_s` (needs rclpy)."""
+    """Tell whether no ROS node shows up on `domain_id` within `listen_s` (needs rclpy)."""
     import rclpy
 
     context = rclpy.Context()
@@ -104,7 +104,7 @@ def domain_is_quiet(domain_id: int, listen_s: float = 0.5) -> bool:
 
 
 def free_domain_id(seed=None, listen_s: float = 0.5, attempts: int = 5) -> int:
-    """A domain id (1..200, from the pid) on which no other node answers.
+    """Pick a domain id (1..200, from the pid) on which no other node answers.
 
     Tries up to `attempts` candidates, listening `listen_s` on each; if all are busy, returns
     the last one tried (concurrent users are then at least unlikely to share it).
@@ -179,7 +179,7 @@ class RosProcess:
 
     @classmethod
     def node(cls, module, name=None, parameters=(), remaps=(), **kwargs):
-        """Start ``python -m module`` as a ROS node (see :func:`node_command`)."""
+        """Start a ROS node, ``python -m <module>``; see :func:`node_command`."""
         kwargs.setdefault('label', name or module)
         return cls(node_command(module, name, parameters, remaps), **kwargs)
 
@@ -205,7 +205,7 @@ class RosProcess:
         return self.proc.poll()
 
     def running(self) -> bool:
-        """True while the process has not exited."""
+        """Tell whether the process is still running."""
         return self.proc.poll() is None
 
     @property
@@ -219,7 +219,7 @@ class RosProcess:
         return '\n'.join(self.lines['stderr'])
 
     def tail(self, n: int = 15, stream: str = 'stderr') -> str:
-        """The last `n` lines of `stream`."""
+        """Return the last `n` lines of `stream`."""
         return '\n'.join(list(self.lines[stream])[-n:])
 
     def wait(self, timeout_s: float):

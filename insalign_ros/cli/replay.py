@@ -40,8 +40,8 @@ import sys
 import threading
 import time
 
-from insalign_ros.bag.reader import BagReadError, bag_summary, iter_bag
 from insalign_ros.bag.qos import DURABILITY, HISTORY, RELIABILITY, resolve_qos
+from insalign_ros.bag.reader import bag_summary, BagReadError, iter_bag
 
 DEFAULT_DEPTH = 100
 """History depth when the recorded profile has none (``history: unknown``, depth 0)."""
@@ -105,7 +105,7 @@ def _slash(topic):
 
 
 def message_class(type_name: str):
-    """The Python class of ``pkg/msg/Name`` (or ``pkg/Name``); ReplayError if unavailable."""
+    """Return the Python class of ``pkg/msg/Name`` (or ``pkg/Name``); ReplayError if absent."""
     parts = type_name.split('/')
     if len(parts) == 2:
         parts = [parts[0], 'msg', parts[1]]
@@ -121,7 +121,7 @@ def message_class(type_name: str):
 
 
 def _policy(value, names):
-    """A recorded policy (name, or its rmw integer in bags of version <= 8) as a name."""
+    """Return a recorded policy (name, or rmw integer in bags of version <= 8) as a name."""
     if isinstance(value, bool):
         return 'unknown'
     if isinstance(value, int):
@@ -173,7 +173,7 @@ def recorded_qos(offered_qos_profiles: str):
 
 
 def qos_profile(settings: dict):
-    """rclpy ``QoSProfile`` from :func:`recorded_qos` settings."""
+    """Build the rclpy ``QoSProfile`` of :func:`recorded_qos` settings."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
@@ -296,7 +296,7 @@ class Player:
         self._last_progress = time.monotonic()
 
     def waited_publishers(self):
-        """The publishers of ``plan.wait_topics``."""
+        """Return the publishers of ``plan.wait_topics``."""
         return [self.clock_pub if name == '/clock' else self.publishers[name]
                 for name in self.plan.wait_topics]
 

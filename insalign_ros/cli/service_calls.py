@@ -131,7 +131,7 @@ def status_qos():
 
 
 def message_to_dict(msg):
-    """A ROS message as plain Python (nested dicts, lists, numbers, strings)."""
+    """Convert a ROS message to plain Python (nested dicts, lists, numbers, strings)."""
     if hasattr(msg, 'get_fields_and_field_types'):
         return {name: message_to_dict(getattr(msg, name))
                 for name in msg.get_fields_and_field_types()}
@@ -143,7 +143,7 @@ def message_to_dict(msg):
 
 
 def status_dict(msg) -> dict:
-    """AlignmentStatus as a dict, plus ``phase_name`` and ``stamp`` [s]."""
+    """Convert an AlignmentStatus to a dict, plus ``phase_name`` and ``stamp`` [s]."""
     out = message_to_dict(msg)
     out['phase_name'] = PHASE_NAMES.get(msg.phase, f'UNKNOWN({msg.phase})')
     out['stamp'] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -155,7 +155,7 @@ def _vec(v, fmt):
 
 
 def format_status(msg, topic='') -> str:
-    """A readable block of an AlignmentStatus."""
+    """Format an AlignmentStatus as a readable block."""
     phase = PHASE_NAMES.get(msg.phase, f'UNKNOWN({msg.phase})')
     stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
     lines = [

@@ -49,7 +49,7 @@ RUN_TIMEOUT_S = 30.0
 
 @pytest.fixture(scope='module')
 def bag(tmp_path_factory):
-    """A 5 s, 100 Hz simulated bag (500 Imu + 5 x 3 truth + 1 config messages)."""
+    """Simulate 5 s of a 100 Hz IMU: 500 Imu, 5 x 3 truth and 1 config messages."""
     path = tmp_path_factory.mktemp('replay') / 'sim5.mcap'
     assert cli.main(['sim', '-o', str(path), '--duration-s', '5', '--seed', '7',
                      '--heading-deg', '137', '--latitude-deg', '35.7']) == 0
@@ -204,18 +204,18 @@ def _yaml(**profile):
 
 @pytest.mark.parametrize('text, expected, warns', [
     (_yaml(reliability='best_effort'),
-     dict(reliability='best_effort', durability='volatile', depth=100), False),
+     {'reliability': 'best_effort', 'durability': 'volatile', 'depth': 100}, False),
     (_yaml(durability='transient_local', history='keep_last', depth=5),
-     dict(reliability='reliable', durability='transient_local', depth=5), False),
+     {'reliability': 'reliable', 'durability': 'transient_local', 'depth': 5}, False),
     # bag metadata version <= 8: integer policies (rmw enums)
     (_yaml(reliability=2, durability=1, history=1, depth=7),
-     dict(reliability='best_effort', durability='transient_local', depth=7), False),
-    (_yaml(history='keep_all'), dict(reliability='reliable', history='keep_all'), False),
+     {'reliability': 'best_effort', 'durability': 'transient_local', 'depth': 7}, False),
+    (_yaml(history='keep_all'), {'reliability': 'reliable', 'history': 'keep_all'}, False),
     (_yaml() + '\n' + _yaml(reliability='best_effort'),
-     dict(reliability='reliable', durability='volatile', depth=100), True),
-    ('', dict(reliability='reliable', durability='volatile', depth=100), True),
-    ('[]', dict(reliability='reliable', durability='volatile', depth=100), True),
-    (': not yaml [', dict(reliability='reliable', depth=100), True),
+     {'reliability': 'reliable', 'durability': 'volatile', 'depth': 100}, True),
+    ('', {'reliability': 'reliable', 'durability': 'volatile', 'depth': 100}, True),
+    ('[]', {'reliability': 'reliable', 'durability': 'volatile', 'depth': 100}, True),
+    (': not yaml [', {'reliability': 'reliable', 'depth': 100}, True),
 ])
 def test_recorded_qos(text, expected, warns):
     settings, warning = replay.recorded_qos(text)
