@@ -1,0 +1,206 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The aligner as the live node drives it, one IMU message at a time (ROS-free).
+
+:class:`LiveAlignment` wraps :class:`~insalign_ros.core.aligner.StaticAligner` (the same object
+``insalign align`` runs, fed the same stamps, so the estimates are the same) and keeps what the
+node publishes ready: the report summary of the latest solution and the constant part of every
+``imu/data`` message until the next filter step. All frame changes go through
+:mod:`insalign_ros.core.frames` (via :mod:`insalign_ros.report`).
+"""
+
+import math
+
+import numpy as np
+
+from insalign_ros import report
+from insalign_ros.core import frames
+from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
+
+_COUNTER_NAMES = ('non_finite', 'zero_stamp', 'duplicate', 'out_of_order', 'implausible',
+                  'time_jumps', 'gaps')
+_NAN3 = [math.nan] * 3
+
+
+def check_heading_request(heading_deg, sigma_deg) -> None:
+    """Raise ``ValueError`` (the reason as text) unless a ~/set_heading request is valid."""
+    if not math.isfinite(heading_deg):
+        raise ValueError(f'heading_deg must be finite, got {heading_deg}')
+    if not -360.0 <= heading_deg <= 360.0:
+        raise ValueError(f'heading_deg must be within [-360, 360] deg, got {heading_deg:g}')
+    if not (math.isfinite(sigma_deg) and sigma_deg > 0.0):
+        raise ValueError(f'sigma_deg must be a positive finite angle [deg], got {sigma_deg}')
+
+
+class LiveAlignment:
+    """One aligner, its latest outputs and cumulative input counters."""
+
+    def __init__(self, config, world_frame='enu'):
+        self.world_frame = world_frame
+        self._base = dict.fromkeys(_COUNTER_NAMES + ('processed', 'rejected', 'resets'), 0)
+        self._heading = None  # (method name, heading [rad], sigma [rad]) to re-apply
+        self._start(config)
+
+    # -- per message ------------------------------------------------------------------------
+    def feed(self, t_ns: int, accel_flu, gyro_flu):
+        """Feed one sample (FLU, SI, stamp [ns]).
+
+        Returns ``(accepted, solutions, event)``: whether the input gate took the sample, the
+        solutions of the filter steps it completed, and None or ``(kind, text)`` with kind
+        'reset' (time jump, motion: the alignment restarted) or 'gap'.
+        """
+        al = self.aligner
+        processed, resets, gaps = al.samples_processed, al.resets, al.gate.counters.gaps
+        solutions = al.add_samples((t_ns,), frames.frd_from_flu(accel_flu),
+                                   frames.frd_from_flu(gyro_flu))
+        event = None
+        if solutions:
+            self._use(solutions[-1])
+        if al.resets != resets:
+            event = ('reset', al.last_error)
+            self.solution = self.summary = self._out = None
+        elif al.gate.counters.gaps != gaps:
+            event = ('gap', 'gap in the IMU stamps: filter intervals restarted, covariance '
+                     'propagated over it')
+        return al.samples_processed != processed, solutions, event
+
+    def rejection_reason(self) -> str:
+        """The input-gate counter that grew since the previous call (after a rejection)."""
+        now = vars(self.aligner.gate.counters)
+        reason = next((k for k in _COUNTER_NAMES if now[k] > self._seen.get(k, 0)), 'rejected')
+        self._seen = dict(now)
+        return reason
+
+    def output_doubles(self, doubles, imu_offset=0):
+        """The 37 doubles of ``imu/data`` for an input Imu's 37 doubles, or None before fine
+        alignment: orientation and its covariance, bias-corrected rate and specific force
+        with the bias variances added to their covariances."""
+        out = self._out
+        if out is None:
+            return None
+        head, bg, ba, vg, va = out
+        gyro, accel = doubles[13:16], doubles[25:28]
+        gyro_cov, accel_cov = list(doubles[16:25]), list(doubles[28:37])
+        if self.world_frame == 'ned':  # the FRD sensor frame <frame_id>_ned
+            gyro, accel = frames.frd_from_flu(gyro).tolist(), frames.frd_from_flu(accel).tolist()
+            gyro_cov = frames.cov_flu_from_frd(np.reshape(gyro_cov, (3, 3))).ravel().tolist()
+            accel_cov = frames.cov_flu_from_frd(np.reshape(accel_cov, (3, 3))).ravel().tolist()
+        for k in range(3):
+            gyro_cov[4 * k] += vg[k]
+            accel_cov[4 * k] += va[k]
+        return (head + (gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2]) + tuple(gyro_cov)
+                + (accel[0] - ba[0], accel[1] - ba[1], accel[2] - ba[2]) + tuple(accel_cov))
+
+    # -- commands -----------------------------------------------------------------------------
+    def set_heading(self, heading_deg: float, sigma_deg: float) -> str:
+        """Start (or replace) heading aiding; ``ValueError`` with the reason if invalid."""
+        check_heading_request(heading_deg, sigma_deg)
+        replaced = self.aligner.heading_aided
+        text = self._apply('set_heading', math.radians(heading_deg), math.radians(sigma_deg))
+        return (f'heading {heading_deg:g} +- {sigma_deg:g} deg ({self.config.heading_model} '
+                f'model): {"replaced the previous reference; " if replaced else ""}{text}')
+
+    def heading_reading(self, heading_rad: float, sigma_rad: float) -> str:
+        """One reading of a continuous heading source (the ``heading`` topic)."""
+        return self._apply('heading_measurement', heading_rad, sigma_rad)
+
+    def clear_heading(self) -> str:
+        """Back to ZUPT-only alignment (case 1)."""
+        was = self.aligner.heading_aided
+        self._heading = None
+        text = self.aligner.clear_heading()
+        return text if was else 'no heading reference was in use'
+
+    def reset(self, reason: str) -> None:
+        """Restart at coarse alignment (a heading reference stays)."""
+        self.aligner.reset(reason)
+        self.solution = self.summary = self._out = None
+
+    def reconfigure(self, config) -> None:
+        """A new aligner with ``config``; counters carry on, a heading reference is re-applied."""
+        counts = self.counters()
+        for name in self._base:
+            self._base[name] = counts[name]
+        self._base['resets'] += 1
+        self._start(config)
+        if self._heading is not None:
+            self._apply(*self._heading)
+
+    # -- state --------------------------------------------------------------------------------
+    @property
+    def phase(self) -> int:
+        """The aligner's phase (PHASE_* of :mod:`insalign_ros.core.solution`)."""
+        return self.aligner.phase
+
+    @property
+    def orientation(self):
+        """Quaternion (x, y, z, w) published on imu/data now (world_frame axes), or None."""
+        return None if self._out is None else self._out[0][:4]
+
+    def counters(self) -> dict:
+        """Cumulative input counters (across reconfigurations), resets, samples."""
+        al = self.aligner
+        now = dict(vars(al.gate.counters), processed=al.samples_processed,
+                   rejected=al.samples_rejected, resets=al.resets)
+        return {name: self._base[name] + now[name] for name in self._base}
+
+    def current_summary(self) -> dict:
+        """The latest solution's report summary, or a waiting one before fine alignment."""
+        if self.summary is not None:
+            return self.summary
+        al = self.aligner
+        waiting = al.phase == PHASE_WAITING_FOR_DATA
+        text = (f'{PHASE_NAMES[al.phase]}: '
+                + ('waiting for IMU data' if waiting and not al.samples_processed else
+                   f'keep the IMU at rest ({self.config.coarse_duration_s:g} s of coarse '
+                   'alignment)'))
+        if al.last_error:
+            text += f'; last restart: {al.last_error}'
+        counts = self.counters()
+        summary = {
+            'phase': PHASE_NAMES[al.phase], 'phase_id': al.phase,
+            'heading_aided': al.heading_aided, 'heading_observable': False,
+            'stationary': False, 'last_nis': 0.0, 'last_nis_dof': 0, 'elapsed_s': 0.0,
+            'samples': counts['processed'], 'rejected_samples': counts['rejected'],
+            'accel_bias_mps2': _NAN3, 'accel_bias_sigma_mps2': _NAN3,
+            'gyro_bias_radps': _NAN3, 'gyro_bias_sigma_radps': _NAN3,
+            'velocity_error_enu_mps': _NAN3, 'message': text}
+        for name in ('roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg',
+                     'pitch_sigma_deg', 'heading_sigma_deg'):
+            summary[name] = math.nan  # not estimated yet
+        summary.update(self._floors)
+        return summary
+
+    # -- internals ----------------------------------------------------------------------------
+    def _start(self, config):
+        self.config = config
+        self.aligner = StaticAligner(config)
+        self._floors = report.floors(config)
+        self._seen = {}
+        self.solution = self.summary = self._out = None
+
+    def _apply(self, method, heading_rad, sigma_rad) -> str:
+        text = getattr(self.aligner, method)(heading_rad, sigma_rad)
+        self._heading = (method, heading_rad, sigma_rad)
+        return text
+
+    def _use(self, solution):
+        self.solution = solution
+        self.summary = report.summarize(solution, self.config)
+        arrays = report.output_arrays([solution], self.world_frame)
+        head = tuple(arrays['orientation_xyzw'][0].tolist()
+                     + arrays['orientation_covariance'][0].tolist())
+        self._out = (head,) + tuple(tuple(arrays[key][0].tolist()) for key in (
+            'gyro_bias', 'accel_bias', 'gyro_bias_var', 'accel_bias_var'))
