@@ -65,6 +65,8 @@ OPTIONS = (
            + ', '.join(INITIAL_ATTITUDE_MODES)),
     Option('coarse_duration_s', float, 10.0, 's', 'length of the analytic coarse alignment',
            0.0, 3600.0, exclusive_minimum=True),
+    Option('coarse_max_duration_s', float, 120.0, 's', 'longest coarse window when angular '
+           'motion (sway) needs inertial-frame alignment', 0.0, 3600.0, exclusive_minimum=True),
     Option('initial_roll_deg', float, 0.0, 'deg', 'initial roll (initial_attitude: given)',
            -180.0, 180.0),
     Option('initial_pitch_deg', float, 0.0, 'deg', 'initial pitch (initial_attitude: given)',
@@ -126,6 +128,7 @@ def alignment_config(values: dict) -> AlignmentConfig:
         zupt_sigma_mps=v['zupt_sigma_mps'], heading_model=v['heading_model'],
         bias_feedback=v['bias_feedback'],
         coarse_duration_s=0.0 if v['initial_attitude'] == 'given' else v['coarse_duration_s'],
+        coarse_max_duration_s=max(v['coarse_max_duration_s'], v['coarse_duration_s']),
         initial_rph_rad=initial_rph, zupt_gate_nis=v['zupt_gate_nis'],
         aligned_tilt_sd_rad=math.radians(v['aligned_tilt_sigma_deg']),
         aligned_heading_sd_rad=math.radians(v['aligned_heading_sigma_deg']),

@@ -183,7 +183,8 @@ class StaticAligner:
         self._filter = None
         self._solution = None
         self._t_prev_ns = None
-        self._coarse_sums = None
+        self._coarse_data = None
+        self.coarse_window = None
         self._pending = []  # (t_ns, f_b, omega_ib_b, dt_s) chunks not yet in a full interval
         self._motion_count = 0
 
@@ -199,34 +200,46 @@ class StaticAligner:
         return self._fine(t_ns, f_b, omega_ib_b)
 
     def _coarse(self, t_ns, f_b, omega_ib_b):
+        """Collect the coarse window; at its end, align analytically and start fine.
+
+        A window with angular motion (sway) is aligned in inertial frames instead of from mean
+        rates, and extended (up to ``coarse_max_duration_s``) until that heading is resolved.
+        """
         cfg = self.config
         if cfg.coarse_duration_s == 0.0:
-            self._start_fine(t_ns[0], None, None)
+            self._start_fine(t_ns[0], None)
             return self._fine(t_ns[1:], f_b[:, 1:], omega_ib_b[:, 1:])
-        if self._coarse_sums is None:
+        if self._coarse_data is None:
             self._phase = PHASE_COARSE
-            self._coarse_sums = [int(t_ns[0]), np.zeros((self.runs, 3)),
-                                 np.zeros((self.runs, 3)), 0]
-        t0, _, _, _ = self._coarse_sums
-        end_ns = t0 + int(round(cfg.coarse_duration_s * 1e9))
-        n_in = int(np.searchsorted(t_ns, end_ns, side='left')) + 1
-        n_in = min(n_in, t_ns.size)
-        self._coarse_sums[1] += f_b[:, :n_in].sum(axis=1)
-        self._coarse_sums[2] += omega_ib_b[:, :n_in].sum(axis=1)
-        self._coarse_sums[3] += n_in
-        if t_ns[n_in - 1] < end_ns:
+            self._coarse_data = []
+            self._coarse_t0_ns = int(t_ns[0])
+            self._coarse_end_ns = self._coarse_t0_ns + int(round(cfg.coarse_duration_s * 1e9))
+        n_in = min(int(np.searchsorted(t_ns, self._coarse_end_ns, side='left')) + 1,
+                   t_ns.size)
+        self._coarse_data.append((t_ns[:n_in], f_b[:, :n_in], omega_ib_b[:, :n_in]))
+        rest = (t_ns[n_in:], f_b[:, n_in:], omega_ib_b[:, n_in:])
+        if t_ns[n_in - 1] < self._coarse_end_ns:
             return []
-        count = self._coarse_sums[3]
-        f_mean = self._coarse_sums[1] / count
-        omega_mean = self._coarse_sums[2] / count
+        t_all = np.concatenate([c[0] for c in self._coarse_data])
+        f_all = np.concatenate([c[1] for c in self._coarse_data], axis=1)
+        w_all = np.concatenate([c[2] for c in self._coarse_data], axis=1)
+        f_mean, omega_mean = f_all.mean(axis=1), w_all.mean(axis=1)
         problem = self._rest_check(f_mean, omega_mean)
         if problem:
             self.last_error = problem
-            self._coarse_sums = None
-            return self._coarse(t_ns[n_in:], f_b[:, n_in:], omega_ib_b[:, n_in:]) \
-                if n_in < t_ns.size else []
-        self._start_fine(t_ns[n_in - 1], f_mean, omega_mean)
-        return self._fine(t_ns[n_in:], f_b[:, n_in:], omega_ib_b[:, n_in:])
+            self._coarse_data = None
+            return self._coarse(*rest) if rest[0].size else []
+        window = coarse.CoarseWindow(t_all, f_all, w_all, cfg)
+        if window.angular_motion and window.heading_sd > cfg.heading_resolvable_sd_rad:
+            needed_s = min(window.duration_needed_s(cfg.heading_resolvable_sd_rad),
+                           cfg.coarse_max_duration_s)
+            end_ns = self._coarse_t0_ns + int(round(needed_s * 1e9))
+            if end_ns > int(t_all[-1]):
+                self._coarse_end_ns = end_ns
+                return self._coarse(*rest) if rest[0].size else []
+        self.coarse_window = window
+        self._start_fine(t_all[-1], window)
+        return self._fine(*rest)
 
     def _rest_check(self, f_mean, omega_mean) -> str:
         g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)
@@ -239,24 +252,21 @@ class StaticAligner:
                     'is turning, or rates are not in rad/s')
         return ''
 
-    def _start_fine(self, t_ns, f_mean, omega_mean):
+    def _start_fine(self, t_ns, window):
         cfg = self.config
         sd = list(cfg.initial_attitude_sd_rad)
         heading_known = True
-        if f_mean is None:
+        if window is None:
             rot_nb = (_rot_from_rph(cfg.initial_rph_rad, self.runs)
                       if self._initial_rot_nb is None else self._initial_rot_nb)
+        elif cfg.initial_rph_rad is not None:
+            rot_nb = window.level(cfg.initial_rph_rad[2])
+        elif window.heading_sd <= cfg.heading_resolvable_sd_rad:
+            rot_nb = window.attitude()
+            sd[2] = max(sd[2], window.heading_sd)
         else:
-            predicted = coarse.coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw,
-                                                 cfg.coarse_duration_s, cfg.latitude_rad)
-            if cfg.initial_rph_rad is not None:
-                rot_nb = coarse.level(f_mean, cfg.initial_rph_rad[2])
-            elif predicted <= cfg.heading_resolvable_sd_rad:
-                rot_nb = coarse.coarse_align(f_mean, omega_mean, cfg.latitude_rad)
-                sd[2] = max(sd[2], predicted)
-            else:
-                rot_nb = coarse.level(f_mean, 0.0)
-                heading_known = False
+            rot_nb = window.level(0.0)
+            heading_known = False
         filter_config = dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd))
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
         self._phase = PHASE_FINE
@@ -350,7 +360,7 @@ class StaticAligner:
     def _on_gap(self, gap_ns):
         """A long gap: finish the partial interval, grow the covariance, restart intervals."""
         if self._filter is None:
-            self._coarse_sums = None
+            self._coarse_data = None
             self._phase = PHASE_WAITING_FOR_DATA
             return
         self._flush_pending()

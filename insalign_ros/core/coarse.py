@@ -71,3 +71,158 @@ def tilt_floor(accel_bias_sd, latitude_rad, height_m=0.0) -> float:
     """Levelling floor ``B / g`` [rad]: a horizontal accelerometer bias is indistinguishable
     from a tilt (B_N, B_E unobservable)."""
     return accel_bias_sd / earth.normal_gravity(latitude_rad, height_m)
+
+
+def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotation:
+    """Coarse alignment in inertial frames (PSINS ``aligni0``), robust to sway and vibration.
+
+    The gyros carry the body frame from its pose at the start, ``b0``, to every later pose,
+    so the specific-force integral ``V_b0(t) = int C_b0b f_b dt`` is free of any angular
+    motion. In the navigation frame frozen in inertial space at the start, ``n0``, the same
+    integral is known in closed form: gravity turning with the Earth. TRIAD on the integrals at
+    the middle and the end of the window gives ``C_n0b0``, hence the attitude at the end::
+
+        C_nb(T) = C_nn0(T) C_n0b0 C_b0b(T)
+
+    Parameters
+    ----------
+    omega_ib_b, f_b : ndarray, shape ([runs,] N, 3)
+        Rate [rad/s] and specific force [m/s^2], FRD; sample k covers ``dt_s[k]``.
+    dt_s : ndarray, shape (N,)
+        Sample intervals [s].
+    block : int
+        Samples per strapdown increment of the attitude chain.
+
+    Returns
+    -------
+    Rotation
+        FRD -> NED attitude at the end of the window (one per run).
+    """
+    from insalign_ros.core import strapdown
+    omega_ib_b = np.asarray(omega_ib_b, dtype=float)
+    lead = omega_ib_b.shape[:-2]
+    omega = omega_ib_b.reshape((-1,) + omega_ib_b.shape[-2:])
+    force = np.asarray(f_b, dtype=float).reshape(omega.shape)
+    starts = np.arange(0, omega.shape[-2], block)
+    rotvec, dv, duration = strapdown.segment_increments(omega, force, dt_s, starts)
+    C_b0b_all = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
+        rotvec.shape + (3,))
+    runs, K = rotvec.shape[0], rotvec.shape[1]
+    C_b0b = np.broadcast_to(np.eye(3), (runs, 3, 3)).copy()
+    V_b0 = np.zeros((runs, K, 3))
+    total = np.zeros((runs, 3))
+    for k in range(K):
+        total = total + (C_b0b @ dv[:, k, :, None])[..., 0]
+        V_b0[:, k] = total
+        C_b0b = C_b0b @ C_b0b_all[:, k]
+    t = np.cumsum(duration)
+    mid = int(np.searchsorted(t, 0.5 * t[-1]))
+    V_n0 = _gravity_integral_n0(latitude_rad, np.array([t[mid], t[-1]]))
+    M_b = _triad(V_b0[:, -1], V_b0[:, mid])
+    M_n = _triad(V_n0[1], V_n0[0])
+    C_n0b0 = M_n @ np.swapaxes(M_b, -1, -2)
+    C_nn0 = Rotation.from_rotvec(earth.omega_ie_n(latitude_rad) * t[-1]).inv().as_matrix()
+    C_nb = C_nn0 @ C_n0b0 @ C_b0b
+    return Rotation.from_matrix(C_nb.reshape(lead + (3, 3)) if lead else C_nb[0])
+
+
+def _gravity_integral_n0(latitude_rad, t_s):
+    """``int_0^t C_n0n(tau) f_n dtau`` at rest [m/s], n0 = NED frozen at t = 0, shape (k, 3).
+
+    ``C_n0n(tau)`` turns by Earth rate: with axis ``u``, rate ``W`` and ``f_n = (0, 0, -g)``,
+    the integral is ``f sin(Wt)/W + (u x f)(1 - cos Wt)/W + u (u.f)(t - sin(Wt)/W)``.
+    """
+    omega = earth.omega_ie_n(latitude_rad)
+    rate = np.linalg.norm(omega)
+    u = omega / rate
+    f = np.array([0.0, 0.0, -earth.normal_gravity(latitude_rad)])
+    wt = rate * np.asarray(t_s, dtype=float)[:, None]
+    return (f * np.sin(wt) / rate + np.cross(u, f) * (1.0 - np.cos(wt)) / rate
+            + u * np.dot(u, f) * (np.asarray(t_s)[:, None] - np.sin(wt) / rate))
+
+
+def inertial_frame_heading_sd(accel_vrw, gyro_bias_sd, duration_s, latitude_rad) -> float:
+    """Predicted 1-sigma heading error of :func:`inertial_frame_align` [rad] (first order).
+
+    Earth rate turns gravity in inertial space, so the specific-force integral bends sideways
+    by ``g cos(L) Omega T^2 / 4`` between the middle and the end of the window, against a
+    velocity-random-walk error of ``VRW sqrt(T)``; the east gyro drift floor adds as usual.
+    Checked by simulation (test_coarse): within about 25 % at 10-60 s.
+    """
+    g_horizontal_rate = 9.8 * earth.OMEGA_IE * abs(math.cos(latitude_rad))
+    noise = 4.0 * accel_vrw / (g_horizontal_rate * max(duration_s, 1e-9) ** 1.5)
+    return math.hypot(noise, heading_floor(gyro_bias_sd, latitude_rad))
+
+
+class CoarseWindow:
+    """The samples of a coarse-alignment window and the attitude they give.
+
+    A window without angular motion is aligned from mean specific force and rate (TRIAD), the
+    most accurate over short windows. Angular motion (wave or wind sway) makes the mean rate
+    useless for heading (a 0.1 deg heading sway leaves a net rotation ten times the Earth's
+    over 10 s), so such a window is aligned in inertial frames, which needs longer windows.
+    Motion is declared when the rates' 1 s block means scatter more than ``MOTION_RATIO``
+    times what the configured angle random walk explains.
+    """
+
+    BLOCK_S = 1.0
+    MOTION_RATIO = 4.0
+
+    def __init__(self, t_ns, f_b, omega_ib_b, config):
+        """``f_b`` [m/s^2], ``omega_ib_b`` [rad/s] FRD, shape (runs, N, 3); ``t_ns`` (N,)."""
+        self.t_ns = np.asarray(t_ns, dtype=np.int64)
+        self.f_b = np.asarray(f_b, dtype=float)
+        self.omega_ib_b = np.asarray(omega_ib_b, dtype=float)
+        self.config = config
+        self.duration_s = float(self.t_ns[-1] - self.t_ns[0]) * 1e-9
+        self.f_mean = self.f_b.mean(axis=1)
+        self.omega_mean = self.omega_ib_b.mean(axis=1)
+        self.motion_ratio = self._motion_ratio()
+        self.angular_motion = self.motion_ratio > self.MOTION_RATIO
+
+    def _motion_ratio(self) -> float:
+        n = self.t_ns.size
+        if n < 3 or self.duration_s <= 0.0:
+            return 0.0
+        dt = self.duration_s / (n - 1)
+        block = max(1, int(round(self.BLOCK_S / dt)))
+        blocks = n // block
+        if blocks < 3:
+            return 0.0
+        means = self.omega_ib_b[:, :blocks * block].reshape(
+            self.omega_ib_b.shape[0], blocks, block, 3).mean(axis=2)
+        expected = self.config.gyro_arw ** 2 / (block * dt) + 1e-20
+        return float(np.max(means.var(axis=1, ddof=1)) / expected)
+
+    @property
+    def heading_sd(self) -> float:
+        """Predicted 1-sigma heading error of :meth:`attitude` [rad]."""
+        cfg = self.config
+        if self.angular_motion:
+            return inertial_frame_heading_sd(cfg.accel_vrw, cfg.gyro_bias_sd, self.duration_s,
+                                             cfg.latitude_rad)
+        return coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw, self.duration_s,
+                                 cfg.latitude_rad)
+
+    def duration_needed_s(self, heading_sd_rad) -> float:
+        """Window length [s] at which :meth:`heading_sd` reaches ``heading_sd_rad`` (inf if
+        the drift floor alone exceeds it)."""
+        cfg = self.config
+        floor = heading_floor(cfg.gyro_bias_sd, cfg.latitude_rad)
+        if heading_sd_rad <= floor:
+            return math.inf
+        noise = math.sqrt(heading_sd_rad ** 2 - floor ** 2)
+        g_horizontal_rate = 9.8 * earth.OMEGA_IE * abs(math.cos(cfg.latitude_rad))
+        return (4.0 * cfg.accel_vrw / (g_horizontal_rate * noise)) ** (2.0 / 3.0)
+
+    def attitude(self) -> Rotation:
+        """Attitude FRD -> NED at the last sample of the window, one per run."""
+        if not self.angular_motion:
+            return coarse_align(self.f_mean, self.omega_mean, self.config.latitude_rad)
+        dt = np.diff(self.t_ns, prepend=self.t_ns[0]) * 1e-9
+        dt[0] = self.duration_s / max(self.t_ns.size - 1, 1)
+        return inertial_frame_align(self.omega_ib_b, self.f_b, dt, self.config.latitude_rad)
+
+    def level(self, heading_rad) -> Rotation:
+        """Roll and pitch from the mean gravity direction, with a given heading [rad]."""
+        return level(self.f_mean, heading_rad)

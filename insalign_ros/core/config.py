@@ -66,6 +66,9 @@ class AlignmentConfig:
     coarse_duration_s: float = 10.0
     """Length of the analytic coarse alignment at rest [s]; 0 = start from
     ``initial_rph_rad``."""
+    coarse_max_duration_s: float = 120.0
+    """Longest the coarse window is extended when angular motion (sway) hides the heading
+    from mean rates [s]; past it the heading is declared unknown."""
     initial_rph_rad: tuple | None = None
     """Roll, pitch, heading to start fine alignment from [rad], instead of coarse alignment.
     With coarse alignment, a heading here replaces the coarse heading (roll/pitch stay)."""
@@ -90,7 +93,7 @@ class AlignmentConfig:
         if abs(math.cos(self.latitude_rad)) < 1e-3:
             raise ValueError('`latitude` at a pole: heading is '
                              'undefined (cos L = 0)')
-        positive = ('filter_period_s', 'zupt_sigma_mps', 'initial_velocity_sd',
+        positive = ('filter_period_s', 'zupt_sigma_mps', 'coarse_max_duration_s', 'initial_velocity_sd',
                     'heading_white_fraction', 'max_gap_s', 'time_jump_back_s',
                     'heading_resolvable_sd_rad', 'aligned_tilt_sd_rad', 'aligned_heading_sd_rad')
         non_negative = ('accel_vrw', 'gyro_arw', 'accel_bias_sd', 'gyro_bias_sd',
