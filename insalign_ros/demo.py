@@ -46,6 +46,8 @@ HEADING_OFFSET_DEG = 0.05
 """The reference heading given in case 2 is off the truth by this much [deg]."""
 HEADING_SIGMA_DEG = 0.1
 PRINT_EVERY_S = 10.0
+HOLD_TIME_SCALE = 0.05
+"""The sim's time_scale until the node has received its first sample."""
 NODE_START_TIMEOUT_S = 60.0
 PHASES = {0: 'WAITING', 1: 'COARSE', 2: 'FINE', 3: 'ALIGNED'}
 PHASE_FINE = 2
@@ -238,12 +240,14 @@ class Demo:
         print(f'  started {ALIGN_NODE} (pid {self.processes["node"].pid}): latitude '
               f'{SITE["latitude_deg"]} deg, use_sim_time, recording to {a.record}')
         self.wait_for_node()
-        sim_params = dict(SIM, **SITE, **TRUTH, time_scale=a.time_scale,
+        sim_params = dict(SIM, **SITE, **TRUTH, time_scale=HOLD_TIME_SCALE,
                           duration_s=a.duration_s)
         self.start('sim', SIM_MODULE, SIM_NODE, sim_params)
         print(f'  started {SIM_NODE} (pid {self.processes["sim"].pid}): {SIM["grade"]}-grade '
               f'IMU at {SIM["rate_hz"]:g} Hz, true roll {TRUTH["roll_deg"]:g}, pitch '
               f'{TRUTH["pitch_deg"]:g}, heading {TRUTH["heading_deg"]:g} deg, seed {SIM["seed"]}')
+        self.wait_for_first_sample()
+        self.set_time_scale(a.time_scale)
         print('\ncase 1: zero-velocity updates only; the heading comes from gyrocompassing '
               '(Earth rate).')
         case1, case2, t1, t2 = self.watch()
@@ -283,6 +287,41 @@ class Demo:
         raise DemoError(f'{ALIGN_NODE} did not offer /{ALIGN_NODE}/set_heading within '
                         f'{NODE_START_TIMEOUT_S:g} s')
 
+    def wait_for_first_sample(self):
+        """Hold the sim nearly still until the node has its data (discovery takes seconds)."""
+        m = self.monitor
+        end = time.monotonic() + NODE_START_TIMEOUT_S
+        while time.monotonic() < end:
+            self.check_alive('node')
+            self.check_alive('sim')
+            if m.status is not None and m.status.samples_processed > 0:
+                return
+            m.spin(0.05)
+        raise DemoError(f'{ALIGN_NODE} received no IMU sample from {SIM_NODE} within '
+                        f'{NODE_START_TIMEOUT_S:g} s')
+
+    def set_time_scale(self, time_scale):
+        """Set the sim's ``time_scale`` through its parameter service."""
+        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+
+        m = self.monitor
+        client = m.node.create_client(SetParameters, f'/{SIM_NODE}/set_parameters')
+        if not client.wait_for_service(timeout_sec=NODE_START_TIMEOUT_S):
+            raise DemoError(f'/{SIM_NODE}/set_parameters is not available')
+        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=time_scale)
+        future = client.call_async(SetParameters.Request(
+            parameters=[Parameter(name='time_scale', value=value)]))
+        end = time.monotonic() + 10.0
+        while not future.done() and time.monotonic() < end:
+            m.spin(0.05)
+        results = future.result().results if future.done() else None
+        if not results or not results[0].successful:
+            raise DemoError(f'could not set {SIM_NODE} time_scale: '
+                            f'{results[0].reason if results else "no answer"}')
+        print(f'  {ALIGN_NODE} receives {SIM_NODE}: simulated time now runs at '
+              f'{time_scale:g}x real time')
+
     def watch(self):
         """Follow the alignment to the end; returns both cases' snapshots and times."""
         a, m = self.args, self.monitor
@@ -299,7 +338,7 @@ class Demo:
                    else (m.clock_ns - t0_ns) / 1e9)
             if m.status is not None and t_s >= next_print - 1e-6:
                 print(status_line(self._status_time(t0_ns), m.status), flush=True)
-                next_print += PRINT_EVERY_S
+                next_print = (math.floor(t_s / PRINT_EVERY_S + 1e-6) + 1) * PRINT_EVERY_S
             if future is None and t_s >= a.heading_at_s:
                 if m.status is None:
                     raise DemoError(f'no /{ALIGN_NODE}/status received by t = {t_s:.0f} s')
