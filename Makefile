@@ -35,7 +35,7 @@ REQUIREMENTS := requirements/ros.txt requirements/python.txt
 IFACE_SRCS := $(shell find insalign_interfaces -type f -not -name '*~' | sort)
 # A new top-level package (its __init__.py) needs a new editable install too.
 PKG_FILES := setup.py setup.cfg package.xml resource/insalign_ros \
-	$(wildcard */__init__.py config/*.yaml bags/*.mcap bags/README.md bags/*/*)
+	$(wildcard */__init__.py config/*.yaml bags/paper_*.mcap bags/README.md bags/*/*)
 
 STAMP_REQ := $(VENV)/.stamp-requirements
 STAMP_IFACE := $(VENV)/.stamp-interfaces

@@ -24,7 +24,7 @@ share_dir = os.path.join('share', package_name)
 def bag_data_files():
     """Return data_files entries for the sample bags, keeping bags/<folder>/ layouts."""
     entries = []
-    top = sorted(glob('bags/*.mcap') + glob('bags/README.md'))
+    top = sorted(glob('bags/paper_*.mcap') + glob('bags/README.md'))  # not demo output
     if top:
         entries.append((os.path.join(share_dir, 'bags'), top))
     for folder in sorted(glob('bags/*/')):
