@@ -13,9 +13,10 @@
 # limitations under the License.
 """Entry point of ``insalign``: dispatch to one module per sub-command.
 
-Each sub-command lives in ``insalign_ros.cli.<module>`` and exposes
-``add_parser(subparsers)`` (registers itself, sets ``func``) and is imported lazily so that
-``insalign observability`` does not pay for rclpy.
+Each sub-command lives in ``insalign_ros.cli.<module>``, which exposes
+``add_parser(subparsers, name, help_text)`` (creates its parser and sets ``func`` to its
+``run(args) -> int``); modules are imported lazily so that ``insalign observability`` does not
+pay for rclpy.
 """
 
 import argparse
