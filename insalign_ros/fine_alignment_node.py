@@ -20,8 +20,8 @@ Messages -> :mod:`insalign_ros.imu_wire` -> :class:`~insalign_ros.live_alignment
 - Subscribes ``imu/data_raw`` (sensor_msgs/Imu, sensor-data QoS, depth 100, ``qos_overrides``)
   and ``heading`` (geometry_msgs/PoseWithCovarianceStamped: yaw of the orientation in ENU,
   variance ``covariance[35]`` > 0).
-- Publishes, reliable: ``imu/data`` (sensor_msgs/Imu, every accepted sample from fine
-  alignment on; nothing before), ``~/status`` (insalign_interfaces/AlignmentStatus at the filter
+- Publishes, reliable: ``imu/data`` (sensor_msgs/Imu: every accepted sample from the first
+  fine-alignment filter step on, nothing before; depth 10, ``qos_overrides``), ``~/status`` (insalign_interfaces/AlignmentStatus at the filter
   rate, and 1 Hz before fine alignment; transient-local, depth 1), ``/diagnostics`` (1 Hz wall
   time, stamped with the node clock) and, if ``publish_tf``, ``/tf`` at the filter rate.
 - Services ``~/set_heading`` (insalign_interfaces/SetHeading), ``~/clear_heading`` and
@@ -41,26 +41,24 @@ if 'numpy' not in sys.modules:  # OpenBLAS threads spin on 3x3 matrices and wast
     os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import PoseWithCovarianceStamped, TransformStamped  # noqa: E402
+from geometry_msgs.msg import PoseWithCovarianceStamped  # noqa: E402
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
 from insalign_interfaces.srv import SetHeading  # noqa: E402
 import rclpy  # noqa: E402
 from rcl_interfaces.msg import SetParametersResult  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.exceptions import ParameterException  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, QoSProfile, qos_profile_sensor_data,  # noqa: E402
                        ReliabilityPolicy)
 from rclpy.qos_overriding_options import QoSOverridingOptions  # noqa: E402
-from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from insalign_ros import alignment_msgs, diagnostics, imu_wire, messages  # noqa: E402
-from insalign_ros import node_params, recorder  # noqa: E402
-from insalign_ros.core import frames  # noqa: E402
-from insalign_ros.live_alignment import LiveAlignment  # noqa: E402
+from insalign_ros import node_params, node_support, recorder  # noqa: E402
+from insalign_ros.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
 from insalign_ros.sim_config import ConfigError  # noqa: E402
 
 NODE_NAME = 'fine_alignment'
@@ -89,7 +87,7 @@ class FineAlignmentNode(Node):
         self._live = LiveAlignment(s.config, s.world_frame)
         self._monitor = diagnostics.InputMonitor()
         self._frame_id = self._encoder = self._last_stamp_ns = self._last_phase = None
-        self._tf_pub = None
+        self._tf = None
         overrides = QoSOverridingOptions.with_default_policies()
         self._imu_sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, IMU_QOS,
                                                  qos_overriding_options=overrides, raw=True)
@@ -104,7 +102,7 @@ class FineAlignmentNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._recorder = self._open_recorder()
         self._configure_tf()
-        self.create_timer(diagnostics.PERIOD_S, self._guarded(self._on_tick),
+        self.create_timer(diagnostics.PERIOD_S, self._on_tick,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
@@ -157,9 +155,9 @@ class FineAlignmentNode(Node):
         out = self._live.output_doubles(doubles)
         if out is not None:
             cdr = self._encoder.encode(sec, nanosec, out)
-            self._imu_pub.publish(cdr)
-            if rec is not None:
+            if rec is not None:  # first: a publish may fail when a signal shuts us down
                 rec.write(self._imu_pub.topic_name, cdr, t_ns)
+            self._imu_pub.publish(cdr)
 
     def _frame_changed(self, frame_id: str) -> None:
         if self._frame_id is not None:
@@ -180,16 +178,9 @@ class FineAlignmentNode(Node):
 
     def _on_heading(self, msg: PoseWithCovarianceStamped) -> None:
         try:
-            q, variance = msg.pose.pose.orientation, msg.pose.covariance[35]
-            xyzw = [q.x, q.y, q.z, q.w]
-            if not (all(map(math.isfinite, xyzw)) and math.fsum(v * v for v in xyzw) > 0.25):
-                raise ValueError(f'orientation {xyzw} is not a rotation quaternion')
-            if not (math.isfinite(variance) and variance > 0.0):
-                raise ValueError(f'yaw variance covariance[35] = {variance} is not positive')
-            rot_nb = frames.rot_nb_from_rot_enu_flu(Rotation.from_quat(xyzw))
-            sigma = max(math.sqrt(variance),
-                        math.radians(self._settings.heading_topic_sigma_floor_deg))
-            text = self._live.heading_reading(float(frames.heading_from_rot_nb(rot_nb)), sigma)
+            q, floor = msg.pose.pose.orientation, self._settings.heading_topic_sigma_floor_deg
+            text = self._live.heading_reading(*heading_from_pose(
+                (q.x, q.y, q.z, q.w), msg.pose.covariance[35], math.radians(floor)))
         except ValueError as err:
             self._monitor.heading_rejected += 1
             self.get_logger().warn(f'heading message rejected: {err}',
@@ -202,22 +193,13 @@ class FineAlignmentNode(Node):
         if self._monitor.heading_accepted == 1:
             self.get_logger().info(f'heading topic {self._heading_sub.topic_name}: {text}')
         if self._recorder is not None and self._settings.record_input:
-            self._recorder.write_message(self._heading_sub.topic_name, msg,
-                                         self._log_time(messages.ns_from_stamp(
-                                             msg.header.stamp)))
+            self._recorder.write_message(self._heading_sub.topic_name, msg, self._log_time(
+                messages.ns_from_stamp(msg.header.stamp)))
 
     def _callback_failed(self, what: str, err: Exception) -> None:
         self._monitor.callback_errors += 1
         self.get_logger().error(f'{what} callback failed, message dropped: '
                                 f'{type(err).__name__}: {err}', throttle_duration_sec=THROTTLE_S)
-
-    def _guarded(self, callback):
-        def run(*args):
-            try:
-                return callback(*args)
-            except Exception as err:  # noqa: B902
-                self._callback_failed(callback.__name__.strip('_'), err)
-        return run
 
     # ------------------------------------------------------------------ outputs
     def _log_time(self, fallback_ns: int = 0) -> int:
@@ -228,24 +210,23 @@ class FineAlignmentNode(Node):
         summary = self._live.current_summary()
         stamp_ns = stamp_ns if stamp_ns is not None else self.get_clock().now().nanoseconds
         msg = alignment_msgs.status_msg(summary, stamp_ns, self._frame_id or '')
-        self._status_pub.publish(msg)
         if self._recorder is not None:
             self._recorder.write_message(self._status_pub.topic_name, msg, stamp_ns)
+        self._status_pub.publish(msg)
         if summary['phase'] != self._last_phase:
             self._last_phase = summary['phase']
             self.get_logger().info(summary['message'])
-        if self._tf_pub is not None and self._live.orientation is not None:
-            self._publish_tf(msg.header.stamp)
-
-    def _publish_tf(self, stamp) -> None:
-        t = TransformStamped()
-        t.header.stamp, t.header.frame_id = stamp, self._settings.tf_parent
-        t.child_frame_id = self._encoder.frame_id
-        r = t.transform.rotation
-        r.x, r.y, r.z, r.w = self._live.orientation
-        self._tf_pub.publish(self._tf_type(transforms=[t]))
+        if self._tf is not None and self._live.orientation is not None:
+            self._tf.publish(msg.header.stamp, self._settings.tf_parent, self._encoder.frame_id,
+                             self._live.orientation)
 
     def _on_tick(self) -> None:
+        try:
+            self._tick()
+        except Exception as err:  # noqa: B902
+            self._callback_failed('diagnostics', err)
+
+    def _tick(self) -> None:
         if self._live.solution is None:
             self._publish_status(self._last_stamp_ns)
         name, frame_id, counts = self.get_name(), self._frame_id, self._live.counters()
@@ -260,38 +241,26 @@ class FineAlignmentNode(Node):
                                      self._monitor.window(counts), self._settings,
                                      self._imu_sub.topic_name, frame_id, lag),
             diagnostics.recorder_status(name, self._recorder, frame_id)]
-        self._diag_pub.publish(msg)
         if self._recorder is not None:
             self._recorder.write_message('/diagnostics', msg, self._log_time(now_ns))
+        self._diag_pub.publish(msg)
 
     def _open_recorder(self):
-        path = self._settings.record_path
-        if not path:
+        if not self._settings.record_path:
             return None
-        topics = [(self._imu_pub.topic_name, alignment_msgs.IMU_TYPE, 'reliable'),
-                  (self._status_pub.topic_name, alignment_msgs.STATUS_TYPE, 'transient_local'),
-                  ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable')]
-        if self._settings.record_input:
-            topics += [(self._imu_sub.topic_name, alignment_msgs.IMU_TYPE, 'sensor_data'),
-                       (self._heading_sub.topic_name,
-                        'geometry_msgs/msg/PoseWithCovarianceStamped', 'sensor_data')]
-        rec = recorder.Recorder(recorder.bag_path(path, self.get_name()), topics,
-                                lambda text: self.get_logger().error(
+        topics = node_support.recorded_topics(
+            self._imu_pub.topic_name, self._status_pub.topic_name, self._imu_sub.topic_name,
+            self._heading_sub.topic_name, self._settings.record_input)
+        rec = recorder.Recorder(recorder.bag_path(self._settings.record_path, self.get_name()),
+                                topics, lambda text: self.get_logger().error(
                                     f'recording stopped: {text}; the alignment goes on'))
         if not rec.error:
             self.get_logger().info(f'recording to {rec.path}')
         return rec
 
     def _configure_tf(self) -> None:
-        if not self._settings.publish_tf or self._tf_pub is not None:
-            return
-        try:
-            from tf2_msgs.msg import TFMessage
-        except ImportError:
-            self.get_logger().error('publish_tf is set but tf2_msgs is not installed: no TF')
-            return
-        self._tf_type = TFMessage
-        self._tf_pub = self.create_publisher(TFMessage, '/tf', 100)
+        if self._settings.publish_tf and self._tf is None:
+            self._tf = node_support.TfOutput(self)
 
     # ------------------------------------------------------------------ services, parameters
     def _on_set_heading(self, request, response):
@@ -340,22 +309,10 @@ class FineAlignmentNode(Node):
         """Close the recorder (bag summary written), then destroy the node."""
         rec, self._recorder = getattr(self, '_recorder', None), None
         if rec is not None:
-            rec.close()
-            self.get_logger().info(f'recorder closed: {rec.path} ({rec.message_count} '
+            rec.close()  # logged without /rosout: after a signal the context is gone
+            rclpy.logging.get_logger(f'{self.get_name()}.recorder').info(f'recorder closed: {rec.path} ({rec.message_count} '
                                    f'messages{", " + rec.error if rec.error else ""})')
         super().destroy_node()
-
-
-def make_executor(name: str):
-    """The executor called ``name`` (node_params.EXECUTORS); the EventsExecutor takes
-    serialized IMU messages about ten times faster than the SingleThreadedExecutor."""
-    if name == 'events':
-        try:
-            from rclpy.experimental import EventsExecutor
-            return EventsExecutor()
-        except ImportError:
-            pass
-    return SingleThreadedExecutor()
 
 
 def main(args=None) -> int:
@@ -364,9 +321,9 @@ def main(args=None) -> int:
     node, code = None, 0
     try:
         node = FineAlignmentNode()
-        executor = make_executor(node.executor_name)
+        executor = node_support.make_executor(node.executor_name)
         executor.add_node(node)
-        while rclpy.ok():  # not spin(): the EventsExecutor's ignores signals and timers
+        while rclpy.ok():  # not spin(): see node_support.make_executor
             executor.spin_once(timeout_sec=0.25)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

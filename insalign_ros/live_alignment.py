@@ -23,6 +23,7 @@ node publishes ready: the report summary of the latest solution and the constant
 import math
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from insalign_ros import report
 from insalign_ros.core import frames
@@ -42,6 +43,19 @@ def check_heading_request(heading_deg, sigma_deg) -> None:
         raise ValueError(f'heading_deg must be within [-360, 360] deg, got {heading_deg:g}')
     if not (math.isfinite(sigma_deg) and sigma_deg > 0.0):
         raise ValueError(f'sigma_deg must be a positive finite angle [deg], got {sigma_deg}')
+
+
+def heading_from_pose(xyzw, variance: float, sigma_floor_rad: float = 0.0):
+    """(heading [rad], sigma [rad]) from a heading pose: the orientation (x, y, z, w) of the
+    FLU body w.r.t. ENU and the yaw variance ``covariance[35]`` [rad^2], which must be positive;
+    the sigma is raised to ``sigma_floor_rad``. ``ValueError`` with the reason otherwise."""
+    xyzw = [float(v) for v in xyzw]
+    if not (all(map(math.isfinite, xyzw)) and math.fsum(v * v for v in xyzw) > 0.25):
+        raise ValueError(f'orientation {xyzw} is not a rotation quaternion')
+    if not (math.isfinite(variance) and variance > 0.0):
+        raise ValueError(f'yaw variance covariance[35] = {variance} is not positive')
+    rot_nb = frames.rot_nb_from_rot_enu_flu(Rotation.from_quat(xyzw))
+    return float(frames.heading_from_rot_nb(rot_nb)), max(math.sqrt(variance), sigma_floor_rad)
 
 
 class LiveAlignment:

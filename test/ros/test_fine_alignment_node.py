@@ -276,6 +276,10 @@ def test_heading_topic(harness):
     assert last.heading_sigma_deg < 0.06
     d = values(h.next_diagnostics()['input'])
     assert d['heading_messages_accepted'] == '3' and d['heading_messages_rejected'] == '5'
+    h.node.set_parameters([Parameter('heading_topic_sigma_floor_deg', value=2.0)])
+    h.heading_pub.publish(pose(60.0, sigma ** 2))
+    assert h.spin_until(lambda: h.node._monitor.heading_accepted == 4, 3.0)
+    assert h.node._live._heading[2] == pytest.approx(math.radians(2.0))  # raised to the floor
 
 
 # ------------------------------------------------------------------ bad input
@@ -359,6 +363,32 @@ def test_aligned_diagnostics_are_ok_with_floors(harness):
     assert float(a['tilt_floor_deg']) == pytest.approx(floors['tilt_floor_deg'], rel=1e-5)
     d = values(diag['input'])
     assert d['rate_expected_hz'] == '100' and d['expected_rate_source'] == 'parameter'
+
+
+def test_low_rate_is_a_warning(harness):
+    h = harness(expected_rate_hz=200.0)
+    h.feed(ideal_imu(90.0, 300))
+    diag = h.next_diagnostics()['input']
+    assert diag.level == WARN and diag.message.startswith('low rate: 100.0 Hz'), diag.message
+    assert float(values(diag)['rate_measured_hz']) == pytest.approx(100.0)
+
+
+def test_publish_tf(harness):
+    h = harness(publish_tf=True)
+    try:
+        from tf2_msgs.msg import TFMessage
+    except ImportError:  # no wheel: the node says so once and aligns without TF
+        h.feed(ideal_imu(90.0, 400))
+        assert not h.node._tf.active and len(h.out) == 100
+        return
+    tfs = []
+    h.tester.create_subscription(TFMessage, '/tf', tfs.append, 100)
+    h.feed(ideal_imu(90.0, 400))
+    assert h.spin_until(lambda: tfs, 2.0)
+    t = tfs[-1].transforms[0]
+    assert (t.header.frame_id, t.child_frame_id) == ('enu', 'imu_link')
+    r = t.transform.rotation
+    assert np.allclose([r.x, r.y, r.z, r.w], [0.0, 0.0, 0.0, 1.0], atol=1e-6)
 
 
 # ------------------------------------------------------------------ parameters

@@ -25,6 +25,7 @@ import pytest
 
 pytest.importorskip('rclpy')
 
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
 from insalign_interfaces.srv import SetHeading  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
@@ -86,7 +87,12 @@ def assert_within_3_sigma(status, imu_bytes):
 def test_sim_to_node_within_3_sigma_then_set_heading_case_2(graph, start_node):
     sim, node = start_pair(start_node, 50.0, 20.0)
     seen = watch(graph, node)
+    diagnostics = []
+    graph.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
     status = wait_status(graph, seen, node, lambda s: s.elapsed_s >= 100.0, START_TIMEOUT_S)
+    stamps = [d.header.stamp.sec for d in diagnostics
+              if d.status and d.status[0].name.startswith(node.name)]
+    assert stamps and 1_700_000_000 < stamps[-1] < 1_700_000_400  # node clock = sim time
     graph.spin_for(0.1)
     assert seen['imu'] is not None and status.phase == AlignmentStatus.PHASE_ALIGNED
     assert not status.heading_aided and status.heading_observable
@@ -145,8 +151,10 @@ def test_signal_exits_0_and_finalizes_the_bag(graph, start_node, tmp_path, sig):
     seen = watch(graph, node)
     wait_status(graph, seen, node, lambda s: s.phase >= AlignmentStatus.PHASE_FINE,
                 START_TIMEOUT_S)
+    graph.spin_for(0.3)
     assert node.stop(sig) == 0, node.stderr
     assert 'Traceback' not in node.stderr and 'recorder closed' in node.stderr
+    assert 'rosout' not in node.stderr, node.stderr
     (path,) = tmp_path.glob(f'{node.name}_*.mcap')
     summary = bag_summary(path)
     assert summary.finalized and not summary.truncated

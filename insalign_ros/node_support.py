@@ -1,0 +1,79 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Small pieces of the fine_alignment node: its executor, its TF output, recorded topics."""
+
+from geometry_msgs.msg import TransformStamped
+from rclpy.executors import SingleThreadedExecutor
+
+from insalign_ros import alignment_msgs
+
+TF_TOPIC = '/tf'
+
+
+def make_executor(name: str):
+    """'events': rclpy's EventsExecutor (about ten times the message rate of the
+    SingleThreadedExecutor here), falling back to 'single' if this rclpy lacks it.
+
+    Spin it with ``spin_once`` in a loop: ``EventsExecutor.spin()`` (rclpy 7.1.6) neither runs
+    timers nor returns on SIGINT/SIGTERM.
+    """
+    if name == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor()
+        except ImportError:
+            pass
+    return SingleThreadedExecutor()
+
+
+class TfOutput:
+    """``/tf`` (tf2_msgs/TFMessage, built directly: tf2_ros has no wheel) from the fixed frame
+    to the IMU frame; inactive, with one error logged, when tf2_msgs is not installed."""
+
+    def __init__(self, node):
+        self._node = node
+        self._pub = self._type = None
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            node.get_logger().error('publish_tf is set but tf2_msgs is not installed: no /tf')
+            return
+        self._type = TFMessage
+        self._pub = node.create_publisher(TFMessage, TF_TOPIC, 100)
+
+    @property
+    def active(self) -> bool:
+        """True if transforms are published."""
+        return self._pub is not None
+
+    def publish(self, stamp, parent: str, child: str, xyzw) -> None:
+        """One transform parent -> child with rotation ``xyzw`` and no translation."""
+        if self._pub is None:
+            return
+        t = TransformStamped()
+        t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, parent, child
+        r = t.transform.rotation
+        r.x, r.y, r.z, r.w = (float(v) for v in xyzw)
+        self._pub.publish(self._type(transforms=[t]))
+
+
+def recorded_topics(imu_out, status, imu_in, heading, record_input: bool) -> list:
+    """(topic, type, qos) of everything the node records."""
+    topics = [(imu_out, alignment_msgs.IMU_TYPE, 'reliable'),
+              (status, alignment_msgs.STATUS_TYPE, 'transient_local'),
+              ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable')]
+    if record_input:
+        topics += [(imu_in, alignment_msgs.IMU_TYPE, 'sensor_data'),
+                   (heading, 'geometry_msgs/msg/PoseWithCovarianceStamped', 'sensor_data')]
+    return topics
