@@ -52,10 +52,11 @@ def level_imu_doubles():
     import math
     lat = math.radians(LATITUDE_DEG)
     omega = 7.292115e-5
+    gyro_cov = (1e-8, 0.0, 0.0, 0.0, 1e-8, 0.0, 0.0, 0.0, 1e-8)
+    accel_cov = tuple(1e4 * v for v in gyro_cov)
     return ((0.0, 0.0, 0.0, 1.0) + (-1.0,) + (0.0,) * 8
-            + (0.0, omega * math.cos(lat), omega * math.sin(lat)) + (1e-8, 0, 0, 0, 1e-8, 0, 0, 0,
-                                                                      1e-8)
-            + (0.0, 0.0, 9.80619) + (1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-4))
+            + (0.0, omega * math.cos(lat), omega * math.sin(lat)) + gyro_cov
+            + (0.0, 0.0, 9.80619) + accel_cov)
 
 
 def publisher_main(rate_hz: float, count: int) -> None:
@@ -93,14 +94,14 @@ def publisher_main(rate_hz: float, count: int) -> None:
 
 
 def cpu_seconds(pid: int) -> float:
-    """utime + stime of a process [s] from /proc/<pid>/stat."""
+    """Return utime + stime of a process [s] from /proc/<pid>/stat."""
     with open(f'/proc/{pid}/stat') as f:
         fields = f.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 class Receiver:
-    """imu/data subscriber (raw, EventsExecutor in a thread): (stamp_ns, receive_ns) pairs."""
+    """Subscriber of imu/data (raw, EventsExecutor in a thread): (stamp_ns, receive_ns) pairs."""
 
     def __init__(self):
         import rclpy
@@ -136,7 +137,7 @@ class Receiver:
 
 
 def start_node(executor: str):
-    """The fine_alignment node subprocess, input reliable depth 1000."""
+    """Start the fine_alignment node subprocess, input reliable depth 1000."""
     cmd = [sys.executable, '-m', 'insalign_ros.fine_alignment_node', '--ros-args',
            '-r', f'__node:=bench_fa_{uuid.uuid4().hex[:6]}',
            '-p', f'latitude_deg:={LATITUDE_DEG}', '-p', 'initial_attitude:=given',

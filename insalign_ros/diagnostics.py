@@ -46,7 +46,7 @@ def _text(value) -> str:
 
 
 def status(name, level, message, hardware_id, values) -> DiagnosticStatus:
-    """DiagnosticStatus with key/values from (key, value) pairs."""
+    """Build a DiagnosticStatus with key/values from (key, value) pairs."""
     return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
                             values=[KeyValue(key=k, value=_text(v)) for k, v in values])
 
@@ -93,7 +93,7 @@ class InputMonitor:
 
 
 def input_status(name, monitor, counts, window, settings, topic, frame_id, stamp_lag_s):
-    """The input status: rates, rejections by reason, events, with its level."""
+    """Build the input status: rates, rejections by reason, events, with its level."""
     expected = settings.expected_rate_hz or window['nominal_rate_hz']
     rate = window['rate_hz']
     rejected = window['rejected'] + window['decode_errors'] + window['callback_errors']
@@ -133,7 +133,7 @@ def input_status(name, monitor, counts, window, settings, topic, frame_id, stamp
 
 
 def alignment_status(name, summary, frame_id, last_error):
-    """The alignment status from a report summary (or a waiting one)."""
+    """Build the alignment status from a report summary (or a waiting one)."""
     aligned = summary['phase'] == 'aligned' and summary['stationary']
     keys = ('phase', 'roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg',
             'pitch_sigma_deg', 'heading_sigma_deg', 'heading_floor_deg', 'tilt_floor_deg',
@@ -148,7 +148,7 @@ def alignment_status(name, summary, frame_id, last_error):
 
 
 def recorder_status(name, recorder, frame_id):
-    """The recorder status: off, recording (path, messages) or failed (ERROR)."""
+    """Build the recorder status: off, recording (path, messages) or failed (ERROR)."""
     if recorder is None:
         return status(f'{name}: recorder', OK, 'off (record_path is empty)', frame_id or '',
                       [('state', 'off')])

@@ -21,9 +21,10 @@ Messages -> :mod:`insalign_ros.imu_wire` -> :class:`~insalign_ros.live_alignment
   and ``heading`` (geometry_msgs/PoseWithCovarianceStamped: yaw of the orientation in ENU,
   variance ``covariance[35]`` > 0).
 - Publishes, reliable: ``imu/data`` (sensor_msgs/Imu: every accepted sample from the first
-  fine-alignment filter step on, nothing before; depth 10, ``qos_overrides``), ``~/status`` (insalign_interfaces/AlignmentStatus at the filter
-  rate, and 1 Hz before fine alignment; transient-local, depth 1), ``/diagnostics`` (1 Hz wall
-  time, stamped with the node clock) and, if ``publish_tf``, ``/tf`` at the filter rate.
+  fine-alignment filter step on, nothing before; depth 10, ``qos_overrides``), ``~/status``
+  (insalign_interfaces/AlignmentStatus at the filter rate, and at 1 Hz before fine alignment;
+  transient-local, depth 1), ``/diagnostics`` (1 Hz of wall time, stamped with the node clock)
+  and, if ``publish_tf``, ``/tf`` at the filter rate.
 - Services ``~/set_heading`` (insalign_interfaces/SetHeading), ``~/clear_heading`` and
   ``~/reset`` (std_srvs/Trigger).
 - Input reactions: undecodable, non-finite, zero-stamped, implausible, duplicate and out-of-order
@@ -44,13 +45,13 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseWithCovarianceStamped  # noqa: E402
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
 from insalign_interfaces.srv import SetHeading  # noqa: E402
-import rclpy  # noqa: E402
 from rcl_interfaces.msg import SetParametersResult  # noqa: E402
+import rclpy  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.exceptions import ParameterException  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import (DurabilityPolicy, QoSProfile, qos_profile_sensor_data,  # noqa: E402
+from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,  # noqa: E402
                        ReliabilityPolicy)
 from rclpy.qos_overriding_options import QoSOverridingOptions  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
@@ -59,7 +60,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 from insalign_ros import alignment_msgs, diagnostics, imu_wire, messages  # noqa: E402
 from insalign_ros import node_params, node_support, recorder  # noqa: E402
 from insalign_ros.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
-from insalign_ros.sim_config import ConfigError  # noqa: E402
+from insalign_ros.options import ConfigError  # noqa: E402
 
 NODE_NAME = 'fine_alignment'
 IMU_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -310,8 +311,9 @@ class FineAlignmentNode(Node):
         rec, self._recorder = getattr(self, '_recorder', None), None
         if rec is not None:
             rec.close()  # logged without /rosout: after a signal the context is gone
-            rclpy.logging.get_logger(f'{self.get_name()}.recorder').info(f'recorder closed: {rec.path} ({rec.message_count} '
-                                   f'messages{", " + rec.error if rec.error else ""})')
+            rclpy.logging.get_logger(f'{self.get_name()}.recorder').info(
+                f'recorder closed: {rec.path} ({rec.message_count} messages'
+                f'{", " + rec.error if rec.error else ""})')
         super().destroy_node()
 
 

@@ -84,6 +84,6 @@ class Encoder:
         self._stamp = struct.Struct('<4siI')
 
     def encode(self, sec: int, nanosec: int, doubles) -> bytes:
-        """The CDR bytes of one Imu with this frame_id; ``doubles`` are the 37 values."""
+        """Return the CDR bytes of one Imu with this frame_id; ``doubles``: the 37 values."""
         return (self._stamp.pack(b'\x00\x01\x00\x00', sec, nanosec) + self._frame_part
                 + _DOUBLES['<'].pack(*doubles))

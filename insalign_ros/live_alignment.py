@@ -46,9 +46,12 @@ def check_heading_request(heading_deg, sigma_deg) -> None:
 
 
 def heading_from_pose(xyzw, variance: float, sigma_floor_rad: float = 0.0):
-    """(heading [rad], sigma [rad]) from a heading pose: the orientation (x, y, z, w) of the
-    FLU body w.r.t. ENU and the yaw variance ``covariance[35]`` [rad^2], which must be positive;
-    the sigma is raised to ``sigma_floor_rad``. ``ValueError`` with the reason otherwise."""
+    """Return (heading [rad], sigma [rad]) of a heading pose (PoseWithCovarianceStamped).
+
+    ``xyzw``: orientation of the FLU body w.r.t. ENU; ``variance``: the yaw variance
+    ``covariance[35]`` [rad^2], which must be positive; the sigma is raised to
+    ``sigma_floor_rad``. Raises ``ValueError`` with the reason otherwise.
+    """
     xyzw = [float(v) for v in xyzw]
     if not (all(map(math.isfinite, xyzw)) and math.fsum(v * v for v in xyzw) > 0.25):
         raise ValueError(f'orientation {xyzw} is not a rotation quaternion')
@@ -91,16 +94,18 @@ class LiveAlignment:
         return al.samples_processed != processed, solutions, event
 
     def rejection_reason(self) -> str:
-        """The input-gate counter that grew since the previous call (after a rejection)."""
+        """Name the input-gate counter that grew since the previous call (after a rejection)."""
         now = vars(self.aligner.gate.counters)
         reason = next((k for k in _COUNTER_NAMES if now[k] > self._seen.get(k, 0)), 'rejected')
         self._seen = dict(now)
         return reason
 
     def output_doubles(self, doubles, imu_offset=0):
-        """The 37 doubles of ``imu/data`` for an input Imu's 37 doubles, or None before fine
-        alignment: orientation and its covariance, bias-corrected rate and specific force
-        with the bias variances added to their covariances."""
+        """Return the 37 doubles of ``imu/data`` for an input Imu's, or None before fine alignment.
+
+        Orientation and its covariance, bias-corrected rate and specific force with the bias
+        variances added to their covariances.
+        """
         out = self._out
         if out is None:
             return None
@@ -143,7 +148,7 @@ class LiveAlignment:
         self.solution = self.summary = self._out = None
 
     def reconfigure(self, config) -> None:
-        """A new aligner with ``config``; counters carry on, a heading reference is re-applied."""
+        """Start a new aligner with ``config``; counters carry on, a heading reference stays."""
         counts = self.counters()
         for name in self._base:
             self._base[name] = counts[name]
@@ -155,23 +160,23 @@ class LiveAlignment:
     # -- state --------------------------------------------------------------------------------
     @property
     def phase(self) -> int:
-        """The aligner's phase (PHASE_* of :mod:`insalign_ros.core.solution`)."""
+        """Phase of the aligner (PHASE_* of :mod:`insalign_ros.core.solution`)."""
         return self.aligner.phase
 
     @property
     def orientation(self):
-        """Quaternion (x, y, z, w) published on imu/data now (world_frame axes), or None."""
+        """Orientation (x, y, z, w) published on imu/data now (world_frame axes), or None."""
         return None if self._out is None else self._out[0][:4]
 
     def counters(self) -> dict:
-        """Cumulative input counters (across reconfigurations), resets, samples."""
+        """Return the input counters, resets and samples, cumulated across reconfigurations."""
         al = self.aligner
         now = dict(vars(al.gate.counters), processed=al.samples_processed,
                    rejected=al.samples_rejected, resets=al.resets)
         return {name: self._base[name] + now[name] for name in self._base}
 
     def current_summary(self) -> dict:
-        """The latest solution's report summary, or a waiting one before fine alignment."""
+        """Return the latest solution's report summary, or a waiting one before fine alignment."""
         if self.summary is not None:
             return self.summary
         al = self.aligner

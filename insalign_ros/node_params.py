@@ -31,7 +31,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 from insalign_ros import align_config
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.sim_config import ConfigError, Option
+from insalign_ros.options import ConfigError, Option
 
 WORLD_FRAMES = ('enu', 'ned')
 EXECUTORS = ('events', 'single')
@@ -41,10 +41,10 @@ NODE_OPTIONS = (
            'or ned (FRD sensor frame `<frame_id>_ned` w.r.t. NED)'),
     Option('publish_tf', bool, False, '', 'publish fixed_frame -> IMU frame on /tf at the '
            'filter rate (needs tf2_msgs)', live=True),
-    Option('fixed_frame', str, '', '', "parent frame of the TF ('' = world_frame: enu or ned)",
-           live=True),
-    Option('record_path', str, '', '', "record outputs and input to this .mcap file, or to a "
-           "new file in this directory if it ends with '/' or is one ('' = off)"),
+    Option('fixed_frame', str, '', '', 'parent frame of the TF (empty = world_frame: enu or '
+           'ned)', live=True),
+    Option('record_path', str, '', '', 'record outputs and input to this .mcap file, or to a '
+           "new file in this directory if it ends with '/' or is one (empty = off)"),
     Option('record_input', bool, True, '', 'also record the IMU (and heading) input'),
     Option('heading_topic_sigma_floor_deg', float, 0.0, 'deg', 'smallest 1-sigma accepted '
            'from the heading topic; smaller ones are raised to it (0 = none)', 0.0, 180.0,
@@ -82,7 +82,7 @@ class Settings:
 
 
 def check(values: dict) -> Settings:
-    """Settings from parameter values (``ConfigError`` naming the first bad one)."""
+    """Check parameter values into Settings (``ConfigError`` naming the first bad one)."""
     checked = {o.name: o.check(values.get(o.name, o.default)) for o in NODE_OPTIONS}
     if checked['world_frame'] not in WORLD_FRAMES:
         raise ConfigError(_BY_NAME['world_frame'], f"must be 'enu' or 'ned', got "
@@ -123,7 +123,7 @@ def declare(node) -> dict:
 
 
 def changed(settings: Settings, parameters) -> Settings:
-    """The settings after a change of ``parameters`` (rclpy Parameter list); ConfigError."""
+    """Return the settings after a change of ``parameters`` (rclpy Parameters); ConfigError."""
     values = dict(settings.values)
     for parameter in parameters:
         if parameter.name in _BY_NAME:

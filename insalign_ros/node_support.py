@@ -22,8 +22,10 @@ TF_TOPIC = '/tf'
 
 
 def make_executor(name: str):
-    """'events': rclpy's EventsExecutor (about ten times the message rate of the
-    SingleThreadedExecutor here), falling back to 'single' if this rclpy lacks it.
+    """Return the executor named ``name``: 'events' or 'single'.
+
+    'events' is rclpy's EventsExecutor (about ten times the message rate of the
+    SingleThreadedExecutor here); 'single' is used if this rclpy lacks it.
 
     Spin it with ``spin_once`` in a loop: ``EventsExecutor.spin()`` (rclpy 7.1.6) neither runs
     timers nor returns on SIGINT/SIGTERM.
@@ -38,8 +40,11 @@ def make_executor(name: str):
 
 
 class TfOutput:
-    """``/tf`` (tf2_msgs/TFMessage, built directly: tf2_ros has no wheel) from the fixed frame
-    to the IMU frame; inactive, with one error logged, when tf2_msgs is not installed."""
+    """Publish ``/tf`` from the fixed frame to the IMU frame.
+
+    tf2_msgs/TFMessage is built directly (tf2_ros has no wheel); when tf2_msgs is not installed
+    either, the output is inactive and says so once in the log.
+    """
 
     def __init__(self, node):
         self._node = node

@@ -11,8 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The node's MCAP recorder: the project's crash-safe :class:`~insalign_ros.bag.BagWriter`,
-never fatal.
+"""The node's MCAP recorder, never fatal: the project's crash-safe BagWriter.
 
 A failure (unwritable path, existing file, disk full) is reported once through ``on_error``,
 kept in :attr:`Recorder.error` for the diagnostics, and ends the recording; every later write is
@@ -30,8 +29,10 @@ FLUSH_PERIOD_S = 1.0
 
 
 def bag_path(record_path: str, node_name: str) -> str:
-    """The file to write: ``record_path`` itself, or a new time-named file in it when it is
-    a directory (or ends with a path separator)."""
+    """Return the file to write: ``record_path``, or a new time-named file in that directory.
+
+    A directory is an existing one or a path ending with a separator.
+    """
     if record_path.endswith(os.sep) or os.path.isdir(record_path):
         stamp = datetime.datetime.now().strftime('%Y%m%d_%H%M%S')
         return os.path.join(record_path, f'{node_name}_{stamp}.mcap')

@@ -11,9 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The fine_alignment node in-process, fed over DDS by a test node: conventions, services,
-every bad-input case, the heading topic, parameters, recording, and equality with
-``insalign align`` on the same bag."""
+"""The fine_alignment node in-process, fed over DDS by a test node.
+
+Conventions, services, every bad-input case, the heading topic, parameters, recording, and
+equality with ``insalign align`` on the same bag.
+"""
 
 import errno
 import math

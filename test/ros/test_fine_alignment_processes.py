@@ -11,8 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""imu_sim and fine_alignment as two processes over Fast DDS: accuracy against the truth,
-set-heading (case 2), refused requests, recording across SIGKILL, SIGINT and SIGTERM."""
+"""imu_sim and fine_alignment as two processes over Fast DDS.
+
+Accuracy against the truth, set-heading (case 2), refused requests, recording across SIGKILL,
+SIGINT and SIGTERM, the parameter file and the missing latitude.
+"""
 
 import math
 import os
@@ -46,8 +49,8 @@ START_TIMEOUT_S = 30.0
 
 def start_pair(start_node, rate_hz, time_scale, *node_params):
     sim = start_node(SIM, f'rate_hz:={rate_hz}', f'time_scale:={time_scale}',
-                     'publish_clock:=true', 'publish_truth:=false', 'grade:=paper', f'seed:={SEED}',
-                     f'heading_deg:={HEADING_DEG}', 'latitude_deg:=45.0')
+                     'publish_clock:=true', 'publish_truth:=false', 'grade:=paper',
+                     f'seed:={SEED}', f'heading_deg:={HEADING_DEG}', 'latitude_deg:=45.0')
     node = start_node(NODE, 'latitude_deg:=45.0', 'use_sim_time:=true', *node_params)
     return sim, node
 
