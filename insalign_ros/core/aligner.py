@@ -28,6 +28,7 @@ message at a time, or a whole bag) does not change the result.
 import dataclasses
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from insalign_ros.core import coarse, earth, frames, strapdown
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
@@ -308,9 +309,13 @@ class StaticAligner:
             w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts)
         ends = np.append(starts[1:], n_done) - 1
         self._t_start_ns += int(done[-1] + 1) * self._period_ns
+        # Every interval's body rotation in one Rotation call (they cost ~20 us each).
+        C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
+            rotvec.shape + (3,))
         solutions = []
         for k in range(starts.size):
-            solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]]))
+            solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]],
+                                        C_bb[:, k]))
             if self._filter is None:
                 # A motion reset inside the batch: what follows starts coarse alignment again,
                 # exactly as if it had arrived in later calls.
@@ -318,9 +323,9 @@ class StaticAligner:
                 return solutions + self._route(t_all[rest], f_all[:, rest], w_all[:, rest])
         return solutions
 
-    def _step(self, rotvec_b, dv_b, duration_s, t_ns):
+    def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None):
         f = self._filter
-        result = f.step(rotvec_b, dv_b, duration_s)
+        result = f.step(rotvec_b, dv_b, duration_s, C_bb)
         stationary = bool(result.accepted.all())
         self._motion_count = 0 if stationary else self._motion_count + 1
         solution = self._make_solution(t_ns, result, stationary)

@@ -95,6 +95,7 @@ class FineAlignmentFilter:
         self._Qc[:12, :12] = error_model.process_noise_density(
             config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
         self._cache = None  # (C_nb, T, Phi, Qd)
+        self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
         self._H_zupt = np.zeros((3, N_STATES))
@@ -208,23 +209,26 @@ class FineAlignmentFilter:
         self._cache = (C_nb, T, Phi, Qd)
         return Phi, Qd
 
-    def step(self, rotvec_b, dv_b, duration_s) -> StepResult:
+    def step(self, rotvec_b, dv_b, duration_s, C_bb=None) -> StepResult:
         """One filter interval: mechanize, predict, update (ZUPT [+ heading]), feed back.
 
         ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
-        (shape (runs, 3)), ``duration_s`` the time it covers [s].
+        (shape (runs, 3)), ``duration_s`` the time it covers [s]; ``C_bb`` (runs, 3, 3), the
+        DCM of ``rotvec_b``, if the caller computed it already.
         """
         cfg = self.config
         T = float(duration_s)
         if cfg.bias_feedback:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
+            C_bb = None
         omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m,
                                                 self._radii)
         self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,
                                              self._omega_ie_n, omega_en_n, T)
         self.C_nb = strapdown.update_attitude(self.C_nb, rotvec_b,
-                                              self._omega_ie_n + omega_en_n, T)
+                                              self._omega_ie_n + omega_en_n, T, C_bb,
+                                              self._nav_rotation(omega_en_n, T))
         self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
             self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
@@ -236,18 +240,30 @@ class FineAlignmentFilter:
 
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
+        x, P, nis = kalman.update(self.x, self.P, innovation, H, R)
+        accepted = np.ones(self.runs, dtype=bool)
         if cfg.zupt_gate_nis > 0.0:
-            zupt_S_inv = np.linalg.inv(self.P[:, :3, :3] + self._R_zupt)
-            zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
-                                 innovation[:, :3])
+            # The motion gate looks at the ZUPT part alone; without heading aiding that is
+            # the update's own NIS. Gated runs keep their prior (zero gain).
+            zupt_nis = nis
+            if H.shape[-2] > 3:
+                zupt_S_inv = np.linalg.inv(self.P[:, :3, :3] + self._R_zupt)
+                zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
+                                     innovation[:, :3])
             accepted = zupt_nis <= cfg.zupt_gate_nis
-        else:
-            accepted = np.ones(self.runs, dtype=bool)
-        self.x, self.P, nis = kalman.update(self.x, self.P, innovation, H, R,
-                                            None if accepted.all() else accepted)
+            if not accepted.all():
+                x, P, nis = kalman.update(self.x, self.P, innovation, H, R, accepted)
+        self.x, self.P = x, P
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
                           accepted=accepted)
+
+    def _nav_rotation(self, omega_en_n, T):
+        """DCM of ``-(omega_ie + omega_en) T``: the Earth-rate part is cached per ``T``, the
+        transport rate (|omega_en T| ~ 1e-9 rad at rest) enters to first order."""
+        if self._nav_cache is None or self._nav_cache[0] != T:
+            self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
+        return self._nav_cache[1] @ (np.eye(3) - error_model.skew(omega_en_n * T))
 
     def _measurements(self, C_nb, velocity_n):
         """Stacked H, R and innovations of ZUPT (eq. 28, 31) and heading (eq. 29, 32)."""

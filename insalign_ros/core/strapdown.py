@@ -89,8 +89,9 @@ def _exclusive_segment_sum(values, starts, counts):
 
 def cross(a, b):
     """Cross product over the last axis; np.cross costs ~40 us per call on small arrays."""
-    a, b = np.broadcast_arrays(a, b)
-    out = np.empty(a.shape)
+    if np.shape(a) != np.shape(b):
+        a, b = np.broadcast_arrays(a, b)
+    out = np.empty(np.shape(a))
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
     out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
     out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
@@ -109,21 +110,26 @@ def transport_rate_n(v_n, latitude_rad, height_m, radii=None):
                      -v_n[..., 1] * np.tan(latitude_rad) / (r_e + height_m)], axis=-1)
 
 
-def update_attitude(C_nb, rotvec_b, omega_in_n, duration_s):
+def update_attitude(C_nb, rotvec_b, omega_in_n, duration_s, C_bb=None, C_nn=None):
     """Eq. 5 over one interval: ``C_nb <- C_nn C_nb C_bb``, shape ([runs,] 3, 3).
 
     ``rotvec_b`` is the body rotation over the interval [rad], ``omega_in_n`` the turn rate of
-    NED w.r.t. inertial space (Earth plus transport rate) [rad/s]. Both exponential maps come
-    from one ``Rotation.from_rotvec`` call; the products are plain matrix products.
+    NED w.r.t. inertial space (Earth plus transport rate) [rad/s]. ``C_bb`` and ``C_nn``, the
+    exponential maps of ``rotvec_b`` and ``-omega_in_n T``, may be passed in when the caller
+    has them (the aligner computes every interval's ``C_bb`` in one ``Rotation`` call);
+    otherwise both come from one ``Rotation.from_rotvec`` call.
     """
-    rotvec_b = np.asarray(rotvec_b, dtype=float)
-    zeta_n = np.broadcast_to(np.asarray(omega_in_n) * np.asarray(duration_s)[..., None],
-                             rotvec_b.shape)
-    both = Rotation.from_rotvec(np.concatenate([-zeta_n.reshape(-1, 3),
-                                                rotvec_b.reshape(-1, 3)])).as_matrix()
-    C_nn, C_bb = both[:both.shape[0] // 2], both[both.shape[0] // 2:]
     shape = np.shape(C_nb)
-    return (C_nn @ np.reshape(C_nb, (-1, 3, 3)) @ C_bb).reshape(shape)
+    if C_bb is None or C_nn is None:
+        rotvec_b = np.asarray(rotvec_b, dtype=float)
+        zeta_n = np.broadcast_to(np.asarray(omega_in_n) * np.asarray(duration_s)[..., None],
+                                 rotvec_b.shape)
+        both = Rotation.from_rotvec(np.concatenate([-zeta_n.reshape(-1, 3),
+                                                    rotvec_b.reshape(-1, 3)])).as_matrix()
+        half = both.shape[0] // 2
+        C_nn = both[:half] if C_nn is None else C_nn
+        C_bb = both[half:] if C_bb is None else C_bb
+    return (C_nn @ np.reshape(C_nb, (-1, 3, 3)) @ np.reshape(C_bb, (-1, 3, 3))).reshape(shape)
 
 
 def update_velocity(v_n, C_nb, dv_b, g_n, omega_ie_n, omega_en_n, duration_s):
@@ -133,11 +139,17 @@ def update_velocity(v_n, C_nb, dv_b, g_n, omega_ie_n, omega_en_n, duration_s):
     the navigation frame is compensated to first order.
     """
     T = np.asarray(duration_s)[..., None]
-    zeta_n = (np.asarray(omega_ie_n) + omega_en_n) * T
+    omega_ie_n = np.asarray(omega_ie_n)
     dv_n = (C_nb @ dv_b[..., None])[..., 0]
-    dv_n = dv_n - 0.5 * cross(zeta_n, dv_n)
-    coriolis = cross(2.0 * np.asarray(omega_ie_n) + omega_en_n, v_n)
-    return v_n + dv_n + (np.asarray(g_n) - coriolis) * T
+    v_n = np.asarray(v_n, dtype=float)
+    # Both cross products in one call: the half-interval frame rotation and Coriolis.
+    left = np.empty((2,) + dv_n.shape)
+    left[0] = (omega_ie_n + omega_en_n) * T
+    left[1] = 2.0 * omega_ie_n + omega_en_n
+    right = np.empty_like(left)
+    right[0], right[1] = dv_n, v_n
+    rotation, coriolis = cross(left, right)
+    return v_n + dv_n - 0.5 * rotation + (np.asarray(g_n) - coriolis) * T
 
 
 def update_position(latitude_rad, longitude_rad, height_m, v_n, duration_s, radii=None):
