@@ -69,10 +69,10 @@ fine_alignment:
     world_frame: 'enu'
     # publish fixed_frame -> IMU frame on /tf at the filter rate (needs tf2_msgs) (live)
     publish_tf: false
-    # parent frame of the TF ('' = world_frame: enu or ned) (live)
+    # parent frame of the TF (empty = world_frame: enu or ned) (live)
     fixed_frame: ''
     # record outputs and input to this .mcap file, or to a new file in this directory if it ends
-    # with '/' or is one ('' = off) (read-only)
+    # with '/' or is one (empty = off) (read-only)
     record_path: ''
     # also record the IMU (and heading) input (read-only)
     record_input: true
