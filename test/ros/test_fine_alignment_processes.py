@@ -31,6 +31,8 @@ pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
 from insalign_interfaces.srv import SetHeading  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
@@ -137,6 +139,11 @@ def test_sigkill_leaves_a_bag_rosbags_reads(graph, start_node, tmp_path):
     seen = watch(graph, node)
     wait_status(graph, seen, node, lambda s: s.phase >= AlignmentStatus.PHASE_FINE
                 and s.elapsed_s >= 5.0, START_TIMEOUT_S)
+    client = graph.node.create_client(SetParameters, f'/{node.name}/set_parameters')
+    for name, value, ok in (('expected_rate_hz', 100.0, True), ('latitude_deg', 100.0, False)):
+        request = SetParameters.Request(parameters=[Parameter(name, value=value)
+                                                    .to_parameter_msg()])
+        assert graph.call(client, request).results[0].successful == ok, name
     graph.spin_for(1.5)  # at least one flush after imu/data began
     node.proc.send_signal(signal.SIGKILL)
     assert node.wait(10.0) == -signal.SIGKILL
