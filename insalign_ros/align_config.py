@@ -35,7 +35,7 @@ _PAPER = AlignmentConfig(latitude_rad=0.0)
 
 OPTIONS = (
     Option('latitude_deg', float, None, 'deg', 'geodetic latitude of the IMU (required)',
-           -90.0, 90.0),
+           -90.0, 90.0, unset_means=''),
     Option('longitude_deg', float, 0.0, 'deg', 'longitude, east positive', -180.0, 180.0),
     Option('height_m', float, 0.0, 'm', 'height above the WGS-84 ellipsoid', -1e4, 1e5,
            exclusive_minimum=True, exclusive_maximum=True),

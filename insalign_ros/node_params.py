@@ -100,7 +100,7 @@ def check(values: dict) -> Settings:
 def descriptor(option: Option) -> ParameterDescriptor:
     """Descriptor of one parameter: description with unit and range, read-only flag."""
     live = option.live or option.name in ALIGNER_NAMES
-    text = option.describe().replace('; default: from --grade / grade', '')
+    text = option.describe()
     if option.name in ALIGNER_NAMES:
         text += ' (a change restarts the alignment)'
     desc = ParameterDescriptor(description=text, read_only=not live)
@@ -156,7 +156,7 @@ def yaml_text() -> str:
     import textwrap
     lines = []
     for option in ALL_OPTIONS:
-        text = option.describe().replace('; default: from --grade / grade', '')
+        text = option.describe()
         if option.minimum is not None:
             text += f' {option.range_text()}'
         if option.name not in ALIGNER_NAMES:

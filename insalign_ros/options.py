@@ -50,6 +50,8 @@ class Option:
     """Extra CLI spellings, e.g. ('--rate',)."""
     node_default: object = _INHERIT
     """Default of the ROS parameter when it differs from ``default``."""
+    unset_means: str = 'from --grade / grade'
+    """What a ``None`` default stands for, in ``describe()`` ('' = say nothing)."""
 
     @property
     def flag(self) -> str:
@@ -75,8 +77,8 @@ class Option:
     def describe(self) -> str:
         """Description with the unit and the range, as shown in --help and descriptors."""
         text = self.help + (f' [{self.unit}]' if self.unit else '')
-        if self.default is None:
-            text += '; default: from --grade / grade'
+        if self.default is None and self.unset_means:
+            text += f'; default: {self.unset_means}'
         return text
 
     def range_text(self) -> str:

@@ -188,3 +188,28 @@ def test_output_bag_holds_the_node_topics(paper_bag, tmp_path, capsys):
     np.testing.assert_allclose(last.orientation_covariance,
                                result['orientation_covariance_enu'], rtol=1e-9, atol=1e-20)
     assert last.header.frame_id == 'imu_link'
+
+
+def test_output_in_ned_world_frame(paper_bag, tmp_path, capsys):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    from scipy.spatial.transform import Rotation
+
+    from insalign_ros.core import frames
+    out = tmp_path / 'ned.mcap'
+    result, _ = align_json(capsys, paper_bag, '--latitude-deg', 35.7, '--output', out,
+                           '--world-frame', 'ned')
+    with AnyReader([out], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        imu = [c for c in reader.connections if c.topic == '/imu/data'][0]
+        for connection, _, raw in reader.messages(connections=[imu]):
+            last = reader.deserialize(raw, connection.msgtype)
+    assert last.header.frame_id == 'imu_link_ned'
+    assert last.linear_acceleration.z == pytest.approx(-9.8, abs=0.05)  # FRD: z down
+    q_ned = [last.orientation.x, last.orientation.y, last.orientation.z, last.orientation.w]
+    rot_enu = frames.rot_enu_flu_from_rot_nb(Rotation.from_quat(q_ned))
+    q = rot_enu.as_quat()
+    q = -q if q[3] < 0 else q
+    np.testing.assert_allclose(q, result['orientation_enu_xyzw'], atol=1e-12)
+    # NED attitude covariance is the ENU one re-expressed: the same yaw variance.
+    assert last.orientation_covariance[8] == pytest.approx(
+        result['orientation_covariance_enu'][8], rel=1e-9)

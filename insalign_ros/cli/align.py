@@ -180,6 +180,9 @@ def write_output(path, data: dict, result: dict, config, world_frame='enu',
         gyro, accel = frames.frd_from_flu(gyro), frames.frd_from_flu(accel)
     gyro_cov = data['angular_velocity_covariance'][keep].copy()
     accel_cov = data['linear_acceleration_covariance'][keep].copy()
+    if world_frame == 'ned':  # FLU -> FRD flips the signs of the xy/xz off-diagonals too
+        gyro_cov = frames.cov_flu_from_frd(gyro_cov.reshape(-1, 3, 3)).reshape(-1, 9)
+        accel_cov = frames.cov_flu_from_frd(accel_cov.reshape(-1, 3, 3)).reshape(-1, 9)
     gyro_cov[:, [0, 4, 8]] += outputs['gyro_bias_var'][index]
     accel_cov[:, [0, 4, 8]] += outputs['accel_bias_var'][index]
     rows = encode_imu_array(
