@@ -19,6 +19,7 @@ intervals). Nothing here raises on data: bad data is counted, never fatal.
 """
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -57,6 +58,9 @@ class Segment:
     gap_ns: int = 0
 
 
+_ONE_SAMPLE = Segment('data', np.arange(1))
+
+
 class InputGate:
     """Checks stamps and values sample by sample; remembers the last accepted stamp."""
 
@@ -75,6 +79,9 @@ class InputGate:
         t_ns = np.asarray(t_ns, dtype=np.int64)
         if t_ns.size == 0:
             return []
+        if t_ns.size == 1 and np.shape(f_b)[0] == 1 and self._accepts_one(
+                int(t_ns[0]), f_b, omega_ib_b):
+            return [_ONE_SAMPLE]
         finite = np.isfinite(f_b).all(axis=-1) & np.isfinite(omega_ib_b).all(axis=-1)
         plausible = ((np.linalg.norm(f_b, axis=-1) < MAX_SPECIFIC_FORCE)
                      & (np.linalg.norm(omega_ib_b, axis=-1) < MAX_RATE))
@@ -86,6 +93,20 @@ class InputGate:
             self.last_t_ns = int(t_ns[-1])
             return [Segment('data', np.arange(t_ns.size))]
         return self._split_slowly(t_ns, finite, plausible)
+
+    def _accepts_one(self, t, f_b, omega_ib_b) -> bool:
+        """Scalar fast path of the live node (one message per call): True and the stamp kept
+        if the sample passes every check; False sends it through the full path."""
+        f = np.reshape(f_b, 3).tolist()
+        w = np.reshape(omega_ib_b, 3).tolist()
+        if not all(map(math.isfinite, f + w)) or t <= 0:
+            return False
+        if (math.hypot(*f) >= MAX_SPECIFIC_FORCE or math.hypot(*w) >= MAX_RATE):
+            return False
+        if self.last_t_ns is not None and not 0 < t - self.last_t_ns <= self.max_gap_ns:
+            return False
+        self.last_t_ns = t
+        return True
 
     def _split_slowly(self, t_ns, finite, plausible):
         c = self.counters
