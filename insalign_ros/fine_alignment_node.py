@@ -211,7 +211,7 @@ class FineAlignmentNode(Node):
         summary = self._live.current_summary()
         stamp_ns = stamp_ns if stamp_ns is not None else self.get_clock().now().nanoseconds
         msg = alignment_msgs.status_msg(summary, stamp_ns, self._frame_id or '')
-        if self._recorder is not None:
+        if self._recorder is not None and stamp_ns > 0:  # sim time before /clock is 0: skip
             self._recorder.write_message(self._status_pub.topic_name, msg, stamp_ns)
         self._status_pub.publish(msg)
         if summary['phase'] != self._last_phase:
@@ -242,7 +242,7 @@ class FineAlignmentNode(Node):
                                      self._monitor.window(counts), self._settings,
                                      self._imu_sub.topic_name, frame_id, lag),
             diagnostics.recorder_status(name, self._recorder, frame_id)]
-        if self._recorder is not None:
+        if self._recorder is not None and self._log_time(now_ns) > 0:
             self._recorder.write_message('/diagnostics', msg, self._log_time(now_ns))
         self._diag_pub.publish(msg)
 
