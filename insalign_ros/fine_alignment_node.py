@@ -78,6 +78,8 @@ class FineAlignmentNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        self.stop_requested = False
+        """Set when a signal interrupted a callback: main() then stops as after spin()."""
         try:
             self._settings = node_params.check(node_params.declare(self))
         except (ConfigError, ParameterException) as err:
@@ -122,6 +124,8 @@ class FineAlignmentNode(Node):
     def _on_imu(self, data: bytes) -> None:
         try:
             self._handle_imu(data)
+        except KeyboardInterrupt:  # SIGINT landed inside the callback: stop like main() would
+            self.stop_requested = True
         except Exception as err:  # noqa: B902 - the node never dies on input
             self._callback_failed('IMU', err)
 
@@ -198,6 +202,9 @@ class FineAlignmentNode(Node):
                 messages.ns_from_stamp(msg.header.stamp)))
 
     def _callback_failed(self, what: str, err: Exception) -> None:
+        if not self.context.ok():  # SIGTERM shut the context down mid-callback: a normal stop
+            self.stop_requested = True
+            return
         self._monitor.callback_errors += 1
         self.get_logger().error(f'{what} callback failed, message dropped: '
                                 f'{type(err).__name__}: {err}', throttle_duration_sec=THROTTLE_S)
@@ -224,6 +231,8 @@ class FineAlignmentNode(Node):
     def _on_tick(self) -> None:
         try:
             self._tick()
+        except KeyboardInterrupt:
+            self.stop_requested = True
         except Exception as err:  # noqa: B902
             self._callback_failed('diagnostics', err)
 
@@ -325,7 +334,7 @@ def main(args=None) -> int:
         node = FineAlignmentNode()
         executor = node_support.make_executor(node.executor_name)
         executor.add_node(node)
-        while rclpy.ok():  # not spin(): see node_support.make_executor
+        while rclpy.ok() and not node.stop_requested:  # not spin(): see node_support
             executor.spin_once(timeout_sec=0.25)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
