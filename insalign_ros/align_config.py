@@ -14,9 +14,10 @@
 """The options of the aligner: one definition shared by ``insalign align`` and ``fine_alignment``.
 
 Every option is declared once in :data:`OPTIONS` with its unit in its name, as for the
-simulator (:mod:`insalign_ros.sim_config`; both use :class:`insalign_ros.options.Option`): the CLI derives
-its flags from it, the node its ROS parameters, and :func:`alignment_config` turns the values
-into the core's SI :class:`~insalign_ros.core.config.AlignmentConfig`. This module is ROS-free.
+simulator (:mod:`insalign_ros.sim_config`; both use :class:`insalign_ros.options.Option`):
+the CLI derives its flags from it, the node its ROS parameters, and :func:`alignment_config`
+turns the values into the core's SI :class:`~insalign_ros.core.config.AlignmentConfig`.
+This module is ROS-free.
 Defaults are the paper's (Table 1, eq. 33-36).
 """
 

@@ -23,7 +23,6 @@ core.imu_sim.Disturbances`). This module is ROS-free.
 
 import dataclasses
 import json
-import math
 import re
 
 import numpy as np

@@ -93,7 +93,8 @@ class AlignmentConfig:
         if abs(math.cos(self.latitude_rad)) < 1e-3:
             raise ValueError('`latitude` at a pole: heading is '
                              'undefined (cos L = 0)')
-        positive = ('filter_period_s', 'zupt_sigma_mps', 'coarse_max_duration_s', 'initial_velocity_sd',
+        positive = ('filter_period_s', 'zupt_sigma_mps', 'coarse_max_duration_s',
+                    'initial_velocity_sd',
                     'heading_white_fraction', 'max_gap_s', 'time_jump_back_s',
                     'heading_resolvable_sd_rad', 'aligned_tilt_sd_rad', 'aligned_heading_sd_rad')
         non_negative = ('accel_vrw', 'gyro_arw', 'accel_bias_sd', 'gyro_bias_sd',

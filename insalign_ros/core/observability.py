@@ -18,8 +18,8 @@ observability matrix of Meskin and Bar-Itzhack (1992) for piecewise-constant seg
 stacks the segments' own ``O_j`` (valid when each null(O_j) lies in null(F_j), as it does here).
 
 The entries span many decades (Earth rate 7e-5 rad/s to g = 9.8 m/s^2), so the rank is taken
-after equilibrating rows and columns, and the unobservable states are named the way the paper names B_N, B_E and
-D_E: the sensor errors that, once fixed, leave every other state observable.
+after equilibrating rows and columns, and the unobservable states are named the way the paper
+names B_N, B_E and D_E: the sensor errors that, once fixed, leave every other state observable.
 """
 
 import dataclasses

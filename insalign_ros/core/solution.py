@@ -21,6 +21,7 @@ import functools
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+
 from insalign_ros.core import error_model, frames
 
 PHASE_WAITING_FOR_DATA = 0
