@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""ROS messages of the aligner's outputs (imu/data, AlignmentStatus) from report arrays.
+"""ROS messages of the aligner's outputs (AlignmentStatus) from report summaries.
 
 No frame conversion happens here: :mod:`insalign_ros.report` (through
 :mod:`insalign_ros.core.frames`) has already put everything on REP-103 axes.
@@ -19,7 +19,6 @@ No frame conversion happens here: :mod:`insalign_ros.report` (through
 
 from geometry_msgs.msg import Vector3
 from insalign_interfaces.msg import AlignmentStatus
-from sensor_msgs.msg import Imu
 
 from insalign_ros import messages
 
@@ -54,33 +53,3 @@ def status_msg(summary: dict, stamp_ns: int, frame_id: str) -> AlignmentStatus:
     msg.message = summary['message']
     return msg
 
-
-def imu_data_msg(stamp, frame_id: str, gyro, accel, gyro_cov, accel_cov, outputs: dict,
-                 index: int) -> Imu:
-    """``imu/data``: one input sample with orientation, its covariance and bias-corrected
-    rate [rad/s] and specific force [m/s^2]; their covariances grow by the bias variances.
-
-    ``gyro``/``accel`` (3,) and ``gyro_cov``/``accel_cov`` (9,) are the input sample on the
-    output body axes (FLU, or FRD for ``world_frame: ned``; converted by the caller with
-    :mod:`insalign_ros.core.frames`); ``outputs`` is :func:`insalign_ros.report.output_arrays`
-    on the same axes and ``index`` the solution in force.
-    """
-    out = Imu()
-    out.header.stamp = stamp
-    out.header.frame_id = frame_id
-    q = outputs['orientation_xyzw'][index]
-    out.orientation.x, out.orientation.y = float(q[0]), float(q[1])
-    out.orientation.z, out.orientation.w = float(q[2]), float(q[3])
-    out.orientation_covariance = outputs['orientation_covariance'][index].tolist()
-    g = gyro - outputs['gyro_bias'][index]
-    a = accel - outputs['accel_bias'][index]
-    out.angular_velocity = _vector3(g)
-    out.linear_acceleration = _vector3(a)
-    gyro_cov = [float(v) for v in gyro_cov]
-    accel_cov = [float(v) for v in accel_cov]
-    for k in range(3):
-        gyro_cov[4 * k] += float(outputs['gyro_bias_var'][index][k])
-        accel_cov[4 * k] += float(outputs['accel_bias_var'][index][k])
-    out.angular_velocity_covariance = gyro_cov
-    out.linear_acceleration_covariance = accel_cov
-    return out
