@@ -88,6 +88,17 @@ OPTIONS = (
 OPTIONS_BY_NAME = {option.name: option for option in OPTIONS}
 
 
+def check_heading_request(heading_deg, sigma_deg) -> None:
+    """Raise ``ValueError`` (the reason as text) unless a known heading is valid: a
+    ``~/set_heading`` request or ``insalign align --heading-deg`` (degrees, sigma > 0)."""
+    if not math.isfinite(heading_deg):
+        raise ValueError(f'heading_deg must be finite, got {heading_deg}')
+    if not -360.0 <= heading_deg <= 360.0:
+        raise ValueError(f'heading_deg must be within [-360, 360] deg, got {heading_deg:g}')
+    if not (math.isfinite(sigma_deg) and sigma_deg > 0.0):
+        raise ValueError(f'sigma_deg must be a positive finite angle [deg], got {sigma_deg}')
+
+
 def check_values(values: dict) -> dict:
     """Every option's value checked (``ConfigError`` on the first bad one), defaults filled."""
     checked = {}

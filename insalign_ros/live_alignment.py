@@ -26,6 +26,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from insalign_ros import report
+from insalign_ros.align_config import check_heading_request
 from insalign_ros.core import frames
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
@@ -33,16 +34,6 @@ from insalign_ros.core.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
 _COUNTER_NAMES = ('non_finite', 'zero_stamp', 'duplicate', 'out_of_order', 'implausible',
                   'time_jumps', 'gaps')
 _NAN3 = [math.nan] * 3
-
-
-def check_heading_request(heading_deg, sigma_deg) -> None:
-    """Raise ``ValueError`` (the reason as text) unless a ~/set_heading request is valid."""
-    if not math.isfinite(heading_deg):
-        raise ValueError(f'heading_deg must be finite, got {heading_deg}')
-    if not -360.0 <= heading_deg <= 360.0:
-        raise ValueError(f'heading_deg must be within [-360, 360] deg, got {heading_deg:g}')
-    if not (math.isfinite(sigma_deg) and sigma_deg > 0.0):
-        raise ValueError(f'sigma_deg must be a positive finite angle [deg], got {sigma_deg}')
 
 
 def heading_from_pose(xyzw, variance: float, sigma_floor_rad: float = 0.0):

@@ -78,11 +78,10 @@ def run(args) -> int:
         return _fail(str(err), 2)
     model = args.heading_model or config.heading_model
     if args.heading_deg is not None:
-        if not (math.isfinite(args.heading_deg) and abs(args.heading_deg) <= 360.0):
-            return _fail(f'--heading-deg must be within [-360, 360], got {args.heading_deg}', 2)
-        if not (math.isfinite(args.heading_sigma_deg) and args.heading_sigma_deg > 0.0):
-            return _fail(f'--heading-sigma-deg must be positive, got {args.heading_sigma_deg}',
-                         2)
+        try:
+            align_config.check_heading_request(args.heading_deg, args.heading_sigma_deg)
+        except ValueError as err:
+            return _fail(f'--heading-deg/--heading-sigma-deg: {err}', 2)
         if model not in HEADING_MODELS:
             return _fail(f'--heading-model must be one of {HEADING_MODELS}', 2)
     from insalign_ros.bag import BagReadError, read_imu
