@@ -293,16 +293,13 @@ class StaticAligner:
         n_complete = last_interval + 1 if int(t_ns[-1]) == last_end else last_interval
         if n_complete <= 0:
             return []
-        t_all = np.concatenate([p[0] for p in self._pending])
+        t_all, f_all, w_all, dt_all = self._take_pending()
         interval = (t_all - self._t_start_ns - 1) // self._period_ns
         n_done = int(np.searchsorted(interval, n_complete, side='left'))
-        if n_done == 0:
-            return []
-        f_all = np.concatenate([p[1] for p in self._pending], axis=1)
-        w_all = np.concatenate([p[2] for p in self._pending], axis=1)
-        dt_all = np.concatenate([p[3] for p in self._pending])
         self._pending = [] if n_done == t_all.size else [
             (t_all[n_done:], f_all[:, n_done:], w_all[:, n_done:], dt_all[n_done:])]
+        if n_done == 0:
+            return []
         done = interval[:n_done]
         starts = np.flatnonzero(np.diff(done, prepend=done[0] - 1))
         rotvec, dv, duration = strapdown.segment_increments(
@@ -358,7 +355,7 @@ class StaticAligner:
         half_trace = 0.5 * (P_h[:, 0, 0] + P_h[:, 1, 1])
         spread = np.hypot(0.5 * (P_h[:, 0, 0] - P_h[:, 1, 1]), P_h[:, 0, 1])
         tilt_sd = np.sqrt(half_trace + spread)
-        heading_sd = np.sqrt(self._filter._heading_variance())
+        heading_sd = np.sqrt(self._filter.heading_variance())
         return bool(np.all(tilt_sd < cfg.aligned_tilt_sd_rad)
                     and np.all(heading_sd < cfg.aligned_heading_sd_rad))
 
@@ -372,13 +369,19 @@ class StaticAligner:
         self._filter.propagate_covariance(gap_ns * 1e-9)
         self._t_prev_ns = None
 
+    def _take_pending(self):
+        """The pending chunks joined: stamps (n,), f_b and omega_ib_b (runs, n, 3), dt (n,)."""
+        if len(self._pending) == 1:
+            return self._pending[0]
+        return (np.concatenate([p[0] for p in self._pending]),
+                np.concatenate([p[1] for p in self._pending], axis=1),
+                np.concatenate([p[2] for p in self._pending], axis=1),
+                np.concatenate([p[3] for p in self._pending]))
+
     def _flush_pending(self):
         if not self._pending:
             return
-        t_all = np.concatenate([p[0] for p in self._pending])
-        f_all = np.concatenate([p[1] for p in self._pending], axis=1)
-        w_all = np.concatenate([p[2] for p in self._pending], axis=1)
-        dt_all = np.concatenate([p[3] for p in self._pending])
+        t_all, f_all, w_all, dt_all = self._take_pending()
         self._pending = []
         rotvec, dv, duration = strapdown.segment_increments(w_all, f_all, dt_all,
                                                             np.array([0]))

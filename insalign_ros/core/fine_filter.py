@@ -116,7 +116,7 @@ class FineAlignmentFilter:
         sigma = float(sigma_rad)
         self._drop_reference_state()
         innovation = frames.wrap_to_pi(self.heading_rad - heading_rad)
-        P_psi = self._heading_variance()
+        P_psi = self.heading_variance()
         reset = (~np.isfinite(P_psi) | (np.abs(innovation) > 3.0 * np.sqrt(P_psi + sigma ** 2))
                  | (np.abs(innovation) > np.radians(5.0)))
         if not self.heading_known:
@@ -189,7 +189,7 @@ class FineAlignmentFilter:
             self.P[sel, _PHI_D, HEADING_REF] = -h_d * sigma ** 2
             self.P[sel, HEADING_REF, _PHI_D] = -h_d * sigma ** 2
 
-    def _heading_variance(self):
+    def heading_variance(self):
         """Variance of the INS heading error [rad^2], shape (runs,); inf when unknown."""
         if not self.heading_known:
             return np.full(self.runs, np.inf)
