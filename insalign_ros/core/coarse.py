@@ -18,7 +18,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames
+from insalign_ros.core import earth, frames, strapdown
 
 
 def _triad(primary, secondary):
@@ -98,7 +98,6 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotat
     Rotation
         FRD -> NED attitude at the end of the window (one per run).
     """
-    from insalign_ros.core import strapdown
     omega_ib_b = np.asarray(omega_ib_b, dtype=float)
     lead = omega_ib_b.shape[:-2]
     omega = omega_ib_b.reshape((-1,) + omega_ib_b.shape[-2:])
@@ -149,9 +148,14 @@ def inertial_frame_heading_sd(accel_vrw, gyro_bias_sd, duration_s, latitude_rad)
     velocity-random-walk error of ``VRW sqrt(T)``; the east gyro drift floor adds as usual.
     Checked by simulation (test_coarse): within about 25 % at 10-60 s.
     """
-    g_horizontal_rate = 9.8 * earth.OMEGA_IE * abs(math.cos(latitude_rad))
-    noise = 4.0 * accel_vrw / (g_horizontal_rate * max(duration_s, 1e-9) ** 1.5)
+    noise = _inertial_frame_noise_gain(accel_vrw, latitude_rad) / max(duration_s, 1e-9) ** 1.5
     return math.hypot(noise, heading_floor(gyro_bias_sd, latitude_rad))
+
+
+def _inertial_frame_noise_gain(accel_vrw, latitude_rad) -> float:
+    """``4 VRW / (g cos(L) Omega)`` [rad s^1.5]: the VRW term of the inertial-frame heading
+    sigma is this over ``T^1.5`` (nominal g: a first-order prediction)."""
+    return 4.0 * accel_vrw / (9.8 * earth.OMEGA_IE * abs(math.cos(latitude_rad)))
 
 
 class CoarseWindow:
@@ -212,8 +216,7 @@ class CoarseWindow:
         if heading_sd_rad <= floor:
             return math.inf
         noise = math.sqrt(heading_sd_rad ** 2 - floor ** 2)
-        g_horizontal_rate = 9.8 * earth.OMEGA_IE * abs(math.cos(cfg.latitude_rad))
-        return (4.0 * cfg.accel_vrw / (g_horizontal_rate * noise)) ** (2.0 / 3.0)
+        return (_inertial_frame_noise_gain(cfg.accel_vrw, cfg.latitude_rad) / noise) ** (2.0 / 3.0)
 
     def attitude(self) -> Rotation:
         """Attitude FRD -> NED at the last sample of the window, one per run."""
