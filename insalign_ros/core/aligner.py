@@ -34,6 +34,7 @@ from insalign_ros.core import coarse, earth, frames, strapdown
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.fine_filter import FineAlignmentFilter
 from insalign_ros.core.input_gate import InputGate
+from insalign_ros.core.noise_supervisor import NoiseSupervisor
 from insalign_ros.core.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
                                         PHASE_WAITING_FOR_DATA, Solution)
 
@@ -63,6 +64,9 @@ class StaticAligner:
         self.resets = 0
         self.last_error = ''
         self.samples_processed = 0
+        self.noise = NoiseSupervisor(self.config)
+        """Noise identification (noise: auto), consistency monitor and adaptation."""
+        self._run_config = self.config
         self._restart()
 
     # -- public API -----------------------------------------------------------------------
@@ -230,7 +234,10 @@ class StaticAligner:
             self.last_error = problem
             self._coarse_data = None
             return self._coarse(*rest) if rest[0].size else []
-        window = coarse.CoarseWindow(t_all, f_all, w_all, cfg)
+        dt_all = np.diff(t_all, prepend=t_all[0]) * 1e-9
+        dt_all[0] = dt_all[1:].mean() if t_all.size > 1 else cfg.filter_period_s
+        self._run_config = self.noise.coarse_config(f_all, w_all, dt_all)
+        window = coarse.CoarseWindow(t_all, f_all, w_all, self._run_config)
         if window.angular_motion and window.heading_sd > cfg.heading_resolvable_sd_rad:
             needed_s = min(window.duration_needed_s(cfg.heading_resolvable_sd_rad),
                            cfg.coarse_max_duration_s)
@@ -254,7 +261,7 @@ class StaticAligner:
         return ''
 
     def _start_fine(self, t_ns, window):
-        cfg = self.config
+        cfg = self._run_config
         sd = list(cfg.initial_attitude_sd_rad)
         heading_known = True
         if window is None:
@@ -270,6 +277,7 @@ class StaticAligner:
             heading_known = False
         filter_config = dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd))
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
+        self.noise.start_filter(self._filter)
         self._phase = PHASE_FINE
         self._t_start_ns = int(t_ns)
         self._t_prev_ns = int(t_ns)
@@ -305,6 +313,8 @@ class StaticAligner:
         rotvec, dv, duration = strapdown.segment_increments(
             w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts)
         ends = np.append(starts[1:], n_done) - 1
+        self.noise.add_interval_data(f_all[:, :n_done], w_all[:, :n_done], dt_all[:n_done],
+                                     dv, rotvec, duration)
         self._t_start_ns += int(done[-1] + 1) * self._period_ns
         # Every interval's body rotation in one Rotation call (they cost ~20 us each).
         C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
@@ -323,6 +333,7 @@ class StaticAligner:
     def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None):
         f = self._filter
         result = f.step(rotvec_b, dv_b, duration_s, C_bb)
+        self.noise.after_step(f, result)
         stationary = bool(result.accepted.all())
         self._motion_count = 0 if stationary else self._motion_count + 1
         solution = self._make_solution(t_ns, result, stationary)
@@ -339,7 +350,7 @@ class StaticAligner:
             stationary=stationary, heading_known=f.heading_known,
             heading_aided=f.heading_ref_rad is not None,
             elapsed_s=(t_ns - self._fine_start_ns) * 1e-9, samples=self.samples_processed,
-            rejected=self.samples_rejected)
+            rejected=self.samples_rejected, noise=self.noise.summary())
         self._phase = PHASE_ALIGNED if self._is_aligned(solution) else PHASE_FINE
         solution.phase = self._phase
         self._solution = solution
@@ -366,6 +377,7 @@ class StaticAligner:
             self._phase = PHASE_WAITING_FOR_DATA
             return
         self._flush_pending()
+        self.noise.restart_intervals()
         self._filter.propagate_covariance(gap_ns * 1e-9)
         self._t_prev_ns = None
 

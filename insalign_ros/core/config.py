@@ -86,6 +86,13 @@ class AlignmentConfig:
     """A stamp gap longer than this restarts the filter intervals (covariance propagated)."""
     time_jump_back_s: float = 1.0
     """A stamp this far behind the last one is a time jump (looping bag): full reset."""
+    noise_auto: bool = False
+    """``noise: auto``: identify the white noise from the data and take the bias priors
+    from the class table (core/noise_online.py); the noise figures above are then replaced
+    at the end of the coarse window. False: the figures above as given."""
+    adapt_noise: bool = True
+    """Inflate the noise when the NIS monitor finds the filter overconfident
+    (core/nis_monitor.py)."""
 
     def validate(self) -> 'AlignmentConfig':
         """Raise ``ValueError`` on any out-of-range value, naming it."""

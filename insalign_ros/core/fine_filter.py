@@ -101,6 +101,7 @@ class FineAlignmentFilter:
         self._H_zupt = np.zeros((3, N_STATES))
         self._H_zupt[:, error_model.DV] = np.eye(3)
         self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
+        self._noise_inflation = 1.0
 
     # -- heading reference -------------------------------------------------------------
     def set_heading(self, heading_rad, sigma_rad, model=None):
@@ -327,6 +328,36 @@ class FineAlignmentFilter:
         F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n, self.config.latitude_rad,
                                                    self.config.height_m)
         return F
+
+    def set_white_noise(self, accel_vrw, gyro_arw):
+        """Use new white-noise densities (VRW [m/s/sqrt(s)], ARW [rad/sqrt(s)]) from the next
+        step on; any inflation applied by :meth:`inflate_noise` is kept on top."""
+        scale = self._noise_inflation
+        self._Qc[:3, :3] = np.eye(3) * accel_vrw ** 2 * scale
+        self._Qc[3:6, 3:6] = np.eye(3) * gyro_arw ** 2 * scale
+        self._cache = None
+
+    def inflate_noise(self, factor):
+        """Scale the white process noise (VRW, ARW) and the velocity/attitude covariance by
+        ``factor`` (variances): the remedy of the consistency monitor (core/nis_monitor)."""
+        factor = float(factor)
+        self._noise_inflation *= factor
+        self._Qc[:6, :6] *= factor
+        d = np.ones(N_STATES)
+        d[:6] = np.sqrt(factor)
+        self.P = self.P * d[:, None] * d[None, :]
+        self._cache = None
+
+    def zupt_innovation_parts(self):
+        """Per-axis variances [m^2/s^2] of a ZUPT innovation, averaged over runs and axes:
+        the whole predicted one ``H P H^T + R`` and the share of the last interval's white
+        process noise ``H Qd H^T`` (for covariance matching of Q, core/nis_monitor)."""
+        qd = 0.0 if self._cache is None else float(
+            np.mean(np.trace(np.broadcast_to(self._cache[3], (self.runs, N_STATES, N_STATES))
+                             [:, :3, :3], axis1=-2, axis2=-1))) / 3.0
+        s = (float(np.mean(np.trace(self.P[:, :3, :3], axis1=-2, axis2=-1)))
+             + float(np.trace(self._R_zupt))) / 3.0 + qd
+        return s, qd
 
     def propagate_covariance(self, duration_s):
         """Grow the covariance over a data gap [s] without mechanizing (the INS is static)."""

@@ -38,7 +38,7 @@ class Solution:
 
     def __init__(self, *, t_ns, phase, C_nb, P, accel_bias_b, gyro_bias_b, velocity_n,
                  nis, nis_dof, stationary, heading_known, heading_aided, elapsed_s,
-                 samples, rejected, message=''):
+                 samples, rejected, message='', noise=None):
         self.t_ns = int(t_ns)
         self.phase = int(phase)
         self.C_nb = C_nb
@@ -60,6 +60,9 @@ class Solution:
         self.samples = int(samples)
         self.rejected = int(rejected)
         self.message = message
+        self.noise = noise
+        """What the noise model is (identified or given), its assumptions, the consistency
+        monitor and warnings: a dict of NoiseSupervisor.summary(), or None."""
 
     @functools.cached_property
     def rot_nb(self) -> Rotation:

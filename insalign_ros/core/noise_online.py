@@ -1,0 +1,268 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""``noise: auto``: the white noise of the IMU identified from the data while it aligns.
+
+The filter needs the noise densities at the two time scales it works on:
+
+- the **IMU interval**: the white noise of each sample. It is measured from second differences
+  ``x[k+1] - 2 x[k] + x[k-1]`` (variance ``6 sigma^2`` for white noise), which cancel the
+  constant gravity and Earth rate and any slow motion (sway moves the second difference by
+  ``(2 pi f dt)^2`` of its amplitude, ~4e-5 at 0.1 Hz and 100 Hz);
+- the **filter period** ``T``: the Allan variance of the period means (successive differences,
+  ``2 q / T`` for a density ``q``). Vibration faster than the filter (engine, 25 Hz) is large per
+  sample but averages out over a period; vibration that looks white to the filter is in both.
+
+The density used is the per-sample one (the precise estimate), unless the filter-period one is
+significantly smaller (chi-square, 1 %): then high-frequency vibration inflates the samples and
+the filter-period estimate is used, at its upper 84 % confidence bound while few periods are in
+(pessimistic, never optimistic). A filter-period estimate larger than the per-sample one is
+slow motion (sway, rest motion) that the strapdown mechanizes or the ZUPT noise covers; it is
+not noise.
+
+All runs of a batch are taken as the same IMU model (a Monte Carlo study) and pooled; the
+noisiest axis sets the isotropic density of the filter (the safe side). The turn-on bias priors
+cannot come from static data; they come from :mod:`insalign_ros.core.noise_classes`, keyed by the
+identified class, and :class:`NoiseReport` states them.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy import stats
+
+from insalign_ros.core import noise_classes, units
+from insalign_ros.core.config import AlignmentConfig
+
+_SIGNIFICANCE = 0.01  # filter-period estimate below the per-sample one at this level: vibration
+_UPPER_BOUND = 0.16  # one-sided lower chi-square quantile: the 84 % upper bound of a density
+
+
+@dataclasses.dataclass(frozen=True)
+class NoiseEstimate:
+    """Identified white-noise densities (per axis, FRD) and how they were found."""
+
+    accel_vrw_b: np.ndarray
+    """Velocity random walk per body axis [m/s/sqrt(s)], shape (3,)."""
+    gyro_arw_b: np.ndarray
+    """Angle random walk per body axis [rad/sqrt(s)], shape (3,)."""
+    accel_scale: str
+    """'sample' or 'filter': the time scale the accelerometer figure comes from."""
+    gyro_scale: str
+    """'sample' or 'filter': the time scale the gyro figure comes from."""
+    samples: int
+    """Samples (per run) the per-sample estimate rests on."""
+    periods: int
+    """Filter periods (per run) the filter-period estimate rests on."""
+
+    @property
+    def accel_vrw(self) -> float:
+        """The filter's isotropic VRW: the noisiest axis [m/s/sqrt(s)]."""
+        return float(np.max(self.accel_vrw_b))
+
+    @property
+    def gyro_arw(self) -> float:
+        """The filter's isotropic ARW: the noisiest axis [rad/sqrt(s)]."""
+        return float(np.max(self.gyro_arw_b))
+
+
+class _Scale:
+    """Running sum of squared differences per axis (pooled over runs) at one time scale."""
+
+    def __init__(self, order):
+        self.order = order  # 1: Allan (successive differences), 2: second differences
+        self.tail = None  # the last `order` values of the previous chunk, (runs, order, 3)
+        self.sum_sq = np.zeros(3)
+        self.terms = 0  # differences per axis, all runs together
+        self.weight = 0.0  # sum of the scale factors (dt or T) of those differences
+        self.count = 0  # values per run
+
+    def add(self, y, step_s):
+        """``y`` (runs, n, 3) of mean values over ``step_s`` (scalar or (n,)) each."""
+        n = y.shape[1]
+        if n == 0:
+            return
+        step_s = np.broadcast_to(np.asarray(step_s, dtype=float), (n,))
+        if self.tail is not None:
+            y = np.concatenate([self.tail, y], axis=1)
+            step_s = np.concatenate([np.full(self.order, step_s[0]), step_s])
+        self.count += n
+        self.tail = y[:, -self.order:].copy()
+        if y.shape[1] <= self.order:
+            return
+        d = np.diff(y, n=self.order, axis=1)
+        self.sum_sq += np.einsum('rni,rni->i', d, d)
+        self.terms += d.shape[0] * d.shape[1]
+        self.weight += d.shape[0] * float(np.sum(step_s[self.order:]))
+
+    def restart(self):
+        """Forget the last values (a gap: the next value does not follow them)."""
+        self.tail = None
+
+    def density(self):
+        """Per-axis density [unit^2 s] (None before the first difference)."""
+        if self.terms == 0:
+            return None
+        # white noise of density q: a mean over s has variance q / s; a first difference
+        # 2 q / s, a second difference 6 q / s.
+        mean_step = self.weight / self.terms
+        gain = 2.0 if self.order == 1 else 6.0
+        return self.sum_sq / self.terms * mean_step / gain
+
+
+class NoiseIdentifier:
+    """Running identification of accelerometer and gyro white noise at rest (runs pooled).
+
+    Feed raw samples with :meth:`add_samples` and filter-period increments with
+    :meth:`add_periods`; :meth:`estimate` gives the densities the filter should use.
+    """
+
+    def __init__(self):
+        self._accel_sample, self._gyro_sample = _Scale(2), _Scale(2)
+        self._accel_period, self._gyro_period = _Scale(1), _Scale(1)
+        self._runs = 1
+
+    def add_samples(self, f_b, omega_ib_b, dt_s):
+        """Raw samples: specific force [m/s^2] and rate [rad/s], FRD, shape (runs, n, 3);
+        ``dt_s`` the sample intervals [s], shape (n,) (or a scalar)."""
+        self._runs = f_b.shape[0]
+        self._accel_sample.add(f_b, dt_s)
+        self._gyro_sample.add(omega_ib_b, dt_s)
+
+    def add_periods(self, dv_b, rotvec_b, duration_s):
+        """Filter-period increments: velocity [m/s] and rotation vector [rad], FRD, shape
+        (runs, k, 3), over ``duration_s`` [s], shape (k,)."""
+        duration_s = np.asarray(duration_s, dtype=float).reshape(-1)
+        self._accel_period.add(dv_b / duration_s[:, None], duration_s)
+        self._gyro_period.add(rotvec_b / duration_s[:, None], duration_s)
+
+    def restart(self):
+        """After a gap in the data: the next sample does not follow the last one."""
+        for scale in (self._accel_sample, self._gyro_sample, self._accel_period,
+                      self._gyro_period):
+            scale.restart()
+
+    @property
+    def samples(self) -> int:
+        """Samples per run seen so far."""
+        return self._accel_sample.count
+
+    def estimate(self) -> NoiseEstimate | None:
+        """The densities to use (None until at least three samples are in)."""
+        q_accel_s, q_gyro_s = self._accel_sample.density(), self._gyro_sample.density()
+        if q_accel_s is None:
+            return None
+        accel, accel_scale = _choose(q_accel_s, self._accel_period)
+        gyro, gyro_scale = _choose(q_gyro_s, self._gyro_period)
+        return NoiseEstimate(accel_vrw_b=np.sqrt(accel), gyro_arw_b=np.sqrt(gyro),
+                             accel_scale=accel_scale, gyro_scale=gyro_scale,
+                             samples=self.samples, periods=self._accel_period.count)
+
+
+def _choose(q_sample, period: _Scale):
+    """Per-sample density, or the filter-period one where that is significantly smaller."""
+    q_period = period.density()
+    if q_period is None:
+        return q_sample, 'sample'
+    dof = period.terms / 3.0  # per axis, all runs
+    low = stats.chi2.ppf(_SIGNIFICANCE, dof) / dof
+    smaller = q_period < low * q_sample
+    if not np.any(smaller):
+        return q_sample, 'sample'
+    upper = q_period * dof / stats.chi2.ppf(_UPPER_BOUND, dof)
+    return np.where(smaller, np.minimum(upper, q_sample), q_sample), 'filter'
+
+
+@dataclasses.dataclass(frozen=True)
+class NoiseReport:
+    """What ``noise: auto`` identified and what it assumed, for the status and the JSON."""
+
+    mode: str
+    """'auto' (identified) or 'given' (grade or explicit figures)."""
+    noise_class: str
+    """The class the turn-on bias priors come from ('' when given)."""
+    gyro_arw_dpsh: float
+    """ARW the filter uses [deg/sqrt(h)]."""
+    accel_vrw_mps_sqrth: float
+    """VRW the filter uses [m/s/sqrt(h)]."""
+    gyro_bias_sigma_dph: float
+    """Assumed turn-on (plus instability) gyro bias sigma [deg/h]."""
+    accel_bias_sigma_ug: float
+    """Assumed accelerometer bias sigma [micro-g]."""
+    source: str
+    """Where the bias priors come from, e.g. 'auto: tactical class'."""
+    samples: int = 0
+    """Samples per run the identification rests on."""
+    scales: str = ''
+    """Time scales the figures come from, e.g. 'accel sample, gyro filter'."""
+
+    @property
+    def assumptions(self) -> dict:
+        """The figures static data cannot give, as stated with every heading sigma."""
+        return {'gyro_bias_sigma_dph': self.gyro_bias_sigma_dph,
+                'accel_bias_sigma_ug': self.accel_bias_sigma_ug, 'source': self.source}
+
+    @property
+    def identified(self) -> dict:
+        """The figures identified from the data (empty when given)."""
+        if self.mode != 'auto':
+            return {}
+        return {'noise_class': self.noise_class, 'gyro_arw_dpsh': self.gyro_arw_dpsh,
+                'accel_vrw_mps_sqrth': self.accel_vrw_mps_sqrth, 'samples': self.samples,
+                'time_scales': self.scales}
+
+    def describe(self) -> str:
+        """One phrase for the status message."""
+        if self.mode != 'auto':
+            return (f'noise given (gyro bias {self.gyro_bias_sigma_dph:.3g} deg/h, '
+                    f'{self.source})')
+        return (f'noise auto: {self.noise_class} class (identified ARW '
+                f'{self.gyro_arw_dpsh:.3g} deg/sqrt(h), VRW {self.accel_vrw_mps_sqrth:.3g} '
+                f'm/s/sqrt(h); assumed gyro bias {self.gyro_bias_sigma_dph:.3g} deg/h, '
+                f'accel bias {self.accel_bias_sigma_ug:.3g} ug)')
+
+
+def auto_config(config: AlignmentConfig, estimate: NoiseEstimate):
+    """The configuration ``noise: auto`` runs with, and its :class:`NoiseReport`.
+
+    White noise from ``estimate``; turn-on bias priors and bias instability (bias random walk
+    in Q, :meth:`AlignmentConfig.with_sensor`) from the class of the identified gyro ARW.
+    """
+    noise_class = noise_classes.classify(estimate.gyro_arw, estimate.accel_vrw)
+    tuned = dataclasses.replace(config.with_sensor(noise_class.spec),
+                                accel_vrw=estimate.accel_vrw, gyro_arw=estimate.gyro_arw)
+    prior = noise_classes.priors(noise_class)
+    report = NoiseReport(
+        mode='auto', noise_class=noise_class.name,
+        gyro_arw_dpsh=estimate.gyro_arw / units.DEG_PER_SQRT_HOUR,
+        accel_vrw_mps_sqrth=estimate.accel_vrw / units.MPS_PER_SQRT_HOUR,
+        gyro_bias_sigma_dph=tuned.gyro_bias_sd / units.DEG_PER_HOUR,
+        accel_bias_sigma_ug=tuned.accel_bias_sd / units.MICRO_G, source=prior['source'],
+        samples=estimate.samples,
+        scales=f'accel {estimate.accel_scale}, gyro {estimate.gyro_scale}')
+    return tuned, report
+
+
+def given_report(config: AlignmentConfig, source='given figures') -> NoiseReport:
+    """The :class:`NoiseReport` of a configuration whose figures were given."""
+    return NoiseReport(
+        mode='given', noise_class='', gyro_arw_dpsh=config.gyro_arw / units.DEG_PER_SQRT_HOUR,
+        accel_vrw_mps_sqrth=config.accel_vrw / units.MPS_PER_SQRT_HOUR,
+        gyro_bias_sigma_dph=config.gyro_bias_sd / units.DEG_PER_HOUR,
+        accel_bias_sigma_ug=config.accel_bias_sd / units.MICRO_G, source=source)
+
+
+def changed_enough(old: float, new: float, tolerance=0.02) -> bool:
+    """True when a refined density moved by more than ``tolerance`` (relative)."""
+    return not math.isclose(old, new, rel_tol=tolerance)

@@ -1,0 +1,154 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The aligner's noise model over time: identified (``noise: auto``), monitored, adapted.
+
+:class:`NoiseSupervisor` is the one object :class:`~insalign_ros.core.aligner.StaticAligner`
+calls at three points:
+
+1. the end of the coarse window (:meth:`~NoiseSupervisor.coarse_config`): with ``noise_auto``
+   the white noise is identified from the window (:mod:`noise_online`) and the configuration of
+   coarse and fine alignment gets those densities and the class's bias priors; implausible
+   data are warned about (:mod:`plausibility`);
+2. every completed filter interval (:meth:`~NoiseSupervisor.add_interval_data`): the
+   identification is refined, and every ``REFINE_STEPS`` the filter's white noise follows it;
+3. every filter step (:meth:`~NoiseSupervisor.after_step`): the NIS monitor
+   (:mod:`nis_monitor`) and, on failure, its inflation of the filter's noise.
+"""
+
+import dataclasses
+
+from insalign_ros.core import noise_online, plausibility, units
+from insalign_ros.core.nis_monitor import NisMonitor
+
+REFINE_STEPS = 10
+"""Filter steps between refinements of the identified white noise."""
+
+
+class NoiseSupervisor:
+    """Identification, consistency monitoring and adaptation for one aligner."""
+
+    def __init__(self, config):
+        self.config = config
+        # Identification needs the coarse window: with a given initial attitude there is none,
+        # and the figures are used as given (the report says so).
+        self.auto = bool(config.noise_auto) and config.coarse_duration_s > 0.0
+        self.identifier = noise_online.NoiseIdentifier()
+        self.monitor = NisMonitor()
+        self.report = None if self.auto else noise_online.given_report(
+            config, 'given figures' if not config.noise_auto else
+            'given figures (noise auto needs a coarse window)')
+        self._summary = None
+        self._warnings = []
+        self._steps = 0
+        self._filter_noise = None  # (accel_vrw, gyro_arw) the filter runs with
+
+    @property
+    def warnings(self) -> list:
+        """Warnings so far (plausibility, consistency), each once, oldest first."""
+        text = self.monitor.warning()
+        return self._warnings + ([text] if text else [])
+
+    def _warn(self, text):
+        if text and text not in self._warnings:
+            self._warnings.append(text)
+            self._summary = None
+
+    def coarse_config(self, f_b, omega_ib_b, dt_s):
+        """The configuration for a finished coarse window (runs, n, 3 FRD; dt (n,) [s])."""
+        if self.auto:
+            self.identifier = noise_online.NoiseIdentifier()
+            self.identifier.add_samples(f_b, omega_ib_b, dt_s)
+            block = max(1, int(round(self.config.filter_period_s / max(dt_s.mean(), 1e-9))))
+            k = f_b.shape[1] // block
+            if k >= 2:
+                shape = (f_b.shape[0], k, block, 3)
+                w = dt_s[:k * block].reshape(1, k, block, 1)
+                dv = (f_b[:, :k * block].reshape(shape) * w).sum(axis=2)
+                rotvec = (omega_ib_b[:, :k * block].reshape(shape) * w).sum(axis=2)
+                self.identifier.add_periods(dv, rotvec, w.sum(axis=2).reshape(-1))
+        estimate = self.identifier.estimate() if self.auto else None
+        for text in plausibility.rest_warnings(f_b.mean(axis=1), omega_ib_b.mean(axis=1),
+                                               estimate):
+            self._warn(text)
+        if estimate is None:
+            return self.config
+        tuned, self.report = noise_online.auto_config(self.config, estimate)
+        self._summary = None
+        self._filter_noise = (tuned.accel_vrw, tuned.gyro_arw)
+        self.identifier.restart()  # fine data do not follow the window's last block
+        return tuned
+
+    def start_filter(self, fine_filter):
+        """A new filter: carry the inflation the monitor found over to it."""
+        self.monitor.restart()
+        self._steps = 0
+        if self.monitor.inflation != 1.0:
+            fine_filter.inflate_noise(self.monitor.inflation)
+
+    def add_interval_data(self, f_b, omega_ib_b, dt_s, dv_b, rotvec_b, duration_s):
+        """Samples (runs, n, 3) and the increments (runs, k, 3) of completed intervals."""
+        if not self.auto:
+            return
+        self.identifier.add_samples(f_b, omega_ib_b, dt_s)
+        self.identifier.add_periods(dv_b, rotvec_b, duration_s)
+
+    def restart_intervals(self):
+        """A gap: the next samples do not follow the last ones."""
+        self.identifier.restart()
+
+    def after_step(self, fine_filter, result):
+        """Monitor one step; refine and adapt the filter's noise when due."""
+        if self.config.adapt_noise:
+            verdict = self.monitor.last
+            factor = self.monitor.add(result.nis, result.nis_dof, result.accepted)
+            if self.monitor.last is not verdict:
+                self._summary = None
+            if factor != 1.0:
+                fine_filter.inflate_noise(self.monitor.matched_inflation(
+                    factor, *fine_filter.zupt_innovation_parts()))
+        self._steps += 1
+        if not self.auto or self._steps % REFINE_STEPS or self._filter_noise is None:
+            return
+        estimate = self.identifier.estimate()
+        if estimate is None:
+            return
+        old_vrw, old_arw = self._filter_noise
+        if (noise_online.changed_enough(old_vrw, estimate.accel_vrw)
+                or noise_online.changed_enough(old_arw, estimate.gyro_arw)):
+            fine_filter.set_white_noise(estimate.accel_vrw, estimate.gyro_arw)
+            self._filter_noise = (estimate.accel_vrw, estimate.gyro_arw)
+        self.report = dataclasses.replace(
+            self.report, gyro_arw_dpsh=estimate.gyro_arw / units.DEG_PER_SQRT_HOUR,
+            accel_vrw_mps_sqrth=estimate.accel_vrw / units.MPS_PER_SQRT_HOUR,
+            samples=estimate.samples,
+            scales=f'accel {estimate.accel_scale}, gyro {estimate.gyro_scale}')
+        self._summary = None
+
+    def summary(self) -> dict:
+        """Everything for the JSON, the status and /diagnostics (cached until it changes:
+        every solution carries it)."""
+        if self._summary is None:
+            self._summary = self._make_summary()
+        return self._summary
+
+    def _make_summary(self) -> dict:
+        report = self.report
+        return {
+            'noise_mode': 'auto' if self.auto else 'given',
+            'noise_identified': {} if report is None else report.identified,
+            'assumptions': {} if report is None else report.assumptions,
+            'noise_text': 'noise auto: identifying' if report is None else report.describe(),
+            'consistency': self.monitor.summary(),
+            'noise_warnings': self.warnings,
+        }
