@@ -5,7 +5,7 @@
 #   make setup        create or update .venv (idempotent; a no-op when nothing changed)
 #   make test         default test suite (slow tests deselected)
 #   make test-slow    only the tests marked slow
-#   make demo         python -m insalign_ros.demo
+#   make demo         python -m insalign_ros.tools.demo
 #   make bench        every bench/*.py
 #   make colcon-check colcon build of both packages in build/colcon_ws (separate colcon venv)
 #   make clean        remove build/ and the stamps (keeps .venv: others use it)
@@ -104,7 +104,7 @@ test-slow: setup
 	$(RUN_ENV) $(VPY) -m pytest -m slow $(PYTEST_ARGS) || { rc=$$?; [ $$rc -eq 5 ] || exit $$rc; }
 
 demo: setup
-	$(RUN_ENV) $(VPY) -m insalign_ros.demo
+	$(RUN_ENV) $(VPY) -m insalign_ros.tools.demo
 
 bench: setup
 	@shopt -s nullglob; files=(bench/*.py); \

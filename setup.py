@@ -59,7 +59,7 @@ setup(
         'console_scripts': [
             'insalign = insalign_ros.cli.main:main',
             'imu_sim = sim_node.imu_sim_node:main',
-            'fine_alignment = insalign_ros.fine_alignment_node:main',
+            'fine_alignment = insalign_ros.node.fine_alignment:main',
         ],
     },
 )

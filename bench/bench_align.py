@@ -26,7 +26,7 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
-from insalign_ros import align_config  # noqa: E402
+from insalign_ros.options import align as align_config  # noqa: E402
 from insalign_ros.bag import read_imu  # noqa: E402
 from insalign_ros.cli import align  # noqa: E402
 from insalign_ros.cli.main import main  # noqa: E402

@@ -65,7 +65,7 @@ def publisher_main(rate_hz: float, count: int) -> None:
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import Imu
 
-    from insalign_ros import imu_wire
+    from insalign_ros.messages import imu_wire
     rclpy.init()
     node = rclpy.create_node(f'bench_pub_{uuid.uuid4().hex[:6]}')
     pub = node.create_publisher(Imu, '/imu/data_raw', QoSProfile(depth=1000))
@@ -138,7 +138,7 @@ class Receiver:
 
 def start_node(executor: str):
     """Start the fine_alignment node subprocess, input reliable depth 1000."""
-    cmd = [sys.executable, '-m', 'insalign_ros.fine_alignment_node', '--ros-args',
+    cmd = [sys.executable, '-m', 'insalign_ros.node.fine_alignment', '--ros-args',
            '-r', f'__node:=bench_fa_{uuid.uuid4().hex[:6]}',
            '-p', f'latitude_deg:={LATITUDE_DEG}', '-p', 'initial_attitude:=given',
            '-p', 'initial_heading_deg:=90.0', '-p', f'executor:={executor}',
@@ -197,8 +197,9 @@ def callback_costs(n=20000):
     """Per-message cost [us] of the callback's steps, in-process (no DDS)."""
     import math
 
-    from insalign_ros import align_config, imu_wire
-    from insalign_ros.live_alignment import LiveAlignment
+    from insalign_ros.options import align as align_config
+    from insalign_ros.messages import imu_wire
+    from insalign_ros.node.live_alignment import LiveAlignment
     config = align_config.alignment_config({'latitude_deg': LATITUDE_DEG})
     live = LiveAlignment(config)
     encoder, doubles = imu_wire.Encoder('imu_link'), level_imu_doubles()

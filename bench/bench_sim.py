@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from insalign_ros import sim_config
+from insalign_ros.options import sim as sim_config
 from insalign_ros.core import imu_errors
 from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
 
@@ -76,7 +76,7 @@ def bench_bag(repeat):
 
 def bench_node_messages(repeat, n=10_000):
     """Print how fast a simulated block becomes sensor_msgs/Imu objects (the node's path)."""
-    from insalign_ros import messages
+    from insalign_ros.messages import imu as messages
     block = StaticImuSimulator(Site(0.7), [0.0, 0.0, 0.0], 100.0, imu_errors.grade('paper'),
                                0).next_block(n)
     stamps = list(range(n))

@@ -1,5 +1,5 @@
 # Parameters of the imu_sim node (sim_node/imu_sim_node.py), with their defaults.
-# One definition of every option: insalign_ros/sim_config.py (OPTIONS); the names are
+# One definition of every option: insalign_ros/options/sim.py (OPTIONS); the names are
 # the `insalign sim` flags in snake_case, with the unit in the name. Angles follow the
 # aerospace convention (FRD body in NED), heading clockwise from true north.
 # Run: imu_sim --ros-args --params-file config/imu_sim.yaml

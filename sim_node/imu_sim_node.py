@@ -13,10 +13,10 @@
 # limitations under the License.
 """``imu_sim``: publish a simulated static IMU live (REP-145, ``imu/data_raw``).
 
-A thin translator: ROS parameters -> :class:`insalign_ros.sim_config.SimConfig` -> the core's
-:class:`~insalign_ros.core.imu_sim.StaticImuSimulator` -> :mod:`insalign_ros.messages` ->
+A thin translator: ROS parameters -> :class:`insalign_ros.options.sim.SimConfig` -> the core's
+:class:`~insalign_ros.core.imu_sim.StaticImuSimulator` -> :mod:`insalign_ros.messages.imu` ->
 publishers. Parameters are the ``insalign sim`` options in snake_case (one definition, in
-:data:`insalign_ros.sim_config.OPTIONS`), plus ``time_scale``, ``publish_clock`` and
+:data:`insalign_ros.options.sim.OPTIONS`), plus ``time_scale``, ``publish_clock`` and
 ``publish_truth``.
 
 Topics (relative names, remappable):
@@ -51,9 +51,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from insalign_ros import messages, sim_config
+from insalign_ros.messages import imu as messages
+from insalign_ros.options import sim as sim_config
 from insalign_ros.core import frames
-from insalign_ros.sim_config import ConfigError, OPTIONS, SimConfig
+from insalign_ros.options.sim import ConfigError, OPTIONS, SimConfig
 
 NODE_NAME = 'imu_sim'
 IMU_TOPIC = 'imu/data_raw'

@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONSOLE_SCRIPTS = {
     'insalign': 'insalign_ros.cli.main:main',
     'imu_sim': 'sim_node.imu_sim_node:main',
-    'fine_alignment': 'insalign_ros.fine_alignment_node:main',
+    'fine_alignment': 'insalign_ros.node.fine_alignment:main',
 }
 EXEC_DEPENDS = {
     'rclpy', 'sensor_msgs', 'geometry_msgs', 'std_msgs', 'std_srvs', 'diagnostic_msgs',

@@ -26,7 +26,8 @@ import sys
 
 import numpy as np
 
-from insalign_ros import align_config, report
+from insalign_ros.options import align as align_config
+from insalign_ros.reporting import report
 from insalign_ros.core import frames
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.config import HEADING_MODELS
@@ -161,7 +162,7 @@ def print_summary(summary: dict, as_json: bool) -> None:
 def write_output(path, data: dict, result: dict, config, world_frame='enu',
                  overwrite=False) -> None:
     """Write ``/imu/data`` (every input sample once a solution exists) and the status."""
-    from insalign_ros import alignment_msgs
+    from insalign_ros.messages import status as alignment_msgs
     from insalign_ros.bag import BagWriter, encode_imu_array
     solutions = result['solutions']
     outputs = report.output_arrays(solutions, world_frame)

@@ -202,7 +202,7 @@ def run(args) -> int:
     table_path = args.table or (os.path.join(args.plots, TABLE_NAME) if args.plots else None)
     figures = []
     if args.plots:
-        from insalign_ros import plots
+        from insalign_ros.reporting import plots
         paths = plots.write_figures(results, args.plots)
         base = os.path.dirname(os.path.abspath(table_path)) if table_path else os.getcwd()
         figures = [os.path.relpath(os.path.abspath(p), base) for p in paths]

@@ -32,9 +32,9 @@ import time
 
 import numpy as np
 
-from insalign_ros import sim_config
+from insalign_ros.options import sim as sim_config
 from insalign_ros.core import frames
-from insalign_ros.sim_config import ConfigError, TRUTH_TYPES
+from insalign_ros.options.sim import ConfigError, TRUTH_TYPES
 
 BLOCK_SAMPLES = 100_000
 """Samples simulated and encoded per block (bounds memory for long records)."""
@@ -85,7 +85,7 @@ def write_sim_bag(config: sim_config.SimConfig, path, overwrite: bool = False) -
     before the IMU sample it describes.
     """
     # Imported here so that `insalign --help` does not load the message packages.
-    from insalign_ros import messages
+    from insalign_ros.messages import imu as messages
     from insalign_ros.bag import imu_cdr
     from insalign_ros.bag.writer import BagWriter
 

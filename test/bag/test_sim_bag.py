@@ -24,7 +24,7 @@ pytest.importorskip('rclpy')
 rosbags_highlevel = pytest.importorskip('rosbags.highlevel')
 rosbags_typesys = pytest.importorskip('rosbags.typesys')
 
-from insalign_ros import sim_config  # noqa: E402
+from insalign_ros.options import sim as sim_config  # noqa: E402
 from insalign_ros.cli.main import main  # noqa: E402
 from insalign_ros.core import earth, frames, units  # noqa: E402
 

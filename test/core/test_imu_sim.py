@@ -21,7 +21,7 @@ import pytest
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from insalign_ros import sim_config
+from insalign_ros.options import sim as sim_config
 from insalign_ros.core import earth, frames, imu_errors, units
 from insalign_ros.core.imu_sim import (Disturbances, simulate_static_imu, Site,
                                        StaticImuSimulator)

@@ -123,7 +123,7 @@ def test_invalid_arguments():
 
 
 def test_figures_are_png(small, tmp_path):
-    from insalign_ros import plots
+    from insalign_ros.reporting import plots
     paths = plots.write_figures([small[1], small[2]], tmp_path / 'figs')
     assert [p.rsplit('/', 1)[-1] for p in paths] == list(plots.FIGURES)
     for path in paths:
@@ -147,7 +147,7 @@ def test_cli(tmp_path, capsys):
     assert '| roll [deg] | 10 |' in out and 'case 1 RMS' in out and 'case 2 RMS' in out
     assert 'insalign montecarlo: case 1' in err
     assert table.read_text(encoding='utf-8') == out
-    from insalign_ros.plots import FIGURES
+    from insalign_ros.reporting.plots import FIGURES
     assert sorted(p.name for p in (tmp_path / 'figs').iterdir()) == sorted(FIGURES)
     assert '(../figs/fig4_roll_pitch_error.png)' in out
 

@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``python -m insalign_ros.demo --quick`` end to end (imu_sim + fine_alignment processes)."""
+"""``python -m insalign_ros.tools.demo --quick`` end to end (imu_sim + fine_alignment processes)."""
 
 import importlib.util
 import re
@@ -22,7 +22,8 @@ import pytest
 
 pytest.importorskip('rclpy')
 
-from insalign_ros import demo, ros_process  # noqa: E402
+from insalign_ros.tools import demo  # noqa: E402
+from insalign_ros.tools import ros_process  # noqa: E402
 from insalign_ros.bag.reader import bag_summary  # noqa: E402
 
 ROW = re.compile(r'^(roll|pitch|heading)\s+(\S+)' + r' \|\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)' * 2,
@@ -49,7 +50,7 @@ def test_wrap_deg():
                     reason='the fine_alignment node is not there yet')
 def test_quick_demo_case1_then_case2(tmp_path):
     bag = tmp_path / 'demo.mcap'
-    cmd = [sys.executable, '-m', 'insalign_ros.demo', '--quick', '--record', str(bag)]
+    cmd = [sys.executable, '-m', 'insalign_ros.tools.demo', '--quick', '--record', str(bag)]
     try:
         result = subprocess.run(cmd, env=ros_process.ros_environment(), capture_output=True,
                                 text=True, timeout=DEMO_TIMEOUT_S, cwd=str(ros_process.REPO))

@@ -41,12 +41,14 @@ from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from insalign_ros import align_config, messages, report  # noqa: E402
+from insalign_ros.options import align as align_config  # noqa: E402
+from insalign_ros.messages import imu as messages  # noqa: E402
+from insalign_ros.reporting import report  # noqa: E402
 from insalign_ros.bag import iter_bag, read_imu  # noqa: E402
 from insalign_ros.cli import main as cli_main  # noqa: E402
 from insalign_ros.cli.align import align_arrays  # noqa: E402
 from insalign_ros.core import earth, frames  # noqa: E402
-from insalign_ros.fine_alignment_node import FineAlignmentNode, StartupError  # noqa: E402
+from insalign_ros.node.fine_alignment import FineAlignmentNode, StartupError  # noqa: E402
 
 LAT_DEG = 45.0
 T0_NS = 1_700_000_000_000_000_000
@@ -436,10 +438,10 @@ def test_missing_latitude_does_not_start():
 
 def test_config_yaml_lists_every_parameter_with_its_default():
     yaml = pytest.importorskip('yaml')
-    from insalign_ros import node_params
+    from insalign_ros.node import params as node_params
     path = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'fine_alignment.yaml'
     text = path.read_text()
-    assert text == node_params.yaml_text(), 'regenerate: python -m insalign_ros.node_params'
+    assert text == node_params.yaml_text(), 'regenerate: python -m insalign_ros.node.params'
     params = yaml.safe_load(text)['fine_alignment']['ros__parameters']
     for option in node_params.ALL_OPTIONS:
         if option.default is None:

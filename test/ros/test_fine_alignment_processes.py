@@ -37,11 +37,11 @@ from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
-from insalign_ros import imu_wire  # noqa: E402
+from insalign_ros.messages import imu_wire  # noqa: E402
 from insalign_ros.bag.reader import bag_summary  # noqa: E402
 from insalign_ros.core import frames  # noqa: E402
 
-SIM, NODE = 'sim_node.imu_sim_node', 'insalign_ros.fine_alignment_node'
+SIM, NODE = 'sim_node.imu_sim_node', 'insalign_ros.node.fine_alignment'
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 HEADING_DEG = 30.0
 SEED = 2  # a typical draw: offline its worst attitude error is 1.1 sigma from 60 s on (seed 3

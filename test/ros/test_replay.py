@@ -30,7 +30,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from insalign_ros import ros_process  # noqa: E402
+from insalign_ros.tools import ros_process  # noqa: E402
 from insalign_ros.bag.reader import iter_bag, read_imu  # noqa: E402
 from insalign_ros.cli import main as cli  # noqa: E402
 from insalign_ros.cli import replay  # noqa: E402

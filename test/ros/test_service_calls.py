@@ -37,7 +37,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
 from insalign_interfaces.srv import SetHeading  # noqa: E402
-from insalign_ros import ros_process  # noqa: E402
+from insalign_ros.tools import ros_process  # noqa: E402
 from insalign_ros.cli import main as cli  # noqa: E402
 from insalign_ros.cli import service_calls  # noqa: E402
 

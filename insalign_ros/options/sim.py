@@ -302,24 +302,10 @@ class SimConfig:
 
 
 def add_arguments(parser) -> None:
-    """Add one argparse option per CLI option of :data:`OPTIONS` (dest = option name).
-
-    Types are not range-checked here: :class:`SimConfig` does it, with one clear message.
-    """
+    """Add one argparse flag per CLI option of :data:`OPTIONS`; a flag left out is the default."""
     for option in OPTIONS:
-        if not option.in_cli:
-            continue
-        default = option.default
-        help_text = option.describe()
-        if default is not None:
-            help_text += f' (default: {default:.10g})' if option.kind is float else \
-                f' (default: {default})'
-        metavar = option.unit.upper().replace('/', '_').replace('^', '').replace('(', '_') \
-            .replace(')', '') if option.unit else None
-        kind = option.kind if option.kind is not bool else None
-        parser.add_argument(option.flag, *option.cli_aliases, dest=option.name, type=kind,
-                            default=default, help=help_text, metavar=metavar or
-                            option.name.upper())
+        if option.in_cli:
+            option.add_argument(parser)
 
 
 def config_from_args(args) -> SimConfig:

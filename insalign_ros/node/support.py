@@ -16,7 +16,7 @@
 from geometry_msgs.msg import TransformStamped
 from rclpy.executors import SingleThreadedExecutor
 
-from insalign_ros import alignment_msgs
+from insalign_ros.messages import status as alignment_msgs
 
 TF_TOPIC = '/tf'
 

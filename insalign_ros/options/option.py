@@ -12,8 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """A typed, ranged option with its unit in its name: the one definition behind a CLI flag
-and a ROS parameter (used by :mod:`insalign_ros.sim_config` and
-:mod:`insalign_ros.align_config`). ROS-free and light to import.
+and a ROS parameter (used by :mod:`insalign_ros.options.sim` and
+:mod:`insalign_ros.options.align`). ROS-free and light to import.
 """
 
 import dataclasses
@@ -52,6 +52,9 @@ class Option:
     """Default of the ROS parameter when it differs from ``default``."""
     unset_means: str = 'from --grade / grade'
     """What a ``None`` default stands for, in ``describe()`` ('' = say nothing)."""
+    flag_unset_is_none: bool = False
+    """What a CLI flag left out gives: ``default`` (False), or None for 'not given', so that
+    the caller resolves it later (from a grade, or from other options) (True)."""
 
     @property
     def flag(self) -> str:
@@ -80,6 +83,26 @@ class Option:
         if self.default is None and self.unset_means:
             text += f'; default: {self.unset_means}'
         return text
+
+    def add_argument(self, parser) -> None:
+        """Add this option's flag to an argparse parser (dest = the option name).
+
+        Types are not range-checked here: :meth:`check` does it, with one clear message.
+        """
+        default = None if self.flag_unset_is_none else self.default
+        help_text = self.describe()
+        if self.default not in (None, ''):
+            help_text += (f' (default: {self.default:.10g})' if self.kind is float
+                          else f' (default: {self.default})')
+        kwargs = {'dest': self.name, 'default': default, 'help': help_text}
+        if self.kind is bool:
+            kwargs['action'] = 'store_true'
+        else:
+            kwargs['type'] = self.kind
+            kwargs['metavar'] = (self.unit.upper().replace('/', '_').replace('^', '')
+                                 .replace('(', '_').replace(')', '')
+                                 if self.unit else self.name.upper())
+        parser.add_argument(self.flag, *self.cli_aliases, **kwargs)
 
     def range_text(self) -> str:
         """The accepted interval, e.g. '(0, 10000]'."""

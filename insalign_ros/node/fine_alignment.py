@@ -13,9 +13,9 @@
 # limitations under the License.
 """``fine_alignment``: static INS fine alignment of a live IMU (a thin translator).
 
-Messages -> :mod:`insalign_ros.imu_wire` -> :class:`~insalign_ros.live_alignment.LiveAlignment`
+Messages -> :mod:`insalign_ros.messages.imu_wire` -> :class:`~insalign_ros.node.live_alignment.LiveAlignment`
 (the core aligner ``insalign align`` runs, fed the message stamps) -> messages. Parameters:
-:mod:`insalign_ros.node_params` (``config/fine_alignment.yaml``); ``latitude_deg`` is required.
+:mod:`insalign_ros.node.params` (``config/fine_alignment.yaml``); ``latitude_deg`` is required.
 
 - Subscribes ``imu/data_raw`` (sensor_msgs/Imu, sensor-data QoS, depth 100, ``qos_overrides``)
   and ``heading`` (geometry_msgs/PoseWithCovarianceStamped: yaw of the orientation in ENU,
@@ -57,9 +57,14 @@ from rclpy.qos_overriding_options import QoSOverridingOptions  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from insalign_ros import alignment_msgs, diagnostics, imu_wire, messages  # noqa: E402
-from insalign_ros import node_params, node_support, recorder  # noqa: E402
-from insalign_ros.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
+from insalign_ros.messages import status as alignment_msgs  # noqa: E402
+from insalign_ros.messages import diagnostics  # noqa: E402
+from insalign_ros.messages import imu_wire  # noqa: E402
+from insalign_ros.messages import imu as messages  # noqa: E402
+from insalign_ros.node import params as node_params  # noqa: E402
+from insalign_ros.node import support as node_support  # noqa: E402
+from insalign_ros.node import recorder  # noqa: E402
+from insalign_ros.node.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
 from insalign_ros.options import ConfigError  # noqa: E402
 
 NODE_NAME = 'fine_alignment'

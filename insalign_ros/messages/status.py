@@ -13,14 +13,14 @@
 # limitations under the License.
 """ROS messages of the aligner's outputs (AlignmentStatus) from report summaries.
 
-No frame conversion happens here: :mod:`insalign_ros.report` (through
+No frame conversion happens here: :mod:`insalign_ros.reporting.report` (through
 :mod:`insalign_ros.core.frames`) has already put everything on REP-103 axes.
 """
 
 from geometry_msgs.msg import Vector3
 from insalign_interfaces.msg import AlignmentStatus
 
-from insalign_ros import messages
+from insalign_ros.messages import imu as messages
 
 STATUS_TYPE = 'insalign_interfaces/msg/AlignmentStatus'
 IMU_TYPE = 'sensor_msgs/msg/Imu'
@@ -31,7 +31,7 @@ def _vector3(values) -> Vector3:
 
 
 def status_msg(summary: dict, stamp_ns: int, frame_id: str) -> AlignmentStatus:
-    """AlignmentStatus from :func:`insalign_ros.report.summarize` (or a waiting summary)."""
+    """AlignmentStatus from :func:`insalign_ros.reporting.report.summarize` (or a waiting summary)."""
     msg = AlignmentStatus()
     msg.header = messages.header(stamp_ns, frame_id)
     msg.phase = int(summary['phase_id'])

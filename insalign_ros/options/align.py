@@ -14,13 +14,14 @@
 """The options of the aligner: one definition shared by ``insalign align`` and ``fine_alignment``.
 
 Every option is declared once in :data:`OPTIONS` with its unit in its name, as for the
-simulator (:mod:`insalign_ros.sim_config`; both use :class:`insalign_ros.options.Option`):
+simulator (:mod:`insalign_ros.options.sim`; both use :class:`insalign_ros.options.Option`):
 the CLI derives its flags from it, the node its ROS parameters, and :func:`alignment_config`
 turns the values into the core's SI :class:`~insalign_ros.core.config.AlignmentConfig`.
 This module is ROS-free.
 Defaults are the paper's (Table 1, eq. 33-36).
 """
 
+import dataclasses
 import math
 
 from insalign_ros.core import imu_errors, units
@@ -34,7 +35,7 @@ INITIAL_ATTITUDE_MODES = ('coarse', 'given', 'coarse_with_heading')
 _BIG = 1e9
 _PAPER = AlignmentConfig(latitude_rad=0.0)
 
-OPTIONS = (
+_TABLE = (
     Option('latitude_deg', float, None, 'deg', 'geodetic latitude of the IMU (required)',
            -90.0, 90.0, unset_means=''),
     Option('longitude_deg', float, 0.0, 'deg', 'longitude, east positive', -180.0, 180.0),
@@ -85,6 +86,9 @@ OPTIONS = (
     Option('time_jump_back_s', float, 1.0, 's', 'a stamp this far behind the last one resets '
            'the alignment (looping bag)', 0.0, 3600.0, exclusive_minimum=True),
 )
+# A flag left out of `insalign align` is 'not given' (None): the grade, explicit figures and
+# the initial attitude are resolved together in values_from_args / alignment_config.
+OPTIONS = tuple(dataclasses.replace(option, flag_unset_is_none=True) for option in _TABLE)
 OPTIONS_BY_NAME = {option.name: option for option in OPTIONS}
 
 
@@ -154,20 +158,10 @@ def alignment_config(values: dict) -> AlignmentConfig:
 
 
 def add_arguments(parser, skip=()) -> None:
-    """One argparse flag per option (dest = option name), defaults None = not given."""
+    """One argparse flag per option (dest = option name); a flag left out is None = not given."""
     for option in OPTIONS:
-        if option.name in skip:
-            continue
-        kwargs = {'dest': option.name, 'default': None, 'help': option.describe()
-                  + ('' if option.default in (None, '') else f' (default: {option.default})')}
-        if option.kind is bool:
-            kwargs['action'] = 'store_true'
-            kwargs['default'] = None
-        else:
-            kwargs['type'] = option.kind
-            kwargs['metavar'] = option.unit.upper().replace('/', '_').replace('(', '_') \
-                .replace(')', '') if option.unit else option.name.upper()
-        parser.add_argument(option.flag, **kwargs)
+        if option.name not in skip:
+            option.add_argument(parser)
 
 
 def values_from_args(args) -> dict:

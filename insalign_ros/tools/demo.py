@@ -23,7 +23,7 @@ before, the heading comes from gyrocompassing alone (case 1 of the paper); after
 reference too (case 2). At the end both nodes are stopped with SIGINT and a table compares the
 truth with the estimates of both cases.
 
-Usage: ``python -m insalign_ros.demo [--quick] [--record BAG.mcap] [--time-scale X]
+Usage: ``python -m insalign_ros.tools.demo [--quick] [--record BAG.mcap] [--time-scale X]
 [--duration-s S] [--heading-at-s S] [--verbose]``. Exit code 0 only if every step worked.
 """
 
@@ -34,7 +34,7 @@ import signal
 import sys
 import time
 
-from insalign_ros import ros_process
+from insalign_ros.tools import ros_process
 
 REPO = ros_process.REPO
 DEFAULT_RECORD = REPO / 'bags' / 'demo.mcap'
@@ -53,7 +53,7 @@ PHASES = {0: 'WAITING', 1: 'COARSE', 2: 'FINE', 3: 'ALIGNED'}
 PHASE_FINE = 2
 MIN_PROCESSED_SHARE = 0.9
 """Below this share of the published samples processed, the demo warns of drops."""
-NODE_MODULE = 'insalign_ros.fine_alignment_node'
+NODE_MODULE = 'insalign_ros.node.fine_alignment'
 SIM_MODULE = 'sim_node.imu_sim_node'
 ALIGN_NODE = 'fine_alignment'
 SIM_NODE = 'imu_sim'
@@ -64,7 +64,7 @@ class DemoError(RuntimeError):
 
 
 def parse_args(argv):
-    parser = argparse.ArgumentParser(prog='python -m insalign_ros.demo',
+    parser = argparse.ArgumentParser(prog='python -m insalign_ros.tools.demo',
                                      description=__doc__.split('\n\n')[0].replace('``', ''))
     parser.add_argument('--quick', action='store_true',
                         help='120 s of simulated time (heading given at 60 s)')

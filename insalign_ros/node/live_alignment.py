@@ -17,7 +17,7 @@
 ``insalign align`` runs, fed the same stamps, so the estimates are the same) and keeps what the
 node publishes ready: the report summary of the latest solution and the constant part of every
 ``imu/data`` message until the next filter step. All frame changes go through
-:mod:`insalign_ros.core.frames` (via :mod:`insalign_ros.report`).
+:mod:`insalign_ros.core.frames` (via :mod:`insalign_ros.reporting.report`).
 """
 
 import math
@@ -25,8 +25,8 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros import report
-from insalign_ros.align_config import check_heading_request
+from insalign_ros.reporting import report
+from insalign_ros.options.align import check_heading_request
 from insalign_ros.core import frames
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
