@@ -97,7 +97,8 @@ def run(args) -> int:
         return _fail(f'no alignment: {result["reason"]}')
     summary = result['summary']
     summary.update({'bag': os.fspath(args.bag), 'topic': bag_report.topic,
-                    'truncated': bag_report.truncated, 'warnings': bag_report.warnings,
+                    'truncated': bag_report.truncated,
+                    'warnings': list(bag_report.warnings) + summary['warnings'],
                     'latitude_deg': math.degrees(config.latitude_rad)})
     if args.output:
         try:
@@ -154,6 +155,10 @@ def print_summary(summary: dict, as_json: bool) -> None:
           + ' m/s^2  +- ' + ' '.join(f'{v:.1e}' for v in s['accel_bias_sigma_mps2']))
     print('gyro bias  (FLU) ' + ' '.join(f'{v:+.3e}' for v in s['gyro_bias_radps'])
           + ' rad/s  +- ' + ' '.join(f'{v:.1e}' for v in s['gyro_bias_sigma_radps']))
+    if s.get('noise_text'):
+        print(f'noise     {s["noise_text"]}')
+    for text in s.get('warnings', []):
+        print(f'warning   {text}')
     if s.get('output'):
         print(f'output    {s["output"]}')
     print(s['message'])

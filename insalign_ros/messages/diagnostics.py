@@ -143,8 +143,27 @@ def alignment_status(name, summary, frame_id, last_error):
     values += [('gyro_bias_flu_radps', ' '.join(_text(v) for v in summary['gyro_bias_radps'])),
                ('accel_bias_flu_mps2', ' '.join(_text(v) for v in summary['accel_bias_mps2'])),
                ('last_restart_reason', last_error)]
-    return status(f'{name}: alignment', OK if aligned else WARN, summary['message'],
+    values += noise_values(summary)
+    warnings = summary.get('warnings') or []
+    message = summary['message']
+    if warnings:  # a mismatch or implausible data: WARN even when aligned, the text first
+        message = f'{warnings[-1]}; {message}'
+    return status(f'{name}: alignment', OK if aligned and not warnings else WARN, message,
                   frame_id or '', values)
+
+
+def noise_values(summary) -> list:
+    """Key/values of the noise model: what was identified, what is assumed, the monitor."""
+    identified = summary.get('noise_identified') or {}
+    assumptions = summary.get('assumptions') or {}
+    consistency = summary.get('consistency') or {}
+    values = [('noise_mode', summary.get('noise_mode', '')),
+              ('noise', summary.get('noise_text', ''))]
+    values += [(f'identified_{k}', v) for k, v in identified.items()]
+    values += [(f'assumed_{k}', v) for k, v in assumptions.items()]
+    values += [(f'consistency_{k}', '' if v is None else v) for k, v in consistency.items()]
+    values += [(f'warning_{i}', text) for i, text in enumerate(summary.get('warnings') or [])]
+    return values
 
 
 def recorder_status(name, recorder, frame_id):

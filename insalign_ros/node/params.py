@@ -163,7 +163,10 @@ def yaml_text() -> str:
             text += ' (live)' if option.live else ' (read-only)'
         lines += ['    # ' + line for line in textwrap.wrap(text, 91)]
         value = option.default
-        if value is None:
+        if value is None and option.name in align_config.PAPER_FIGURES:
+            lines.append(f'    # {option.name}: {align_config.PAPER_FIGURES[option.name]:.6g}'
+                         '  # unset: identified from the data (noise: auto)')
+        elif value is None:
             lines.append(f'    # {option.name}: 45.0  # REQUIRED, no default: the node does '
                          'not start without it')
         elif isinstance(value, bool):

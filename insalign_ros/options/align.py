@@ -18,7 +18,10 @@ simulator (:mod:`insalign_ros.options.sim`; both use :class:`insalign_ros.option
 the CLI derives its flags from it, the node its ROS parameters, and :func:`alignment_config`
 turns the values into the core's SI :class:`~insalign_ros.core.config.AlignmentConfig`.
 This module is ROS-free.
-Defaults are the paper's (Table 1, eq. 33-36).
+Defaults are the paper's (Table 1, eq. 33-36), except the noise: with no grade and no noise
+figure given, ``noise: auto`` identifies the white noise from the data and takes the bias priors
+from the class table (:mod:`insalign_ros.core.noise_online`); ``grade: paper`` (or
+``noise: given``) is the paper's Table 1.
 """
 
 import dataclasses
@@ -34,6 +37,18 @@ INITIAL_ATTITUDE_MODES = ('coarse', 'given', 'coarse_with_heading')
 
 _BIG = 1e9
 _PAPER = AlignmentConfig(latitude_rad=0.0)
+NOISE_MODES = ('auto', 'given')
+"""``auto``: white noise identified from the data, bias priors from the class table (the
+default when no grade and no figure is given); ``given``: a grade or the figures (unset
+figures are the paper's Table 1)."""
+PAPER_FIGURES = {
+    'accel_vrw_mps_sqrth': _PAPER.accel_vrw / units.MPS_PER_SQRT_HOUR,
+    'gyro_arw_dpsh': _PAPER.gyro_arw / units.DEG_PER_SQRT_HOUR,
+    'accel_bias_sigma_ug': _PAPER.accel_bias_sd / units.MICRO_G,
+    'gyro_bias_sigma_dph': _PAPER.gyro_bias_sd / units.DEG_PER_HOUR,
+}
+"""The noise figures an unset option stands for with ``noise: given`` (Table 1, eq. 35)."""
+_FIGURE_UNSET = 'identified (noise: auto), else Table 1: '
 
 _TABLE = (
     Option('latitude_deg', float, None, 'deg', 'geodetic latitude of the IMU (required)',
@@ -43,16 +58,20 @@ _TABLE = (
            exclusive_minimum=True, exclusive_maximum=True),
     Option('filter_period_s', float, 1.0, 's', 'Kalman filter period (the INS runs at the IMU '
            'rate)', 0.0, 60.0, exclusive_minimum=True),
+    Option('noise', str, 'auto', '', 'noise model: auto (white noise identified from the '
+           'data, turn-on bias priors from the class of that noise, stated in the status) or '
+           'given (grade or the figures below); a grade or any figure given means given'),
     Option('grade', str, '', '', 'take every noise figure below from a sensor grade ('
-           + ', '.join(sorted(imu_errors.GRADES)) + '); empty = the figures as given'),
-    Option('accel_vrw_mps_sqrth', float, 0.06, 'm/s/sqrt(h)', 'velocity random walk (eq. 33)',
-           0.0, _BIG),
-    Option('gyro_arw_dpsh', float, 0.01, 'deg/sqrt(h)', 'angle random walk (eq. 33)', 0.0,
-           _BIG),
-    Option('accel_bias_sigma_ug', float, _PAPER.accel_bias_sd / units.MICRO_G, 'ug',
-           'initial 1-sigma of the accelerometer bias states (eq. 35: 0.001 m/s^2)', 0.0, _BIG),
-    Option('gyro_bias_sigma_dph', float, 0.01, 'deg/h', 'initial 1-sigma of the gyro drift '
-           'states (Table 1)', 0.0, _BIG),
+           + ', '.join(sorted(imu_errors.GRADES)) + '); empty = auto or the figures as given'),
+    Option('accel_vrw_mps_sqrth', float, None, 'm/s/sqrt(h)', 'velocity random walk (eq. 33)',
+           0.0, _BIG, unset_means=_FIGURE_UNSET + '0.06'),
+    Option('gyro_arw_dpsh', float, None, 'deg/sqrt(h)', 'angle random walk (eq. 33)', 0.0,
+           _BIG, unset_means=_FIGURE_UNSET + '0.01'),
+    Option('accel_bias_sigma_ug', float, None, 'ug',
+           'initial 1-sigma of the accelerometer bias states (eq. 35: 0.001 m/s^2)', 0.0, _BIG,
+           unset_means=_FIGURE_UNSET + f'{PAPER_FIGURES["accel_bias_sigma_ug"]:.6g}'),
+    Option('gyro_bias_sigma_dph', float, None, 'deg/h', 'initial 1-sigma of the gyro drift '
+           'states (Table 1)', 0.0, _BIG, unset_means=_FIGURE_UNSET + '0.01'),
     Option('zupt_sigma_mps', float, 0.01, 'm/s', 'zero-velocity measurement 1-sigma (eq. 34)',
            0.0, 100.0, exclusive_minimum=True),
     Option('initial_tilt_sigma_deg', float, 1.0, 'deg', 'initial roll/pitch error 1-sigma '
@@ -111,7 +130,7 @@ def check_values(values: dict) -> dict:
     if checked['latitude_deg'] is None:
         raise ConfigError(OPTIONS_BY_NAME['latitude_deg'],
                           'is required: heading from gyrocompassing needs it (cos L)')
-    for name, choices in (('heading_model', HEADING_MODELS),
+    for name, choices in (('heading_model', HEADING_MODELS), ('noise', NOISE_MODES),
                           ('initial_attitude', INITIAL_ATTITUDE_MODES)):
         if checked[name] not in choices:
             raise ConfigError(OPTIONS_BY_NAME[name],
@@ -122,9 +141,18 @@ def check_values(values: dict) -> dict:
     return checked
 
 
+def noise_is_auto(values: dict) -> bool:
+    """``noise: auto`` and neither a grade nor any noise figure given (checked values)."""
+    return (values['noise'] == 'auto' and not values['grade']
+            and all(values[name] is None for name in PAPER_FIGURES))
+
+
 def alignment_config(values: dict) -> AlignmentConfig:
     """The core configuration (SI) from option values; ``ConfigError`` if any is invalid."""
     v = check_values(values)
+    auto = noise_is_auto(v)
+    figures = {name: PAPER_FIGURES[name] if v[name] is None else v[name]
+               for name in PAPER_FIGURES}
     initial_rph = None
     if v['initial_attitude'] == 'given':
         initial_rph = (math.radians(v['initial_roll_deg']), math.radians(v['initial_pitch_deg']),
@@ -135,10 +163,10 @@ def alignment_config(values: dict) -> AlignmentConfig:
         latitude_rad=math.radians(v['latitude_deg']),
         longitude_rad=math.radians(v['longitude_deg']), height_m=v['height_m'],
         filter_period_s=v['filter_period_s'],
-        accel_vrw=v['accel_vrw_mps_sqrth'] * units.MPS_PER_SQRT_HOUR,
-        gyro_arw=v['gyro_arw_dpsh'] * units.DEG_PER_SQRT_HOUR,
-        accel_bias_sd=v['accel_bias_sigma_ug'] * units.MICRO_G,
-        gyro_bias_sd=v['gyro_bias_sigma_dph'] * units.DEG_PER_HOUR,
+        accel_vrw=figures['accel_vrw_mps_sqrth'] * units.MPS_PER_SQRT_HOUR,
+        gyro_arw=figures['gyro_arw_dpsh'] * units.DEG_PER_SQRT_HOUR,
+        accel_bias_sd=figures['accel_bias_sigma_ug'] * units.MICRO_G,
+        gyro_bias_sd=figures['gyro_bias_sigma_dph'] * units.DEG_PER_HOUR, noise_auto=auto,
         initial_attitude_sd_rad=(math.radians(v['initial_tilt_sigma_deg']),) * 2
         + (math.radians(v['initial_heading_sigma_deg']),),
         zupt_sigma_mps=v['zupt_sigma_mps'], heading_model=v['heading_model'],

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import coarse, frames, solution as solution_mod
+from insalign_ros.core import coarse, frames, solution as solution_mod, units
 from insalign_ros.core.config import AlignmentConfig
 
 
@@ -80,8 +80,30 @@ def summarize(solution, config: AlignmentConfig, run=0) -> dict:
         'stamp_ns': solution.t_ns,
     }
     summary.update(floors(config))
+    summary.update(noise_fields(solution.noise))
+    if summary['assumptions']:
+        # The floors of the bias priors the filter really runs with (auto: the class's).
+        summary['heading_floor_deg'] = math.degrees(coarse.heading_floor(
+            summary['assumptions']['gyro_bias_sigma_dph'] * units.DEG_PER_HOUR,
+            config.latitude_rad))
+        summary['tilt_floor_deg'] = math.degrees(coarse.tilt_floor(
+            summary['assumptions']['accel_bias_sigma_ug'] * units.MICRO_G,
+            config.latitude_rad, config.height_m))
     summary['message'] = describe(summary)
     return summary
+
+
+def noise_fields(noise) -> dict:
+    """The noise model's part of a summary (``Solution.noise``, or None before fine
+    alignment): mode, what was identified, the assumed bias priors, the NIS monitor and the
+    data warnings."""
+    noise = noise or {}
+    return {'noise_mode': noise.get('noise_mode', ''),
+            'noise_identified': dict(noise.get('noise_identified', {})),
+            'assumptions': dict(noise.get('assumptions', {})),
+            'noise_text': noise.get('noise_text', ''),
+            'consistency': dict(noise.get('consistency', {})),
+            'warnings': list(noise.get('noise_warnings', []))}
 
 
 def describe(summary: dict) -> str:
@@ -90,13 +112,21 @@ def describe(summary: dict) -> str:
     if not summary['heading_observable']:
         return (f'{phase}: roll/pitch sigma {summary["roll_sigma_deg"]:.3g}/'
                 f'{summary["pitch_sigma_deg"]:.3g} deg; heading unknown (the gyros cannot '
-                'resolve Earth rate): call ~/set_heading')
+                'resolve Earth rate): call ~/set_heading' + _noise_suffix(summary))
     source = 'reference' if summary['heading_aided'] else 'gyrocompass'
     text = (f'{phase}: heading {summary["heading_deg"]:.3f} +- '
             f'{summary["heading_sigma_deg"]:.3g} deg ({source}), roll/pitch sigma '
             f'{summary["roll_sigma_deg"]:.3g}/{summary["pitch_sigma_deg"]:.3g} deg')
     if not summary['stationary']:
         text += '; NOT STATIONARY: ZUPT rejected'
+    return text + _noise_suffix(summary)
+
+
+def _noise_suffix(summary) -> str:
+    """What the heading sigma assumes (stated wherever it is shown), and any warning."""
+    text = f'; {summary["noise_text"]}' if summary.get('noise_text') else ''
+    if summary.get('warnings'):
+        text += f'; WARNING: {summary["warnings"][-1]}'
     return text
 
 
