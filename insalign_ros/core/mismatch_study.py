@@ -1,0 +1,186 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The mismatch Monte Carlo: is the alignment honest on an IMU it was not told about?
+
+For each simulated IMU (:data:`CASES`: every grade, and the paper's IMU under random and
+sinusoidal vibration and under sway), ``runs`` seeded runs with a random attitude (roll and
+pitch uniform in +-5 deg, heading uniform in [0, 360)) are aligned by one batched
+:class:`~insalign_ros.core.aligner.StaticAligner` with **no grade given** (``noise_auto``) and
+the defaults of ``insalign align`` (10 s coarse window, 1 s filter period). At the end, per
+angle: RMS(error / sigma) over the runs against the chi-square 95 % band for that many runs
+(:func:`~insalign_ros.core.montecarlo.ratio_band`), the largest ``|error| / sigma``, and the
+alignment restarts. A heading the class cannot resolve is reported unknown (sigma pi); it
+counts as honest and only roll and pitch are tested.
+
+``python -m insalign_ros.core.mismatch_study [--runs 50]`` prints the table of the README.
+"""
+
+import argparse
+import dataclasses
+import math
+
+import numpy as np
+
+from insalign_ros.core import frames, imu_errors, imu_sim, units
+from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.montecarlo import ratio_band
+
+LATITUDE_DEG = 35.7
+"""Latitude of the study (the paper's) [deg]."""
+T0_NS = 1_700_000_000_000_000_000
+"""Stamp of the first sample [ns]."""
+
+CASES = {
+    'mems': ('mems', imu_sim.Disturbances()),
+    'tactical': ('tactical', imu_sim.Disturbances()),
+    'navigation': ('navigation', imu_sim.Disturbances()),
+    'paper': ('paper', imu_sim.Disturbances()),
+    'paper + random vibration': ('paper', imu_sim.Disturbances(
+        vibration_accel_random_sd_mps2=0.2,
+        vibration_gyro_random_sd_radps=math.radians(0.005))),
+    'paper + sinusoidal vibration': ('paper', imu_sim.Disturbances(
+        vibration_frequency_hz=25.0, vibration_accel_amplitude_mps2=0.5,
+        vibration_angular_amplitude_rad=math.radians(0.002))),
+    'paper + sway': ('paper', imu_sim.Disturbances(
+        sway_amplitude_rad=tuple(math.radians(a) for a in (0.5, 0.5, 0.2)),
+        sway_frequency_hz=0.1)),
+}
+"""Study name -> (simulator grade, disturbances). The random vibration is the issue's bag
+(0.2 m/s^2 and 0.005 deg/s per sample at 100 Hz), the sinusoidal one an engine at 25 Hz, the
+sway a wave motion of 0.5/0.5/0.2 deg at 0.1 Hz."""
+
+
+@dataclasses.dataclass
+class CaseResult:
+    """The end of one case's runs."""
+
+    name: str
+    runs: int
+    rms_ratio: np.ndarray
+    """RMS over runs of error / sigma for roll, pitch, heading, shape (3,) (heading NaN when
+    unknown)."""
+    max_ratio: np.ndarray
+    """Largest |error| / sigma over runs, shape (3,)."""
+    band: tuple
+    """Chi-square 95 % band of the RMS ratio for ``runs`` runs."""
+    heading_known: bool
+    resets: int
+    noise_text: str
+    rms_error_deg: np.ndarray
+    """RMS error over runs [deg], shape (3,)."""
+    mean_sigma_deg: np.ndarray
+    """Mean reported sigma [deg], shape (3,)."""
+
+    @property
+    def consistent(self) -> bool:
+        """Every tested RMS ratio inside the band and no error beyond 4 sigma."""
+        tested = slice(0, 3 if self.heading_known else 2)
+        low, high = self.band
+        r = self.rms_ratio[tested]
+        return bool(np.all((r >= low) & (r <= high)) and np.all(self.max_ratio[tested] <= 4.0))
+
+
+def simulate_runs(name, runs, duration_s, rate_hz, seed):
+    """Per-run records with random attitudes: stamps (n,), f_b and omega_ib_b (runs, n, 3)
+    FRD, and the true rph (runs, n, 3) [rad]."""
+    grade, disturbances = CASES[name]
+    spec = imu_errors.GRADES[grade]
+    site = imu_sim.Site(math.radians(LATITUDE_DEG))
+    seeds = np.random.SeedSequence(seed).spawn(runs + 1)
+    rng = np.random.default_rng(seeds[0])
+    rph = np.column_stack([rng.uniform(-5.0, 5.0, runs), rng.uniform(-5.0, 5.0, runs),
+                           rng.uniform(0.0, 360.0, runs)])
+    n = int(round(duration_s * rate_hz)) + 1
+    f_b, omega, rph_true = [], [], []
+    for k in range(runs):
+        data = imu_sim.simulate_static_imu(site, np.radians(rph[k]), n / rate_hz, rate_hz, spec,
+                                           np.random.default_rng(seeds[k + 1]), disturbances)
+        f_b.append(data.f_b)
+        omega.append(data.omega_ib_b)
+        rph_true.append(data.rph_true)
+    t_ns = T0_NS + np.round(np.arange(n) * (1e9 / rate_hz)).astype(np.int64)
+    return t_ns, np.stack(f_b), np.stack(omega), np.stack(rph_true)
+
+
+def run_case(name, runs=50, duration_s=600.0, rate_hz=100.0, seed=1, config=None):
+    """Align ``runs`` runs of one case with ``config`` (default: no grade given, noise auto)."""
+    t_ns, f_b, omega, rph_true = simulate_runs(name, runs, duration_s, rate_hz, seed)
+    if config is None:
+        config = AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), noise_auto=True)
+    aligner = StaticAligner(config, runs=runs)
+    solutions = aligner.add_samples(t_ns, f_b, omega)
+    last = solutions[-1]
+    i = int(np.searchsorted(t_ns, last.t_ns))
+    error = frames.wrap_to_pi(last.rph - rph_true[:, i])
+    sd = last.rph_sd
+    ratio = np.abs(error) / sd
+    known = bool(last.heading_known)
+    if not known:
+        ratio[:, 2] = np.nan
+    rms = np.sqrt(np.mean(ratio ** 2, axis=0))
+    noise = last.noise or {}
+    return CaseResult(
+        name=name, runs=runs, rms_ratio=rms, max_ratio=np.max(ratio, axis=0),
+        band=ratio_band(runs), heading_known=known, resets=aligner.resets,
+        noise_text=noise.get('noise_text', ''),
+        rms_error_deg=np.degrees(np.sqrt(np.mean(error ** 2, axis=0))),
+        mean_sigma_deg=np.degrees(np.mean(sd, axis=0)))
+
+
+def given_paper_config() -> AlignmentConfig:
+    """The old default of ``insalign align`` with no grade: Table 1 as given, no adaptation
+    (to reproduce the issue's table)."""
+    return AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), adapt_noise=False)
+
+
+def table(results) -> str:
+    """The README table (markdown)."""
+    lines = ['| IMU (simulated) | runs | RMS err/sigma roll, pitch, heading | 95 % band '
+             '| max abs err/sigma | heading sigma [deg] | restarts | noise auto identified |',
+             '|---|---|---|---|---|---|---|---|']
+    for r in results:
+        heading = f'{r.rms_ratio[2]:.2f}' if r.heading_known else 'unknown'
+        mx = '/'.join(f'{v:.1f}' for v in r.max_ratio[:3 if r.heading_known else 2])
+        hsd = f'{r.mean_sigma_deg[2]:.3g}' if r.heading_known else 'unknown'
+        cls = r.noise_text.split(' (')[0].replace('noise auto: ', '')
+        lines.append(f'| {r.name} | {r.runs} | {r.rms_ratio[0]:.2f}, {r.rms_ratio[1]:.2f}, '
+                     f'{heading} | {r.band[0]:.2f}-{r.band[1]:.2f} | {mx} | {hsd} | {r.resets} '
+                     f'| {cls} |')
+    return '\n'.join(lines)
+
+
+def main(argv=None):
+    """Print the study's table."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--runs', type=int, default=50)
+    parser.add_argument('--duration-s', type=float, default=600.0)
+    parser.add_argument('--rate-hz', type=float, default=100.0)
+    parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--given-paper', action='store_true',
+                        help='align with the old default (Table 1 as given) instead of auto')
+    args = parser.parse_args(argv)
+    config = given_paper_config() if args.given_paper else None
+    results = []
+    for name in CASES:
+        results.append(run_case(name, args.runs, args.duration_s, args.rate_hz, args.seed,
+                                config))
+        print(f'{name}: done', flush=True)
+    print(table(results))
+    print(f'latitude {LATITUDE_DEG} deg, {args.duration_s:g} s at {args.rate_hz:g} Hz, '
+          f'seed {args.seed}; gyro ARW unit {units.DEG_PER_SQRT_HOUR:.3g} rad/sqrt(s)')
+
+
+if __name__ == '__main__':
+    main()
