@@ -1,0 +1,171 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""noise: auto on data it was not configured for (issue 8): identification, honesty, cost.
+
+Every test pins what it depends on: ``noise_auto`` on or off, the grade of the simulated IMU,
+the seed, and the coarse window (10 s) and filter period (1 s) of AlignmentConfig.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from insalign_ros.core import frames, imu_errors, imu_sim, mismatch_study, units
+from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.noise_online import NoiseIdentifier
+
+LAT = math.radians(35.7)
+SITE = imu_sim.Site(LAT)
+RANDOM_VIBRATION = imu_sim.Disturbances(vibration_accel_random_sd_mps2=0.2,
+                                        vibration_gyro_random_sd_radps=math.radians(0.005))
+# The issue's three bad cases: (grade, true roll/pitch/heading [deg], seed, disturbances).
+ISSUE_CASES = {
+    'mems': ('mems', (1.0, -2.0, 137.0), 5, None),
+    'tactical': ('tactical', (1.0, -2.0, 137.0), 5, None),
+    'paper + random vibration': ('paper', (0.0, 0.0, 30.0), 2, RANDOM_VIBRATION),
+}
+
+
+def _align(grade, rph_deg, seed, disturbances, config, duration_s=600.0, rate_hz=100.0):
+    data = imu_sim.simulate_static_imu(SITE, np.radians(rph_deg), duration_s, rate_hz,
+                                       imu_errors.GRADES[grade], seed, disturbances)
+    t_ns = 10 ** 18 + np.round(np.arange(data.t_s.size) * 1e9 / rate_hz).astype(np.int64)
+    aligner = StaticAligner(config)
+    last = aligner.add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
+    error = frames.wrap_to_pi(last.rph[0] - np.radians(rph_deg))
+    return aligner, last, np.abs(error) / last.rph_sd[0]
+
+
+@pytest.mark.parametrize('case', sorted(ISSUE_CASES))
+def test_issue_table_reproduced_with_table1_then_honest_with_auto(case):
+    """With Table 1 as given (the old default), each bad case is 5+ sigma off somewhere;
+    with noise auto every angle is within 3 sigma or the heading is reported unknown, and
+    there is no restart."""
+    grade, rph, seed, disturbances = ISSUE_CASES[case]
+    given = AlignmentConfig(latitude_rad=LAT, noise_auto=False, adapt_noise=False)
+    _, _, ratio_given = _align(grade, rph, seed, disturbances, given)
+    assert np.max(ratio_given) > 5.0
+    auto = AlignmentConfig(latitude_rad=LAT, noise_auto=True)
+    aligner, last, ratio = _align(grade, rph, seed, disturbances, auto)
+    assert aligner.resets == 0
+    assert np.all(ratio[:2] < 3.0)
+    assert (not last.heading_known) or ratio[2] < 3.0
+    assert last.noise['noise_mode'] == 'auto'
+    assert last.noise['assumptions']['source'].startswith('auto: ')
+
+
+def test_vibration_bag_does_not_restart_and_says_what_it_identified():
+    """The issue's vibration bag (15 restarts with Table 1): no restart, the paper class, the
+    identified ARW is the sensor's and the vibration's together (0.01 and 0.03 deg/sqrt(h))."""
+    aligner, last, _ = _align('paper', (0.0, 0.0, 30.0), 2, RANDOM_VIBRATION,
+                              AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+    identified = last.noise['noise_identified']
+    assert aligner.resets == 0
+    assert identified['noise_class'] == 'paper'
+    expected_arw = math.hypot(0.01, math.radians(0.005) * math.sqrt(0.01)
+                              / units.DEG_PER_SQRT_HOUR)
+    assert identified['gyro_arw_dpsh'] == pytest.approx(expected_arw, rel=0.05)
+    assert any('beyond any IMU grade' in w for w in last.noise['noise_warnings'])
+
+
+def test_paper_imu_auto_costs_no_accuracy():
+    """Heading sigma at 600 s with noise auto within 5 % of the known-grade 0.132 deg."""
+    known = AlignmentConfig(latitude_rad=LAT, noise_auto=False, adapt_noise=False)
+    _, last_known, _ = _align('paper', (0.0, 0.0, 0.0), 1, None, known)
+    _, last_auto, _ = _align('paper', (0.0, 0.0, 0.0), 1, None,
+                             AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+    sd_known = math.degrees(last_known.rph_sd[0, 2])
+    sd_auto = math.degrees(last_auto.rph_sd[0, 2])
+    assert sd_known == pytest.approx(0.132, abs=0.002)
+    assert sd_auto == pytest.approx(sd_known, rel=0.05)
+    assert last_auto.noise['noise_identified']['noise_class'] == 'paper'
+
+
+@pytest.mark.parametrize('grade', sorted(imu_errors.GRADES))
+def test_identification_within_5_percent(grade):
+    """Per-sample white noise of every grade from 60 s at 100 Hz (6000 samples per axis)."""
+    spec = imu_errors.GRADES[grade]
+    data = imu_sim.simulate_static_imu(SITE, np.radians([3.0, -4.0, 200.0]), 60.0, 100.0,
+                                       spec, 7, runs=1)
+    identifier = NoiseIdentifier()
+    identifier.add_samples(data.f_b, data.omega_ib_b, 0.01)
+    estimate = identifier.estimate()
+    assert estimate.gyro_arw_b == pytest.approx(np.full(3, spec.gyro_arw), rel=0.05)
+    assert estimate.accel_vrw_b == pytest.approx(np.full(3, spec.accel_vrw), rel=0.05)
+
+
+def _identify(disturbances, duration_s=120.0):
+    data = imu_sim.simulate_static_imu(SITE, np.radians([1.0, 2.0, 50.0]), duration_s, 100.0,
+                                       imu_errors.GRADES['paper'], 3, disturbances, runs=1)
+    identifier = NoiseIdentifier()
+    identifier.add_samples(data.f_b, data.omega_ib_b, 0.01)
+    k = data.f_b.shape[1] // 100
+    dv = data.f_b[:, :k * 100].reshape(1, k, 100, 3).sum(axis=2) * 0.01
+    rotvec = data.omega_ib_b[:, :k * 100].reshape(1, k, 100, 3).sum(axis=2) * 0.01
+    identifier.add_periods(dv, rotvec, np.ones(k))
+    return identifier.estimate()
+
+
+def test_sinusoidal_vibration_is_identified_at_the_filter_period():
+    """A 25 Hz engine vibration is large per sample but averages out over the 1 s period: the
+    filter-period estimate is used, close to the sensor's own noise (at its 84 % bound)."""
+    estimate = _identify(imu_sim.Disturbances(vibration_accel_amplitude_mps2=0.5,
+                                              vibration_angular_amplitude_rad=math.radians(0.01)))
+    paper = imu_errors.GRADES['paper']
+    assert estimate.accel_scale == 'filter' and estimate.gyro_scale == 'filter'
+    assert paper.gyro_arw * 0.8 < estimate.gyro_arw < paper.gyro_arw * 1.5
+    assert paper.accel_vrw * 0.8 < estimate.accel_vrw < paper.accel_vrw * 1.5
+
+
+def test_sway_is_motion_not_noise():
+    """Sway (0.5 deg at 0.1 Hz) leaves the per-sample estimate at the sensor's noise."""
+    estimate = _identify(imu_sim.Disturbances(
+        sway_amplitude_rad=tuple(np.radians([0.5, 0.5, 0.2]))))
+    paper = imu_errors.GRADES['paper']
+    assert estimate.gyro_scale == 'sample'
+    assert estimate.gyro_arw == pytest.approx(paper.gyro_arw, rel=0.05)
+    assert estimate.accel_vrw == pytest.approx(paper.accel_vrw, rel=0.05)
+
+
+def _check_study(result):
+    low, high = result.band
+    tested = 3 if result.heading_known else 2
+    assert result.resets == 0, result
+    assert np.all(result.rms_ratio[:tested] >= low), result
+    assert np.all(result.rms_ratio[:tested] <= high), result
+    assert np.all(result.max_ratio[:tested] <= 4.0), result
+
+
+# The default suite: 16 runs of 300 s per case (the slow suite: 50 of 600 s). Sway is in the
+# slow suite as a known failure (see there).
+@pytest.mark.parametrize('case', [c for c in mismatch_study.CASES if 'sway' not in c])
+def test_mismatch_monte_carlo_small(case):
+    _check_study(mismatch_study.run_case(case, runs=16, duration_s=300.0, seed=11))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('case', list(mismatch_study.CASES))
+def test_mismatch_monte_carlo(case, request):
+    """>= 50 seeded runs per case, random attitude and heading, no grade given: RMS(error /
+    sigma) inside the chi-square 95 % band (heading unknown counts as honest), nothing beyond
+    4 sigma, no restart.
+
+    Under sway the pitch ratio is 1.2-1.3 (seeds 1, 2), the same with the paper's own figures
+    given: a limit of the filter under sway, not of the noise model (issue 8 report)."""
+    if 'sway' in case:
+        request.applymarker(pytest.mark.xfail(reason='tilt 1.2-1.3x overconfident under sway '
+                                                     'with any noise model', strict=False))
+    _check_study(mismatch_study.run_case(case, runs=50, duration_s=600.0, seed=1))
