@@ -314,7 +314,7 @@ class StaticAligner:
             w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts)
         ends = np.append(starts[1:], n_done) - 1
         self.noise.add_interval_data(f_all[:, :n_done], w_all[:, :n_done], dt_all[:n_done],
-                                     dv, rotvec, duration)
+                                     dv, rotvec, duration, starts)
         self._t_start_ns += int(done[-1] + 1) * self._period_ns
         # Every interval's body rotation in one Rotation call (they cost ~20 us each).
         C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
@@ -397,6 +397,7 @@ class StaticAligner:
         self._pending = []
         rotvec, dv, duration = strapdown.segment_increments(w_all, f_all, dt_all,
                                                             np.array([0]))
+        self.noise.unqueued_step()
         self._step(rotvec[:, 0], dv[:, 0], duration[0], t_all[-1])
 
 

@@ -36,6 +36,7 @@ Updates the motion gate rejected are not counted: they are motion, not noise.
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from scipy import stats
@@ -99,12 +100,18 @@ class NisMonitor:
     def add(self, nis, dof, accepted) -> float:
         """One update's NIS (runs,) with ``dof`` each; returns the ratio of a window that
         failed high (adapt now, :meth:`matched_inflation`), 1.0 otherwise."""
-        accepted = np.asarray(accepted, dtype=bool).reshape(-1)
-        nis = np.asarray(nis, dtype=float).reshape(-1)
-        use = accepted & np.isfinite(nis)
-        if use.any():
-            self._nis_sum += float(nis[use].sum())
-            self._dof += int(dof) * int(use.sum())
+        if np.size(nis) == 1:  # one alignment (the node, insalign align): scalar path
+            value = float(np.reshape(nis, -1)[0])
+            if bool(np.reshape(accepted, -1)[0]) and math.isfinite(value):
+                self._nis_sum += value
+                self._dof += int(dof)
+        else:
+            accepted = np.asarray(accepted, dtype=bool).reshape(-1)
+            nis = np.asarray(nis, dtype=float).reshape(-1)
+            use = accepted & np.isfinite(nis)
+            if use.any():
+                self._nis_sum += float(nis[use].sum())
+                self._dof += int(dof) * int(use.sum())
         self._steps += 1
         if self._steps < self.window_steps or self._dof == 0:
             return 1.0

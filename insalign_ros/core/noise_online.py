@@ -78,7 +78,13 @@ class NoiseEstimate:
 
 
 class _Scale:
-    """Running sum of squared differences per axis (pooled over runs) at one time scale."""
+    """Running sum of squared differences per axis (pooled over runs) at one time scale.
+
+    Data may arrive ahead of the filter (a whole bag in one call): :meth:`add` then queues
+    the sums per filter interval, and :meth:`commit` takes them in one interval at a time, so
+    that an estimate never sees samples after the filter step it serves (chunking the input
+    does not change the result).
+    """
 
     def __init__(self, order):
         self.order = order  # 1: Allan (successive differences), 2: second differences
@@ -87,24 +93,58 @@ class _Scale:
         self.terms = 0  # differences per axis, all runs together
         self.weight = 0.0  # sum of the scale factors (dt or T) of those differences
         self.count = 0  # values per run
+        self._queue = []  # chunks of per-interval sums: [sum_sq (k, 3), terms (k,),
+        # weight (k,), count (k,), next row]
 
-    def add(self, y, step_s):
-        """``y`` (runs, n, 3) of mean values over ``step_s`` (scalar or (n,)) each."""
+    def add(self, y, step_s, interval=None):
+        """``y`` (runs, n, 3) of mean values over ``step_s`` (scalar or (n,)) each; with
+        ``interval`` (n,) (non-decreasing ids) the sums are queued per interval."""
         n = y.shape[1]
         if n == 0:
             return
         step_s = np.broadcast_to(np.asarray(step_s, dtype=float), (n,))
+        fresh = n
         if self.tail is not None:
             y = np.concatenate([self.tail, y], axis=1)
             step_s = np.concatenate([np.full(self.order, step_s[0]), step_s])
-        self.count += n
         self.tail = y[:, -self.order:].copy()
-        if y.shape[1] <= self.order:
-            return
         d = np.diff(y, n=self.order, axis=1)
-        self.sum_sq += np.einsum('rni,rni->i', d, d)
-        self.terms += d.shape[0] * d.shape[1]
-        self.weight += d.shape[0] * float(np.sum(step_s[self.order:]))
+        sq = np.einsum('rni,rni->ni', d, d)  # (m, 3), m differences, each ends at a new value
+        w = step_s[y.shape[1] - d.shape[1]:] * y.shape[0]
+        m = d.shape[1]
+        if interval is None:
+            self._take(sq.sum(axis=0), m * y.shape[0], float(w.sum()), fresh)
+            return
+        interval = np.asarray(interval)
+        g_start = np.flatnonzero(np.diff(interval, prepend=interval[0] - 1))
+        g_end = np.append(g_start[1:], fresh)
+        first_diff = fresh - m  # index (in the fresh values) of the first value ending one
+        lo = np.maximum(g_start - first_diff, 0)
+        hi = np.maximum(g_end - first_diff, 0)
+        cs = np.vstack([np.zeros((1, 3)), np.cumsum(sq, axis=0)])
+        cw = np.concatenate([[0.0], np.cumsum(w)])
+        self._queue.append([cs[hi] - cs[lo], (hi - lo) * y.shape[0], cw[hi] - cw[lo],
+                            g_end - g_start, 0])
+
+    def _take(self, sum_sq, terms, weight, count):
+        self.sum_sq = self.sum_sq + sum_sq
+        self.terms += terms
+        self.weight += weight
+        self.count += count
+
+    def commit(self, n=1):
+        """Take in the ``n`` oldest queued intervals (as many as are queued)."""
+        while n > 0 and self._queue:
+            chunk = self._queue[0]
+            j = chunk[4]
+            k = min(n, chunk[3].size - j)
+            rows = slice(j, j + k)
+            self._take(chunk[0][rows].sum(axis=0), int(chunk[1][rows].sum()),
+                       float(chunk[2][rows].sum()), int(chunk[3][rows].sum()))
+            chunk[4] = j + k
+            n -= k
+            if chunk[4] == chunk[3].size:
+                self._queue.pop(0)
 
     def restart(self):
         """Forget the last values (a gap: the next value does not follow them)."""
@@ -133,19 +173,28 @@ class NoiseIdentifier:
         self._accel_period, self._gyro_period = _Scale(1), _Scale(1)
         self._runs = 1
 
-    def add_samples(self, f_b, omega_ib_b, dt_s):
+    def add_samples(self, f_b, omega_ib_b, dt_s, interval=None):
         """Raw samples: specific force [m/s^2] and rate [rad/s], FRD, shape (runs, n, 3);
-        ``dt_s`` the sample intervals [s], shape (n,) (or a scalar)."""
+        ``dt_s`` the sample intervals [s], shape (n,) (or a scalar). With ``interval`` (n,),
+        the filter interval of each sample, they wait for :meth:`commit`."""
         self._runs = f_b.shape[0]
-        self._accel_sample.add(f_b, dt_s)
-        self._gyro_sample.add(omega_ib_b, dt_s)
+        self._accel_sample.add(f_b, dt_s, interval)
+        self._gyro_sample.add(omega_ib_b, dt_s, interval)
 
-    def add_periods(self, dv_b, rotvec_b, duration_s):
+    def add_periods(self, dv_b, rotvec_b, duration_s, queued=False):
         """Filter-period increments: velocity [m/s] and rotation vector [rad], FRD, shape
-        (runs, k, 3), over ``duration_s`` [s], shape (k,)."""
+        (runs, k, 3), over ``duration_s`` [s], shape (k,); ``queued``: wait for
+        :meth:`commit`, one period per call."""
         duration_s = np.asarray(duration_s, dtype=float).reshape(-1)
-        self._accel_period.add(dv_b / duration_s[:, None], duration_s)
-        self._gyro_period.add(rotvec_b / duration_s[:, None], duration_s)
+        interval = np.arange(duration_s.size) if queued else None
+        self._accel_period.add(dv_b / duration_s[:, None], duration_s, interval)
+        self._gyro_period.add(rotvec_b / duration_s[:, None], duration_s, interval)
+
+    def commit(self, n=1):
+        """Take in the data of the next ``n`` queued filter intervals."""
+        for scale in (self._accel_sample, self._gyro_sample, self._accel_period,
+                      self._gyro_period):
+            scale.commit(n)
 
     def restart(self):
         """After a gap in the data: the next sample does not follow the last one."""
@@ -170,17 +219,28 @@ class NoiseIdentifier:
                              samples=self.samples, periods=self._accel_period.count)
 
 
+_Z = {p: float(stats.norm.ppf(p)) for p in (_SIGNIFICANCE, _UPPER_BOUND)}
+
+
+def _chi2_quantile_ratio(p, dof):
+    """``chi2.ppf(p, dof) / dof``; Wilson-Hilferty above 30 dof (within 0.5 %; scipy's ppf
+    costs ~100 us, called at every refinement)."""
+    if dof < 30:
+        return float(stats.chi2.ppf(p, dof)) / dof
+    c = 2.0 / (9.0 * dof)
+    return (1.0 - c + _Z[p] * math.sqrt(c)) ** 3
+
+
 def _choose(q_sample, period: _Scale):
     """Per-sample density, or the filter-period one where that is significantly smaller."""
     q_period = period.density()
     if q_period is None:
         return q_sample, 'sample'
     dof = period.terms / 3.0  # per axis, all runs
-    low = stats.chi2.ppf(_SIGNIFICANCE, dof) / dof
-    smaller = q_period < low * q_sample
+    smaller = q_period < _chi2_quantile_ratio(_SIGNIFICANCE, dof) * q_sample
     if not np.any(smaller):
         return q_sample, 'sample'
-    upper = q_period * dof / stats.chi2.ppf(_UPPER_BOUND, dof)
+    upper = q_period / _chi2_quantile_ratio(_UPPER_BOUND, dof)
     return np.where(smaller, np.minimum(upper, q_sample), q_sample), 'filter'
 
 

@@ -28,10 +28,12 @@ calls at three points:
 
 import dataclasses
 
+import numpy as np
+
 from insalign_ros.core import noise_online, plausibility, units
 from insalign_ros.core.nis_monitor import NisMonitor
 
-REFINE_STEPS = 10
+REFINE_STEPS = 30
 """Filter steps between refinements of the identified white noise."""
 
 
@@ -51,6 +53,7 @@ class NoiseSupervisor:
         self._summary = None
         self._warnings = []
         self._steps = 0
+        self._uncommitted = 0  # steps whose queued interval data are not yet taken in
         self._filter_noise = None  # (accel_vrw, gyro_arw) the filter runs with
 
     @property
@@ -92,16 +95,25 @@ class NoiseSupervisor:
     def start_filter(self, fine_filter):
         """A new filter: carry the inflation the monitor found over to it."""
         self.monitor.restart()
-        self._steps = 0
+        self._steps = self._uncommitted = 0
         if self.monitor.inflation != 1.0:
             fine_filter.inflate_noise(self.monitor.inflation)
 
-    def add_interval_data(self, f_b, omega_ib_b, dt_s, dv_b, rotvec_b, duration_s):
-        """Samples (runs, n, 3) and the increments (runs, k, 3) of completed intervals."""
+    def add_interval_data(self, f_b, omega_ib_b, dt_s, dv_b, rotvec_b, duration_s, starts):
+        """Samples (runs, n, 3) and the increments (runs, k, 3) of ``k`` completed intervals
+        (``starts``: index of each interval's first sample). They are queued and taken in one
+        interval per filter step (:meth:`after_step`), so a bag in one call and the live
+        node's sample-by-sample feed give the same estimates."""
         if not self.auto:
             return
-        self.identifier.add_samples(f_b, omega_ib_b, dt_s)
-        self.identifier.add_periods(dv_b, rotvec_b, duration_s)
+        interval = np.zeros(dt_s.size, dtype=np.int64)
+        interval[starts[1:]] = 1
+        self.identifier.add_samples(f_b, omega_ib_b, dt_s, np.cumsum(interval))
+        self.identifier.add_periods(dv_b, rotvec_b, duration_s, queued=True)
+
+    def unqueued_step(self):
+        """The next step's interval was not queued (a partial interval flushed at a gap)."""
+        self._uncommitted -= 1
 
     def restart_intervals(self):
         """A gap: the next samples do not follow the last ones."""
@@ -118,8 +130,12 @@ class NoiseSupervisor:
                 fine_filter.inflate_noise(self.monitor.matched_inflation(
                     factor, *fine_filter.zupt_innovation_parts()))
         self._steps += 1
+        self._uncommitted += 1
         if not self.auto or self._steps % REFINE_STEPS or self._filter_noise is None:
             return
+        # The intervals of the steps since the last refinement (queued ahead in bulk).
+        self.identifier.commit(self._uncommitted)
+        self._uncommitted = 0
         estimate = self.identifier.estimate()
         if estimate is None:
             return

@@ -169,3 +169,27 @@ def test_mismatch_monte_carlo(case, request):
         request.applymarker(pytest.mark.xfail(reason='tilt 1.2-1.3x overconfident under sway '
                                                      'with any noise model', strict=False))
     _check_study(mismatch_study.run_case(case, runs=50, duration_s=600.0, seed=1))
+
+
+def test_chunking_does_not_change_the_result():
+    """A bag in one call and the live node's feed (here 7-sample chunks) give the same
+    solutions with noise auto: the identification never sees samples ahead of its step."""
+    data = imu_sim.simulate_static_imu(SITE, np.radians([1.0, 2.0, 70.0]), 60.0, 100.0,
+                                       imu_errors.GRADES['tactical'], 4, RANDOM_VIBRATION)
+    t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
+    config = AlignmentConfig(latitude_rad=LAT, noise_auto=True)
+    bulk = StaticAligner(config).add_samples(t_ns, data.f_b, data.omega_ib_b)
+    aligner, chunked = StaticAligner(config), []
+    for i in range(0, t_ns.size, 7):
+        chunked += aligner.add_samples(t_ns[i:i + 7], data.f_b[i:i + 7], data.omega_ib_b[i:i + 7])
+    assert len(bulk) == len(chunked) > 40
+    np.testing.assert_allclose(chunked[-1].P, bulk[-1].P, rtol=1e-9, atol=1e-30)
+    np.testing.assert_allclose(chunked[-1].C_nb, bulk[-1].C_nb, rtol=0, atol=1e-12)
+    a, b = chunked[-1].noise, bulk[-1].noise
+    for key in ('noise_identified', 'consistency'):
+        for name, value in b[key].items():
+            if isinstance(value, float):
+                assert a[key][name] == pytest.approx(value, rel=1e-9), name
+            else:
+                assert a[key][name] == value, name
+    assert a['assumptions'] == b['assumptions'] and a['noise_warnings'] == b['noise_warnings']
