@@ -17,17 +17,25 @@ fine_alignment:
     height_m: 0.0
     # Kalman filter period (the INS runs at the IMU rate) [s] (0, 60]
     filter_period_s: 1.0
+    # noise model: auto (white noise identified from the data, turn-on bias priors from the class
+    # of that noise, stated in the status) or given (grade or the figures below); a grade or any
+    # figure given means given
+    noise: 'auto'
     # take every noise figure below from a sensor grade (mems, navigation, paper, tactical);
-    # empty = the figures as given
+    # empty = auto or the figures as given
     grade: ''
-    # velocity random walk (eq. 33) [m/s/sqrt(h)] [0, 1000000000]
-    accel_vrw_mps_sqrth: 0.06
-    # angle random walk (eq. 33) [deg/sqrt(h)] [0, 1000000000]
-    gyro_arw_dpsh: 0.01
-    # initial 1-sigma of the accelerometer bias states (eq. 35: 0.001 m/s^2) [ug] [0, 1000000000]
-    accel_bias_sigma_ug: 101.97162129779284
-    # initial 1-sigma of the gyro drift states (Table 1) [deg/h] [0, 1000000000]
-    gyro_bias_sigma_dph: 0.01
+    # velocity random walk (eq. 33) [m/s/sqrt(h)]; default: identified (noise: auto), else Table
+    # 1: 0.06 [0, 1000000000]
+    # accel_vrw_mps_sqrth: 0.06  # unset: noise auto, see above
+    # angle random walk (eq. 33) [deg/sqrt(h)]; default: identified (noise: auto), else Table 1:
+    # 0.01 [0, 1000000000]
+    # gyro_arw_dpsh: 0.01  # unset: noise auto, see above
+    # initial 1-sigma of the accelerometer bias states (eq. 35: 0.001 m/s^2) [ug]; default: the
+    # class of the identified noise (noise: auto), else Table 1: 101.972 [0, 1000000000]
+    # accel_bias_sigma_ug: 101.972  # unset: noise auto, see above
+    # initial 1-sigma of the gyro drift states (Table 1) [deg/h]; default: the class of the
+    # identified noise (noise: auto), else Table 1: 0.01 [0, 1000000000]
+    # gyro_bias_sigma_dph: 0.01  # unset: noise auto, see above
     # zero-velocity measurement 1-sigma (eq. 34) [m/s] (0, 100]
     zupt_sigma_mps: 0.01
     # initial roll/pitch error 1-sigma (eq. 35) [deg] (0, 90]

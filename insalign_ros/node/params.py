@@ -165,7 +165,7 @@ def yaml_text() -> str:
         value = option.default
         if value is None and option.name in align_config.PAPER_FIGURES:
             lines.append(f'    # {option.name}: {align_config.PAPER_FIGURES[option.name]:.6g}'
-                         '  # unset: identified from the data (noise: auto)')
+                         '  # unset: noise auto, see above')
         elif value is None:
             lines.append(f'    # {option.name}: 45.0  # REQUIRED, no default: the node does '
                          'not start without it')

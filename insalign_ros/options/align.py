@@ -49,6 +49,7 @@ PAPER_FIGURES = {
 }
 """The noise figures an unset option stands for with ``noise: given`` (Table 1, eq. 35)."""
 _FIGURE_UNSET = 'identified (noise: auto), else Table 1: '
+_PRIOR_UNSET = 'the class of the identified noise (noise: auto), else Table 1: '
 
 _TABLE = (
     Option('latitude_deg', float, None, 'deg', 'geodetic latitude of the IMU (required)',
@@ -69,9 +70,9 @@ _TABLE = (
            _BIG, unset_means=_FIGURE_UNSET + '0.01'),
     Option('accel_bias_sigma_ug', float, None, 'ug',
            'initial 1-sigma of the accelerometer bias states (eq. 35: 0.001 m/s^2)', 0.0, _BIG,
-           unset_means=_FIGURE_UNSET + f'{PAPER_FIGURES["accel_bias_sigma_ug"]:.6g}'),
+           unset_means=_PRIOR_UNSET + f'{PAPER_FIGURES["accel_bias_sigma_ug"]:.6g}'),
     Option('gyro_bias_sigma_dph', float, None, 'deg/h', 'initial 1-sigma of the gyro drift '
-           'states (Table 1)', 0.0, _BIG, unset_means=_FIGURE_UNSET + '0.01'),
+           'states (Table 1)', 0.0, _BIG, unset_means=_PRIOR_UNSET + '0.01'),
     Option('zupt_sigma_mps', float, 0.01, 'm/s', 'zero-velocity measurement 1-sigma (eq. 34)',
            0.0, 100.0, exclusive_minimum=True),
     Option('initial_tilt_sigma_deg', float, 1.0, 'deg', 'initial roll/pitch error 1-sigma '

@@ -357,12 +357,15 @@ def test_repeated_rejections_and_no_data_are_errors(harness):
 
 
 def test_aligned_diagnostics_are_ok_with_floors(harness):
-    h = harness(aligned_heading_sigma_deg=5.0, expected_rate_hz=100.0)
+    # grade paper pinned: the floors are Table 1's (noise auto would classify noise-free data
+    # as the quietest class)
+    h = harness(aligned_heading_sigma_deg=5.0, expected_rate_hz=100.0, grade='paper')
     h.feed(ideal_imu(90.0, 600))
     diag = h.next_diagnostics()
     a = values(diag['alignment'])
     assert diag['alignment'].level == OK and a['phase'] == 'aligned'
-    floors = report.floors(align_config.alignment_config({'latitude_deg': LAT_DEG}))
+    floors = report.floors(align_config.alignment_config({'latitude_deg': LAT_DEG,
+                                                          'grade': 'paper'}))
     assert float(a['heading_floor_deg']) == pytest.approx(floors['heading_floor_deg'], rel=1e-5)
     assert float(a['tilt_floor_deg']) == pytest.approx(floors['tilt_floor_deg'], rel=1e-5)
     d = values(diag['input'])
