@@ -281,8 +281,10 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
     progress : callable, optional
         Called as ``progress(done_s, duration_s)`` after each chunk.
     """
+    # Explicit figures, no noise identification and no adaptation: the study checks the
+    # filter's own consistency with its true model (core/mismatch_study.py checks noise auto).
     config = AlignmentConfig(latitude_rad=math.radians(latitude_deg), coarse_duration_s=0.0,
-                             heading_model=heading_model)
+                             heading_model=heading_model, noise_auto=False, adapt_noise=False)
     if spec != GRADES['paper']:
         config = config.with_sensor(spec)
     config.validate()
