@@ -25,6 +25,7 @@ a 13th, the fixed error of a ``constant``-model heading reference (inert otherwi
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -336,6 +337,44 @@ class FineAlignmentFilter:
         self._Qc[:3, :3] = np.eye(3) * accel_vrw ** 2 * scale
         self._Qc[3:6, 3:6] = np.eye(3) * gyro_arw ** 2 * scale
         self._cache = None
+
+    def set_bias_noise(self, accel_bias_rw, gyro_bias_rw):
+        """Use new bias random walks [m/s^2/sqrt(s), rad/s/sqrt(s)] from the next step on."""
+        self._Qc[6:9, 6:9] = np.eye(3) * accel_bias_rw ** 2
+        self._Qc[9:12, 9:12] = np.eye(3) * gyro_bias_rw ** 2
+        self._cache = None
+
+    def add_bias_variance(self, accel_var, gyro_var):
+        """Widen the bias priors by ``accel_var`` [m^2/s^4] and ``gyro_var`` [rad^2/s^2] per
+        axis (bias instability found late: the bias is that much less certain than assumed).
+
+        The horizontal biases are unobservable at rest: ZUPTs see only ``g phi_E - B_N``,
+        ``g phi_N + B_E`` and ``Omega cos L phi_D - D_E`` (from F at rest, eq. 22-26), so the
+        filter's tilt and heading already carry whatever those biases are. More bias variance
+        is therefore added along those unobservable directions, attitude and bias together
+        (``T P T^T`` with the null vector), which widens roll, pitch and heading at once by the
+        floors ``B / g`` and ``D_E / (Omega cos L)``; the vertical axes get the bias variance
+        alone.
+        """
+        g = float(np.linalg.norm(self._g_n))
+        w_cos = earth.OMEGA_IE * math.cos(self.config.latitude_rad)
+        C = self.C_nb  # rows: NED axes in body coordinates
+        for var, bias, pairs in (
+                (accel_var, error_model.BA, ((0, 4, -1.0 / g),
+                                             (1, 3, 1.0 / g))),
+                (gyro_var, error_model.BG, ((1, _PHI_D, 1.0 / w_cos),))):
+            if var <= 0.0:
+                continue
+            for axis, phi, gain in pairs:  # phi: 3 = phi_N, 4 = phi_E, 5 = phi_D
+                if phi == _PHI_D and not self.heading_known:
+                    continue
+                u = np.zeros((self.runs, N_STATES))
+                u[:, bias] = C[:, axis, :]
+                u[:, phi] = gain
+                self.P += var * u[:, :, None] * u[:, None, :]
+            down = np.zeros((self.runs, N_STATES))
+            down[:, bias] = C[:, 2, :]
+            self.P += var * down[:, :, None] * down[:, None, :]
 
     def inflate_noise(self, factor):
         """Scale the white process noise (VRW, ARW) and the velocity/attitude covariance by

@@ -42,9 +42,13 @@ import math
 import numpy as np
 from scipy import stats
 
-from insalign_ros.core import noise_classes, units
+from insalign_ros.core import bias_instability, noise_classes, units
 from insalign_ros.core.config import AlignmentConfig
 
+GYRO_RW_UNIT = units.DEG_PER_HOUR / 60.0
+"""One deg/h/sqrt(h) in rad/s/sqrt(s)."""
+ACCEL_RW_UNIT = units.MICRO_G / 60.0
+"""One micro-g/sqrt(h) in m/s^2/sqrt(s)."""
 _SIGNIFICANCE = 0.01  # filter-period estimate below the per-sample one at this level: vibration
 _UPPER_BOUND = 0.16  # one-sided lower chi-square quantile: the 84 % upper bound of a density
 
@@ -65,6 +69,15 @@ class NoiseEstimate:
     """Samples (per run) the per-sample estimate rests on."""
     periods: int
     """Filter periods (per run) the filter-period estimate rests on."""
+    accel_bias_rw_b: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    """Accelerometer bias random walk seen at long cluster times [m/s^2/sqrt(s)] (3,)."""
+    gyro_bias_rw_b: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    """Gyro bias random walk seen at long cluster times [rad/s/sqrt(s)] (3,)."""
+    record_s: float = 0.0
+    """Length of the rest record the bias random walks rest on [s]."""
+    slow_motion: bool = False
+    """The filter-period means vary more than the white noise explains (sway, rest motion):
+    no bias instability is read from them."""
 
     @property
     def accel_vrw(self) -> float:
@@ -171,6 +184,8 @@ class NoiseIdentifier:
     def __init__(self):
         self._accel_sample, self._gyro_sample = _Scale(2), _Scale(2)
         self._accel_period, self._gyro_period = _Scale(1), _Scale(1)
+        self._accel_history = bias_instability.PeriodHistory()
+        self._gyro_history = bias_instability.PeriodHistory()
         self._runs = 1
 
     def add_samples(self, f_b, omega_ib_b, dt_s, interval=None):
@@ -187,19 +202,22 @@ class NoiseIdentifier:
         :meth:`commit`, one period per call."""
         duration_s = np.asarray(duration_s, dtype=float).reshape(-1)
         interval = np.arange(duration_s.size) if queued else None
-        self._accel_period.add(dv_b / duration_s[:, None], duration_s, interval)
-        self._gyro_period.add(rotvec_b / duration_s[:, None], duration_s, interval)
+        accel, gyro = dv_b / duration_s[:, None], rotvec_b / duration_s[:, None]
+        self._accel_period.add(accel, duration_s, interval)
+        self._gyro_period.add(gyro, duration_s, interval)
+        self._accel_history.add(accel, duration_s, queued)
+        self._gyro_history.add(gyro, duration_s, queued)
 
     def commit(self, n=1):
         """Take in the data of the next ``n`` queued filter intervals."""
         for scale in (self._accel_sample, self._gyro_sample, self._accel_period,
-                      self._gyro_period):
+                      self._gyro_period, self._accel_history, self._gyro_history):
             scale.commit(n)
 
     def restart(self):
         """After a gap in the data: the next sample does not follow the last one."""
         for scale in (self._accel_sample, self._gyro_sample, self._accel_period,
-                      self._gyro_period):
+                      self._gyro_period, self._accel_history, self._gyro_history):
             scale.restart()
 
     @property
@@ -214,12 +232,20 @@ class NoiseIdentifier:
             return None
         accel, accel_scale = _choose(q_accel_s, self._accel_period)
         gyro, gyro_scale = _choose(q_gyro_s, self._gyro_period)
+        motion = _slow_motion(q_accel_s, self._accel_period) or _slow_motion(
+            q_gyro_s, self._gyro_period)
+        rw_accel = rw_gyro = np.zeros(3)
+        if not motion:
+            rw_accel = self._accel_history.random_walk(accel)
+            rw_gyro = self._gyro_history.random_walk(gyro)
         return NoiseEstimate(accel_vrw_b=np.sqrt(accel), gyro_arw_b=np.sqrt(gyro),
                              accel_scale=accel_scale, gyro_scale=gyro_scale,
-                             samples=self.samples, periods=self._accel_period.count)
+                             samples=self.samples, periods=self._accel_period.count,
+                             accel_bias_rw_b=rw_accel, gyro_bias_rw_b=rw_gyro,
+                             record_s=self._gyro_history.seconds, slow_motion=motion)
 
 
-_Z = {p: float(stats.norm.ppf(p)) for p in (_SIGNIFICANCE, _UPPER_BOUND)}
+_Z = {p: float(stats.norm.ppf(p)) for p in (_SIGNIFICANCE, _UPPER_BOUND, 1.0 - _SIGNIFICANCE)}
 
 
 def _chi2_quantile_ratio(p, dof):
@@ -229,6 +255,15 @@ def _chi2_quantile_ratio(p, dof):
         return float(stats.chi2.ppf(p, dof)) / dof
     c = 2.0 / (9.0 * dof)
     return (1.0 - c + _Z[p] * math.sqrt(c)) ** 3
+
+
+def _slow_motion(q_sample, period: _Scale) -> bool:
+    """The filter-period density significantly above the per-sample one on some axis."""
+    q_period = period.density()
+    if q_period is None:
+        return False
+    dof = period.terms / 3.0
+    return bool(np.any(q_period > _chi2_quantile_ratio(1.0 - _SIGNIFICANCE, dof) * q_sample))
 
 
 def _choose(q_sample, period: _Scale):
@@ -266,6 +301,12 @@ class NoiseReport:
     """Samples per run the identification rests on."""
     scales: str = ''
     """Time scales the figures come from, e.g. 'accel sample, gyro filter'."""
+    gyro_bias_rw_dph_sqrth: float = 0.0
+    """Gyro bias random walk in Q [deg/h/sqrt(h)]: the class's, or what the data showed."""
+    accel_bias_rw_ug_sqrth: float = 0.0
+    """Accelerometer bias random walk in Q [micro-g/sqrt(h)]."""
+    bias_rw_source: str = 'class'
+    """'class' (the class's bias instability) or 'data' (seen in the data, larger)."""
 
     @property
     def assumptions(self) -> dict:
@@ -280,7 +321,10 @@ class NoiseReport:
             return {}
         return {'noise_class': self.noise_class, 'gyro_arw_dpsh': self.gyro_arw_dpsh,
                 'accel_vrw_mps_sqrth': self.accel_vrw_mps_sqrth, 'samples': self.samples,
-                'time_scales': self.scales}
+                'time_scales': self.scales,
+                'gyro_bias_rw_dph_sqrth': self.gyro_bias_rw_dph_sqrth,
+                'accel_bias_rw_ug_sqrth': self.accel_bias_rw_ug_sqrth,
+                'bias_rw_source': self.bias_rw_source}
 
     def describe(self) -> str:
         """One phrase for the status message."""
@@ -310,7 +354,9 @@ def auto_config(config: AlignmentConfig, estimate: NoiseEstimate):
         gyro_bias_sigma_dph=tuned.gyro_bias_sd / units.DEG_PER_HOUR,
         accel_bias_sigma_ug=tuned.accel_bias_sd / units.MICRO_G, source=prior['source'],
         samples=estimate.samples,
-        scales=f'accel {estimate.accel_scale}, gyro {estimate.gyro_scale}')
+        scales=f'accel {estimate.accel_scale}, gyro {estimate.gyro_scale}',
+        gyro_bias_rw_dph_sqrth=tuned.gyro_bias_rw / GYRO_RW_UNIT,
+        accel_bias_rw_ug_sqrth=tuned.accel_bias_rw / ACCEL_RW_UNIT)
     return tuned, report
 
 

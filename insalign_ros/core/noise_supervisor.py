@@ -89,6 +89,9 @@ class NoiseSupervisor:
         tuned, self.report = noise_online.auto_config(self.config, estimate)
         self._summary = None
         self._filter_noise = (tuned.accel_vrw, tuned.gyro_arw)
+        self._bias_rw = (tuned.accel_bias_rw, tuned.gyro_bias_rw)  # the class's, in Q
+        self._class_rw = self._bias_rw
+        self._prior_added = np.zeros(2)
         self.identifier.restart()  # fine data do not follow the window's last block
         return tuned
 
@@ -144,11 +147,31 @@ class NoiseSupervisor:
                 or noise_online.changed_enough(old_arw, estimate.gyro_arw)):
             fine_filter.set_white_noise(estimate.accel_vrw, estimate.gyro_arw)
             self._filter_noise = (estimate.accel_vrw, estimate.gyro_arw)
+        accel_rw = max(self._bias_rw[0], float(np.max(estimate.accel_bias_rw_b)))
+        gyro_rw = max(self._bias_rw[1], float(np.max(estimate.gyro_bias_rw_b)))
+        source = self.report.bias_rw_source
+        if accel_rw > 1.1 * self._bias_rw[0] or gyro_rw > 1.1 * self._bias_rw[1]:
+            # More bias instability than the class has: the data's enters Q (never less), and
+            # the bias priors widen by what that random walk does over the record seen (a
+            # Gauss-Markov bias of that K with a correlation time >= the record has at least
+            # that variance, K^2 t / 2, at any moment, turn-on included).
+            fine_filter.set_bias_noise(accel_rw, gyro_rw)
+            self._bias_rw = (accel_rw, gyro_rw)
+            source = 'data'
+        if source == 'data':
+            extra = np.array([self._bias_rw[0] ** 2 - self._class_rw[0] ** 2,
+                              self._bias_rw[1] ** 2 - self._class_rw[1] ** 2]) \
+                * estimate.record_s / 2.0
+            fine_filter.add_bias_variance(*np.maximum(extra - self._prior_added, 0.0))
+            self._prior_added = np.maximum(extra, self._prior_added)
         self.report = dataclasses.replace(
             self.report, gyro_arw_dpsh=estimate.gyro_arw / units.DEG_PER_SQRT_HOUR,
             accel_vrw_mps_sqrth=estimate.accel_vrw / units.MPS_PER_SQRT_HOUR,
             samples=estimate.samples,
-            scales=f'accel {estimate.accel_scale}, gyro {estimate.gyro_scale}')
+            scales=f'accel {estimate.accel_scale}, gyro {estimate.gyro_scale}',
+            gyro_bias_rw_dph_sqrth=self._bias_rw[1] / noise_online.GYRO_RW_UNIT,
+            accel_bias_rw_ug_sqrth=self._bias_rw[0] / noise_online.ACCEL_RW_UNIT,
+            bias_rw_source=source)
         self._summary = None
 
     def summary(self) -> dict:

@@ -17,6 +17,7 @@ Every test pins what it depends on: ``noise_auto`` on or off, the grade of the s
 the seed, and the coarse window (10 s) and filter period (1 s) of AlignmentConfig.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -193,3 +194,31 @@ def test_chunking_does_not_change_the_result():
             else:
                 assert a[key][name] == value, name
     assert a['assumptions'] == b['assumptions'] and a['noise_warnings'] == b['noise_warnings']
+
+
+def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors():
+    """A paper-class gyro with a 0.5 deg/h Gauss-Markov instability (300 s), which the class
+    table does not have: the Allan variance at 64 s shows it (truth K = 2.45 deg/h/sqrt(h)),
+    it enters Q, and the heading is no longer overconfident (7x with the class's prior
+    alone, measured while building this)."""
+    spec = dataclasses.replace(imu_errors.GRADES['paper'],
+                               gyro_bias_instability=0.5 * units.DEG_PER_HOUR,
+                               bias_correlation_time_s=300.0)
+    runs = 50
+    data = imu_sim.simulate_static_imu(SITE, np.radians([0.0, 0.0, 40.0]), 600.0, 100.0,
+                                       spec, 1, runs=runs)
+    t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True), runs=runs)
+    last = aligner.add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
+    identified = last.noise['noise_identified']
+    assert identified['bias_rw_source'] == 'data'
+    assert identified['gyro_bias_rw_dph_sqrth'] == pytest.approx(2.45, rel=0.35)
+    error = frames.wrap_to_pi(last.rph[:, 2] - math.radians(40.0))
+    assert np.sqrt(np.mean((error / last.rph_sd[:, 2]) ** 2)) < 1.0
+
+
+def test_no_bias_instability_is_read_from_a_clean_paper_imu():
+    for seed in range(4):
+        _, last, _ = _align('paper', (0.0, 0.0, 0.0), seed, None,
+                            AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+        assert last.noise['noise_identified']['bias_rw_source'] == 'class', seed

@@ -1,0 +1,101 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Bias instability seen in the rest data, as the bias random walk the filter's Q needs.
+
+The filter-period means of the sensor at rest are kept (a few kB per hour). At the longest cluster
+time ``tau = 2^j T`` with at least :data:`MIN_CLUSTERS` clusters (where a random walk stands out
+most from white noise: ``tau`` against ``1 / tau``), the Allan variance (successive differences
+of cluster means, pooled over runs) is compared with what the identified white noise explains,
+``q / tau``. Where the excess is significant (chi-square, :data:`LEVEL`, strict: the test is
+repeated at every refinement) it is read as rate random walk, ``AVAR = K^2 tau / 3``
+(IEEE 952), so ``K^2 = 3 (AVAR - q/tau) / tau`` [unit/sqrt(s)]. One cluster time, not the
+largest ``K`` over several: a maximum over noisy estimates is biased up. A Gauss-Markov
+bias of sigma ``s`` and correlation time ``tc`` looks like that at ``tau << tc``, with
+``K = s sqrt(2 / tc)``, the same mapping :meth:`AlignmentConfig.with_sensor` uses.
+
+Slow motion (sway) also raises long-tau Allan variances; the caller skips this where the
+filter-period white-noise estimate already showed motion.
+"""
+
+import numpy as np
+from scipy import stats
+
+MIN_CLUSTERS = 8
+"""Fewest clusters a cluster time needs."""
+LEVEL = 1.0 - 1e-5
+"""Confidence that an excess over the white noise is real."""
+
+
+class PeriodHistory:
+    """The period means of one sensor triad, taken in interval by interval (runs, k, 3)."""
+
+    def __init__(self):
+        self._kept = []
+        self._queue = []  # [values (runs, k, 3), next index]
+        self._period_s = None
+
+    def add(self, mean_b, period_s, queued):
+        """Period means (runs, k, 3) over ``period_s`` [s] each; ``queued``: wait for
+        :meth:`commit`."""
+        self._period_s = float(np.mean(period_s)) if np.size(period_s) else self._period_s
+        if queued:
+            self._queue.append([mean_b, 0])
+        else:
+            self._kept.append(mean_b)
+
+    def commit(self, n):
+        """Take in the next ``n`` queued periods."""
+        while n > 0 and self._queue:
+            values, j = self._queue[0]
+            k = min(n, values.shape[1] - j)
+            self._kept.append(values[:, j:j + k])
+            self._queue[0][1] = j + k
+            n -= k
+            if j + k == values.shape[1]:
+                self._queue.pop(0)
+
+    def restart(self):
+        """A gap: start a new continuous record (the old one is dropped)."""
+        self._kept = []
+        self._queue = []
+
+    def random_walk(self, q_white) -> np.ndarray:
+        """Bias random walk per axis [unit/sqrt(s)] explaining the excess over the white
+        density ``q_white`` (3,) [unit^2 s]; zeros where there is no significant excess."""
+        if not self._kept or self._period_s is None:
+            return np.zeros(3)
+        y = np.concatenate(self._kept, axis=1) if len(self._kept) > 1 else self._kept[0]
+        self._kept = [y]
+        runs, k = y.shape[0], y.shape[1]
+        if k // 2 < MIN_CLUSTERS:
+            return np.zeros(3)
+        m = 2
+        while k // (2 * m) >= MIN_CLUSTERS:
+            m *= 2
+        clusters = k // m
+        means = y[:, :clusters * m].reshape(runs, clusters, m, 3).mean(axis=2)
+        d = np.diff(means, axis=1)
+        dof = d.shape[0] * d.shape[1]
+        avar = 0.5 * np.einsum('rni,rni->i', d, d) / dof
+        tau = m * self._period_s
+        white = q_white / tau
+        significant = avar > white * stats.chi2.ppf(LEVEL, dof) / dof
+        return np.sqrt(np.where(significant, 3.0 * (avar - white) / tau, 0.0))
+
+    @property
+    def seconds(self) -> float:
+        """Length of the record taken in [s]."""
+        if self._period_s is None:
+            return 0.0
+        return self._period_s * sum(v.shape[1] for v in self._kept)
