@@ -63,27 +63,34 @@ class NoiseSupervisor:
         return self._warnings + ([text] if text else [])
 
     def _warn(self, text):
-        if text and text not in self._warnings:
-            self._warnings.append(text)
-            self._summary = None
+        """Add a warning; one of the same kind (the same first two words) is
+        replaced by the newer one (a coarse window extended or restarted says it again)."""
+        if not text or text in self._warnings:
+            return
+        kind = text.split()[:2]
+        self._warnings = [w for w in self._warnings if w.split()[:2] != kind] + [text]
+        self._summary = None
 
     def coarse_config(self, f_b, omega_ib_b, dt_s):
         """The configuration for a finished coarse window (runs, n, 3 FRD; dt (n,) [s])."""
-        if self.auto:
-            self.identifier = noise_online.NoiseIdentifier()
-            self.identifier.add_samples(f_b, omega_ib_b, dt_s)
-            block = max(1, int(round(self.config.filter_period_s / max(dt_s.mean(), 1e-9))))
-            k = f_b.shape[1] // block
-            if k >= 2:
-                shape = (f_b.shape[0], k, block, 3)
-                w = dt_s[:k * block].reshape(1, k, block, 1)
-                dv = (f_b[:, :k * block].reshape(shape) * w).sum(axis=2)
-                rotvec = (omega_ib_b[:, :k * block].reshape(shape) * w).sum(axis=2)
-                self.identifier.add_periods(dv, rotvec, w.sum(axis=2).reshape(-1))
-        estimate = self.identifier.estimate() if self.auto else None
+        # Identified in both modes (1000 samples: cheap); only auto tunes the filter with it.
+        self.identifier = noise_online.NoiseIdentifier()
+        self.identifier.add_samples(f_b, omega_ib_b, dt_s)
+        block = max(1, int(round(self.config.filter_period_s / max(dt_s.mean(), 1e-9))))
+        k = f_b.shape[1] // block
+        if k >= 2:
+            shape = (f_b.shape[0], k, block, 3)
+            w = dt_s[:k * block].reshape(1, k, block, 1)
+            dv = (f_b[:, :k * block].reshape(shape) * w).sum(axis=2)
+            rotvec = (omega_ib_b[:, :k * block].reshape(shape) * w).sum(axis=2)
+            self.identifier.add_periods(dv, rotvec, w.sum(axis=2).reshape(-1))
+        estimate = self.identifier.estimate()
         for text in plausibility.rest_warnings(f_b.mean(axis=1), omega_ib_b.mean(axis=1),
                                                estimate):
             self._warn(text)
+        if not self.auto:
+            self._warn(plausibility.given_figures_warning(self.config, estimate))
+            return self.config
         if estimate is None:
             return self.config
         tuned, self.report = noise_online.auto_config(self.config, estimate)

@@ -22,6 +22,9 @@ aligned at all: a mean specific force that is not gravity, a rate that is turnin
   read as rad/s are 57 times Earth rate; an uncalibrated consumer gyro offset looks the same.
 - **Noise beyond any grade**: white noise ten times that of the noisiest class (rates in deg/s,
   accelerations in g, or strong vibration).
+- **Given figures the data contradict**: a grade or noise figures given, but the white noise
+  identified from the coarse window is :data:`GIVEN_MISMATCH` times larger (a wrong grade, a
+  mistyped datasheet): the heading sigma then rests on bias priors of the wrong class.
 - **Gravity on the wrong sign of z**: REP-145 ``linear_acceleration`` is specific force, +g on
   z (FLU) when level; -g on z means an IMU mounted upside down, or data that are acceleration
   (gravity subtracted with the other sign) or in an FRD/NED convention.
@@ -36,6 +39,8 @@ RATE_MARGIN = 5.0
 """Rest rates above Earth rate plus this many times the largest class gyro bias warn."""
 NOISE_MARGIN = 10.0
 """Noise densities above this many times the noisiest class's warn."""
+GIVEN_MISMATCH = 3.0
+"""Identified white noise this many times the given figure warns (noise given)."""
 _MAX_GYRO_BIAS = max(c.gyro_bias_sd for c in NOISE_CLASSES.values())
 _MAX_ARW = max(c.gyro_arw for c in NOISE_CLASSES.values())
 _MAX_VRW = max(c.accel_vrw for c in NOISE_CLASSES.values())
@@ -77,3 +82,23 @@ def rest_warnings(f_mean_b, omega_mean_b, estimate=None) -> list:
             'in an FRD/NED frame. Aligning as given.')
     return warnings
 
+
+
+def given_figures_warning(config, estimate) -> str:
+    """A warning when the given ARW or VRW is far below what the data show ('' if not)."""
+    if estimate is None:
+        return ''
+    from insalign_ros.core import noise_classes  # the class of what the data show
+    found = []
+    if estimate.gyro_arw > GIVEN_MISMATCH * config.gyro_arw:
+        found.append(f'gyro ARW {estimate.gyro_arw / units.DEG_PER_SQRT_HOUR:.3g} deg/sqrt(h) '
+                     f'vs given {config.gyro_arw / units.DEG_PER_SQRT_HOUR:.3g}')
+    if estimate.accel_vrw > GIVEN_MISMATCH * config.accel_vrw:
+        found.append(f'VRW {estimate.accel_vrw / units.MPS_PER_SQRT_HOUR:.3g} m/s/sqrt(h) vs '
+                     f'given {config.accel_vrw / units.MPS_PER_SQRT_HOUR:.3g}')
+    if not found:
+        return ''
+    name = noise_classes.classify(estimate.gyro_arw, estimate.accel_vrw).name
+    return ('the given noise figures do not match this IMU: identified ' + ', '.join(found)
+            + f' (noise of the {name} class); the bias priors and the heading sigma rest on '
+            'the given grade: check it, or give no grade (noise: auto)')

@@ -143,3 +143,17 @@ def test_noise_beyond_any_grade_warns():
     f_b, omega = _rest()
     warnings = plausibility.rest_warnings(f_b, omega, Estimate())
     assert len(warnings) == 1 and 'beyond any IMU grade' in warnings[0]
+
+
+def test_a_wrong_grade_given_is_named():
+    """A MEMS IMU aligned with the paper's figures given: one warning names the identified
+    noise and its class, and the monitor reports the mismatch."""
+    site = imu_sim.Site(LAT)
+    data = imu_sim.simulate_static_imu(site, np.radians([1.0, -2.0, 137.0]), 120.0, 100.0,
+                                       imu_errors.GRADES['mems'], 5)
+    t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
+    config = AlignmentConfig(latitude_rad=LAT, noise_auto=False).with_sensor(
+        imu_errors.GRADES['paper'])
+    last = StaticAligner(config).add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
+    given = [w for w in last.noise['noise_warnings'] if w.startswith('the given noise')]
+    assert len(given) == 1 and 'mems class' in given[0]
