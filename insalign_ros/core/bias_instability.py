@@ -28,6 +28,8 @@ Slow motion (sway) also raises long-tau Allan variances; the caller skips this w
 filter-period white-noise estimate already showed motion.
 """
 
+import functools
+
 import numpy as np
 from scipy import stats
 
@@ -35,6 +37,12 @@ MIN_CLUSTERS = 8
 """Fewest clusters a cluster time needs."""
 LEVEL = 1.0 - 1e-5
 """Confidence that an excess over the white noise is real."""
+
+
+@functools.lru_cache(maxsize=256)
+def _upper_ratio(dof: int) -> float:
+    """``chi2.ppf(LEVEL, dof) / dof`` (cached: scipy's ppf costs ~100 us)."""
+    return float(stats.chi2.ppf(LEVEL, dof)) / dof
 
 
 class PeriodHistory:
@@ -90,7 +98,7 @@ class PeriodHistory:
         avar = 0.5 * np.einsum('rni,rni->i', d, d) / dof
         tau = m * self._period_s
         white = q_white / tau
-        significant = avar > white * stats.chi2.ppf(LEVEL, dof) / dof
+        significant = avar > white * _upper_ratio(dof)
         return np.sqrt(np.where(significant, 3.0 * (avar - white) / tau, 0.0))
 
     @property
