@@ -31,10 +31,11 @@ Determinism: no clock, host or version enters the bytes. Pass ``flush_period_s=N
 chunk boundaries independent of wall time; then equal inputs give byte-identical files.
 
 This module holds :class:`BagWriter` and its flushing policy; the pieces are in
-:mod:`~insalign_ros.bag.records` (record encoding), :mod:`~insalign_ros.bag.chunk_writer` (the
-open chunk, its compression and message index), :mod:`~insalign_ros.bag.crash_safe` (the valid
-tail, the flush timer), :mod:`~insalign_ros.bag.rosbag2_metadata`,
-:mod:`~insalign_ros.bag.summary_section` and :mod:`~insalign_ros.bag.deterministic_cdr`.
+:mod:`~insalign_ros.bag.records` (record encoding), :mod:`~insalign_ros.bag.channels` (schemas
+and channels), :mod:`~insalign_ros.bag.chunk_writer` (the open chunk, its compression and
+message index), :mod:`~insalign_ros.bag.crash_safe` (the valid tail, the flush timer),
+:mod:`~insalign_ros.bag.rosbag2_metadata`, :mod:`~insalign_ros.bag.summary_section` and
+:mod:`~insalign_ros.bag.deterministic_cdr`.
 """
 
 import errno
@@ -48,15 +49,16 @@ import zstandard
 from insalign_ros.bag import qos as qos_mod
 from insalign_ros.bag import rosbag2_metadata
 from insalign_ros.bag import schema as schema_mod
+from insalign_ros.bag.channels import Channels, topic_name
 from insalign_ros.bag.chunk_writer import OpenChunk
 from insalign_ros.bag.crash_safe import FlushTimer, TailFile, UNFINISHED_TAIL
 from insalign_ros.bag.deterministic_cdr import serialize_deterministic
-from insalign_ros.bag.records import channel_record, footer, header_record, LIBRARY, MAGIC
+from insalign_ros.bag.records import footer, header_record, LIBRARY, MAGIC
 from insalign_ros.bag.records import MESSAGE_HEADER, OP_CHANNEL, OP_CHUNK, OP_CHUNK_INDEX
 from insalign_ros.bag.records import OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE
 from insalign_ros.bag.records import OP_MESSAGE_INDEX, OP_METADATA, OP_METADATA_INDEX
 from insalign_ros.bag.records import OP_SCHEMA, OP_STATISTICS, OP_SUMMARY_OFFSET, PROFILE
-from insalign_ros.bag.records import record, schema_record
+from insalign_ros.bag.records import record
 from insalign_ros.bag.summary_section import closing_blob
 
 __all__ = [
@@ -73,12 +75,6 @@ _U64_MAX = 2**64 - 1
 
 class BagWriteError(OSError):
     """Writing the bag failed (unwritable path, disk full...); ``filename`` is the bag path."""
-
-
-def _name(topic):
-    if not isinstance(topic, str) or not topic.strip('/'):
-        raise ValueError(f'`topic` must be a non-empty topic name, got {topic!r}')
-    return topic if topic.startswith('/') else '/' + topic
 
 
 class BagWriter:
@@ -144,11 +140,7 @@ class BagWriter:
         self._error = None
         self._closed = False
         self._file = None
-        self._schemas = {}  # type name -> (id, record bytes)
-        self._channels = {}  # topic (with and without leading '/') -> channel id
-        self._topics = []  # (channel id, topic, type, qos profiles, type hash, record bytes)
-        self._counts = {}  # channel id -> messages
-        self._seq = {}
+        self._channels = Channels()
         self._pending = bytearray()  # top-level records not yet on disk
         self._chunk_indexes = []
         self._message_count = 0
@@ -211,41 +203,13 @@ class BagWriter:
             If the type is not installed and no `definition` is given.
 
         """
-        name = _name(topic)
+        name = topic_name(topic)
         type_name = schema_mod.normalize_type_name(type_name)
         qos_yaml, profiles = qos_mod.resolve_qos(qos)
         with self._lock:
             self._check_open()
-            if name in self._channels:
-                cid = self._channels[name]
-                existing = next(t for t in self._topics if t[0] == cid)
-                if existing[2] != type_name:
-                    raise ValueError(f'`topic` {name!r} already has type {existing[2]}, '
-                                     f'not {type_name}')
-                return cid
-            if type_name not in self._schemas:
-                encoding, text = (definition if definition is not None
-                                  else schema_mod.message_definition_with_encoding(type_name))
-                sid = len(self._schemas) + 1
-                rec = schema_record(sid, type_name, encoding, text)
-                self._schemas[type_name] = (sid, rec)
-                self._pending += rec
-            if type_hash is None:
-                try:
-                    type_hash = schema_mod.type_hash(type_name)
-                except schema_mod.DefinitionNotFoundError:
-                    type_hash = ''
-            cid = len(self._topics) + 1
-            rec = channel_record(cid, self._schemas[type_name][0], name, 'cdr',
-                                 (('offered_qos_profiles', qos_yaml),
-                                  ('topic_type_hash', type_hash)))
-            self._pending += rec
-            self._topics.append((cid, name, type_name, profiles, type_hash, rec))
-            self._channels[name] = cid
-            self._channels[name[1:]] = cid
-            self._counts[cid] = 0
-            self._seq[cid] = 0
-            return cid
+            return self._channels.add(name, type_name, qos_yaml, profiles, definition,
+                                      type_hash, self._pending)
 
     def write(self, topic, cdr_bytes, log_time_ns, publish_time_ns=None):
         """Append one serialized message.
@@ -274,9 +238,8 @@ class BagWriter:
                            else self._time('publish_time_ns', publish_time_ns))
         with self._lock:
             self._check_open()
-            cid = self._cid(topic)
-            seq = self._seq[cid]
-            self._seq[cid] = (seq + 1) & 0xFFFFFFFF
+            cid = self._channels.id_of(topic)
+            seq = self._channels.take_seq(cid)
             self._chunk.append(cid, seq, log_time_ns, publish_time_ns, cdr_bytes)
             self._account(cid, 1, log_time_ns, log_time_ns)
             self._maybe_flush()
@@ -329,7 +292,7 @@ class BagWriter:
             return
         with self._lock:
             self._check_open()
-            cid = self._cid(topic)
+            cid = self._channels.id_of(topic)
             start = 0
             while start < n:
                 start = self._append_rows(cid, rows, log_t, pub_t, start)
@@ -401,14 +364,6 @@ class BagWriter:
             raise ValueError(f'`{name}` must be a non-negative int [ns], got {value!r}')
         return int(value)
 
-    def _cid(self, topic):
-        try:
-            return self._channels[topic]
-        except (KeyError, TypeError):
-            known = sorted(t[1] for t in self._topics)
-            raise ValueError(f'`topic` {topic!r} was not added with add_topic(); '
-                             f'known topics: {known}') from None
-
     def _check_open(self):
         if self._error is not None:
             raise self._error.with_traceback(None)
@@ -432,7 +387,7 @@ class BagWriter:
 
     def _account(self, cid, k, t_min, t_max):
         """Count `k` messages just added to the open chunk, with log times in [t_min, t_max]."""
-        self._counts[cid] += k
+        self._channels.counts[cid] += k
         self._message_count += k
         if self._chunk_t0 is None and self._flush_period_s is not None:
             self._chunk_t0 = time.monotonic()
@@ -471,8 +426,7 @@ class BagWriter:
             return start
         k = min(max(room, 1), rows.shape[0] - start)
         stop = start + k
-        seq0 = self._seq[cid]
-        self._seq[cid] = (seq0 + k) & 0xFFFFFFFF
+        seq0 = self._channels.take_seq(cid, k)
         t_log = log_t[start:stop]
         self._chunk.append_rows(cid, seq0, rows[start:stop], t_log, pub_t[start:stop])
         self._account(cid, k, int(t_log.min()), int(t_log.max()))
@@ -496,15 +450,13 @@ class BagWriter:
         self._reset_chunk()
 
     def _finish(self):
+        channels = self._channels
         meta = rosbag2_metadata.metadata_record(
-            os.path.basename(self.path),
-            [(name, type_name, profiles, thash, self._counts[cid])
-             for cid, name, type_name, profiles, thash, _ in self._topics],
-            self._message_count, self._start, self._end, self._custom_data, self._ros_distro)
+            os.path.basename(self.path), channels.metadata_topics(), self._message_count,
+            self._start, self._end, self._custom_data, self._ros_distro)
         blob = closing_blob(self._file.pos, (rosbag2_metadata.RECORD_NAME, meta),
-                            [rec for _, rec in self._schemas.values()],
-                            [t[5] for t in self._topics], self._counts, self._chunk_indexes,
-                            self._start, self._end)
+                            channels.schema_records(), channels.channel_records(),
+                            channels.counts, self._chunk_indexes, self._start, self._end)
         self._write_at(blob, len(blob))
         self._file.cut()
 
