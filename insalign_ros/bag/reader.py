@@ -36,17 +36,11 @@ import numpy as np
 from insalign_ros.bag import imu_cdr
 from insalign_ros.bag import rosbag2_metadata
 from insalign_ros.bag.mcap_file import BagFile as _Bag, BagReadError
-from insalign_ros.bag.records import MAGIC
-from insalign_ros.bag.records import OP_CHANNEL, OP_CHUNK, OP_CHUNK_INDEX, OP_DATA_END
-from insalign_ros.bag.records import OP_FOOTER, OP_HEADER, OP_MESSAGE, OP_MESSAGE_INDEX
-from insalign_ros.bag.records import OP_METADATA, OP_METADATA_INDEX, OP_SCHEMA, OP_STATISTICS
-
-__all__ = [
-    'BagReadError', 'BagSummary', 'DEFAULT_IMU_TOPIC', 'IMU_TYPE', 'MAGIC', 'OP_CHANNEL',
-    'OP_CHUNK', 'OP_CHUNK_INDEX', 'OP_DATA_END', 'OP_FOOTER', 'OP_HEADER', 'OP_MESSAGE',
-    'OP_MESSAGE_INDEX', 'OP_METADATA', 'OP_METADATA_INDEX', 'OP_SCHEMA', 'OP_STATISTICS',
-    'ReadReport', 'TopicSummary', 'bag_summary', 'iter_bag', 'read_imu',
-]
+# OP_METADATA, and the record constants this module imported from writer.py before the split:
+from insalign_ros.bag.records import MAGIC, OP_CHANNEL, OP_CHUNK, OP_CHUNK_INDEX  # noqa: F401
+from insalign_ros.bag.records import OP_DATA_END, OP_FOOTER, OP_HEADER  # noqa: F401
+from insalign_ros.bag.records import OP_MESSAGE, OP_MESSAGE_INDEX, OP_METADATA  # noqa: F401
+from insalign_ros.bag.records import OP_METADATA_INDEX, OP_SCHEMA, OP_STATISTICS  # noqa: F401
 
 IMU_TYPE = 'sensor_msgs/msg/Imu'
 DEFAULT_IMU_TOPIC = '/imu/data_raw'
