@@ -46,6 +46,10 @@
     Declare them here once rosdep keys exist.
   -->
 
+  <!-- The ROS 2 linters as tests (test/test_flake8.py, test_pep257.py, test_copyright.py). -->
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""End-to-end speed of ``insalign align`` on a 600 s, 100 Hz bag: prints figures only.
+"""
+End-to-end speed of ``insalign align`` on a 600 s, 100 Hz bag: prints figures only.
 
 Run: ``.venv/bin/python bench/bench_align.py`` (OPENBLAS_NUM_THREADS=1 is set here: OpenBLAS
 worker threads spin on the filter's small matrices and waste a core).
@@ -26,10 +27,10 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
-from insalign_ros.options import align as align_config  # noqa: E402
 from insalign_ros.bag import read_imu  # noqa: E402
 from insalign_ros.cli import align  # noqa: E402
 from insalign_ros.cli.main import main  # noqa: E402
+from insalign_ros.options import align as align_config  # noqa: E402
 
 
 def best_of(n, fn):

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Throughput of the bag I/O path for 60 000 ``sensor_msgs/Imu`` messages (600 s at 100 Hz).
+"""
+Throughput of the bag I/O path for 60 000 ``sensor_msgs/Imu`` messages (600 s at 100 Hz).
 
 Prints messages per second for the insalign codec, writer and reader, next to rclpy
 ``serialize_message`` / ``deserialize_message`` and rosbags' reader. Run::

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Core throughput: IMU samples/s of one StaticAligner on a 600 s, 100 Hz record.
+"""
+Core throughput: IMU samples/s of one StaticAligner on a 600 s, 100 Hz record.
 
 Fed in one ``add_samples`` call (offline alignment of a bag) and one sample per call (the live
 node's path), for ZUPT only and ZUPT + heading. Prints figures only; the goal is at least
@@ -25,7 +26,7 @@ import os
 # OpenBLAS worker threads spin on the filter's small matrices and double the CPU time.
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
-import argparse  # noqa: E402
+import argparse  # noqa: E402, I100
 import math  # noqa: E402
 import time  # noqa: E402
 
@@ -34,14 +35,14 @@ import numpy as np  # noqa: E402
 from insalign_ros.core import imu_errors  # noqa: E402
 from insalign_ros.core.aligner import StaticAligner  # noqa: E402
 from insalign_ros.core.config import AlignmentConfig  # noqa: E402
-from insalign_ros.core.imu_sim import Site, simulate_static_imu  # noqa: E402
+from insalign_ros.core.imu_sim import simulate_static_imu, Site  # noqa: E402
 
 LATITUDE_RAD = math.radians(35.7)
 RATE_HZ = 100.0
 
 
 def record(duration_s):
-    """A static paper-grade record: stamps [ns], f_b, omega_ib_b (FRD, SI)."""
+    """Return a static paper-grade record: stamps [ns], f_b, omega_ib_b (FRD, SI)."""
     data = simulate_static_imu(Site(LATITUDE_RAD), [0.0, 0.0, 0.3], duration_s, RATE_HZ,
                                imu_errors.GRADES['paper'], 0)
     t_ns = 1_000_000_000 + np.round(np.arange(1, data.t_s.size + 1) * 1e9 / RATE_HZ)
@@ -49,7 +50,7 @@ def record(duration_s):
 
 
 def aligner(heading):
-    """A single-run aligner with the paper's configuration (10 s coarse, then fine)."""
+    """Return a single-run aligner with the paper's configuration (10 s coarse, then fine)."""
     result = StaticAligner(AlignmentConfig(latitude_rad=LATITUDE_RAD))
     if heading:
         result.set_heading(0.3, math.radians(0.1), 'constant')

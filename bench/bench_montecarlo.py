@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Wall time of the paper's Monte Carlo study: 25 runs x 600 s x 2 cases (goal <= 15 s).
+"""
+Wall time of the paper's Monte Carlo study: 25 runs x 600 s x 2 cases (goal <= 15 s).
 
 Prints figures only (wall and CPU seconds, per case, and simulated samples/s over all runs);
 ``--profile`` adds where the time goes inside ``insalign_ros`` (cProfile, by function).
@@ -25,7 +26,7 @@ import os
 # OpenBLAS worker threads spin on the filter's small matrices and double the CPU time.
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
-import argparse  # noqa: E402
+import argparse  # noqa: E402, I100
 import cProfile  # noqa: E402
 import io  # noqa: E402
 import pstats  # noqa: E402

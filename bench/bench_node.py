@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Speed of the fine_alignment node across processes (prints figures only).
+"""
+Speed of the fine_alignment node across processes (prints figures only).
 
 Three processes over Fast DDS: a publisher of ``imu/data_raw`` (reliable, KEEP_LAST 1000,
 header.stamp = wall clock at publish), the node (``qos_overrides`` make its input reliable with

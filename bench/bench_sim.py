@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Throughput of the IMU simulator: core samples/s, and seconds to write a 600 s 100 Hz bag.
+"""
+Throughput of the IMU simulator: core samples/s, and seconds to write a 600 s 100 Hz bag.
 
 Also the per-message cost of the live node's path (core block -> sensor_msgs/Imu objects).
 Run::
@@ -27,9 +28,9 @@ import time
 
 import numpy as np
 
-from insalign_ros.options import sim as sim_config
 from insalign_ros.core import imu_errors
 from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
+from insalign_ros.options import sim as sim_config
 
 
 def _best(func, repeat):

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Static fine alignment of a strapdown INS for ROS 2.
+"""
+Static fine alignment of a strapdown INS for ROS 2.
 
 This top-level package must never import rclpy: ``insalign_ros.core`` is ROS-free and
 importing it must not pull in ROS.

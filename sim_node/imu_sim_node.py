@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``imu_sim``: publish a simulated static IMU live (REP-145, ``imu/data_raw``).
+"""
+``imu_sim``: publish a simulated static IMU live (REP-145, ``imu/data_raw``).
 
 A thin translator: ROS parameters -> :class:`insalign_ros.options.sim.SimConfig` -> the core's
 :class:`~insalign_ros.core.imu_sim.StaticImuSimulator` -> :mod:`insalign_ros.messages.imu` ->
@@ -38,22 +39,22 @@ import sys
 import time
 
 from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
-import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
+from insalign_ros.core import frames
 from insalign_ros.messages import imu as messages
 from insalign_ros.options import sim as sim_config
-from insalign_ros.core import frames
 from insalign_ros.options.sim import ConfigError, OPTIONS, SimConfig
 
 NODE_NAME = 'imu_sim'
@@ -73,7 +74,7 @@ class StartupError(RuntimeError):
 
 
 def descriptor(option: sim_config.Option) -> ParameterDescriptor:
-    """ParameterDescriptor of an option: description with the unit, range, read-only flag."""
+    """Return the ParameterDescriptor of an option: description with unit, range, read-only."""
     desc = ParameterDescriptor(description=option.describe(), read_only=not option.live)
     if option.minimum is not None:
         desc.additional_constraints = f'within {option.range_text()}'
@@ -175,7 +176,7 @@ class ImuSimNode(Node):
 
     # ------------------------------------------------------------------ publishing
     def _sim_time_now(self) -> float:
-        """Simulated time due now [s since the start of the simulation]."""
+        """Simulate time due now [s since the start of the simulation]."""
         return self._seg_sim0 + (time.monotonic() - self._seg_wall0) * self._config.time_scale
 
     def _restart_timer(self):
@@ -246,7 +247,7 @@ class ImuSimNode(Node):
 
 
 def _reason(err: Exception) -> str:
-    """The useful part of an rclpy parameter exception (or any error) as one line."""
+    """Return the useful part of an rclpy parameter exception (or any error) as one line."""
     text = str(err)
     match = re.search(r'Reason: (.*): [\w.]+$', text, re.S)
     return (match.group(1) if match else text).replace('\n', ' ')

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Shared test set-up: a ROS environment isolated per pytest run, markers, fixtures.
+"""
+Shared test set-up: a ROS environment isolated per pytest run, markers, fixtures.
 
 The environment is set at import, before any test module can import rclpy:
 
@@ -43,11 +44,14 @@ def pytest_configure(config):
     """Register the markers used in this repository."""
     config.addinivalue_line(
         'markers', 'slow: long-running test, deselected by default (run: make test-slow)')
+    for name in ('linter', 'flake8', 'pep257', 'copyright'):
+        config.addinivalue_line('markers', f'{name}: an ament linter test (as in ros2 packages)')
 
 
 @pytest.fixture
 def ros_context():
-    """Initialize rclpy's default context for one test and shut it down afterwards.
+    """
+    Initialize rclpy's default context for one test and shut it down afterwards.
 
     Yields the initialized default ``rclpy.context.Context``. Tests must still destroy the
     nodes they create, otherwise their DDS participants outlive the test.

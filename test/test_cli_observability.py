@@ -62,8 +62,8 @@ def test_bad_latitude_is_one_line_and_exit_2(capsys, latitude_deg):
 
 def test_console_script():
     # On PATH, or beside this interpreter (a venv used without activating it).
-    exe = shutil.which('insalign') or shutil.which('insalign',
-                                                    path=os.path.dirname(sys.executable))
+    exe = shutil.which('insalign') or shutil.which(
+        'insalign', path=os.path.dirname(sys.executable))
     if exe is None:
         pytest.skip('the insalign console script is not installed')
     done = subprocess.run([exe, 'observability', '--json'], capture_output=True, text=True,

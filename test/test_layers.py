@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The package tree is the architecture: imports only point down the layers.
+"""
+The package tree is the architecture: imports only point down the layers.
 
 Layer of a module = the layer of its subpackage below insalign_ros (or sim_node). A
 module may import its own layer and the ones below; the core imports nothing of the package

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Packaging: package.xml files, setup.py/setup.cfg, pinned requirements, installed files.
+"""
+Packaging: package.xml files, setup.py/setup.cfg, pinned requirements, installed files.
 
 ROS-free: reads files with catkin_pkg and the standard library; rclpy is never imported.
 """

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Patch the manylinux build paths baked into the ROS 2 wheels' CMake exports.
+"""
+Patch the manylinux build paths baked into the ROS 2 wheels' CMake exports.
 
 The ``ros-jazzy-*`` wheels were built in a manylinux container, and their
 ``share/<pkg>/cmake/*__rosidl_generator_pyExport.cmake`` files hard-code that container's
@@ -66,7 +67,8 @@ def patch_text(text, python_include, numpy_include):
 
 
 def patch_prefix(prefix, dry_run=False):
-    """Patch every CMake file under ``prefix/share/*/cmake``; return (patched, leftover).
+    """
+    Patch every CMake file under ``prefix/share/*/cmake``; return (patched, leftover).
 
     ``leftover`` lists files that still mention the manylinux prefix after patching, i.e.
     paths this script does not know how to map.

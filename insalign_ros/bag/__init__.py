@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""ROS 2 MCAP bags without rosbag2: schemas, a crash-safe writer, a fast reader, an Imu codec.
+"""
+ROS 2 MCAP bags without rosbag2: schemas, a crash-safe writer, a fast reader, an Imu codec.
 
 Nothing here imports rclpy at import time (only :meth:`BagWriter.write_message` does), so the
 offline tools can read and write bags in any Python with numpy and zstandard.

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Vectorized CDR codec for ``sensor_msgs/msg/Imu`` (numpy, no rclpy).
+"""
+Vectorized CDR codec for ``sensor_msgs/msg/Imu`` (numpy, no rclpy).
 
 ``rclpy.serialization`` tops out near 50 000 Imu messages/s; this codec encodes and decodes
 several hundred thousand per second by treating all messages with the same ``frame_id`` length
@@ -81,7 +82,8 @@ def encode_imu_array(stamp_ns, frame_id, *, gyro, accel,
                      orientation_xyzw=DEFAULT_ORIENTATION_XYZW,
                      orientation_cov=NO_ORIENTATION_COVARIANCE,
                      gyro_cov=(0.0,) * 9, accel_cov=(0.0,) * 9, big_endian=False):
-    """Encode n Imu messages as the rows of one uint8 array.
+    """
+    Encode n Imu messages as the rows of one uint8 array.
 
     Parameters are those of :func:`encode_imu`.
 
@@ -134,7 +136,8 @@ def encode_imu_array(stamp_ns, frame_id, *, gyro, accel,
 def encode_imu(stamp_ns, frame_id, *, gyro, accel, orientation_xyzw=DEFAULT_ORIENTATION_XYZW,
                orientation_cov=NO_ORIENTATION_COVARIANCE, gyro_cov=(0.0,) * 9,
                accel_cov=(0.0,) * 9, big_endian=False):
-    """Encode n ``sensor_msgs/msg/Imu`` messages to CDR.
+    """
+    Encode n ``sensor_msgs/msg/Imu`` messages to CDR.
 
     Parameters
     ----------
@@ -310,7 +313,8 @@ def _decode_segment(result, frames, base, u8, offsets, lengths):
 
 
 def decode_imu_segments(segments):
-    """Decode Imu messages spread over several buffers into one set of arrays.
+    """
+    Decode Imu messages spread over several buffers into one set of arrays.
 
     Parameters
     ----------
@@ -344,7 +348,8 @@ def decode_imu_segments(segments):
 
 
 def decode_imu_buffer(buf, offsets, lengths):
-    """Decode Imu messages stored at `offsets` in one buffer.
+    """
+    Decode Imu messages stored at `offsets` in one buffer.
 
     Parameters
     ----------
@@ -370,7 +375,8 @@ def decode_imu_buffer(buf, offsets, lengths):
 
 
 def decode_imu(messages):
-    """Decode a sequence of CDR ``sensor_msgs/msg/Imu`` messages in bulk.
+    """
+    Decode a sequence of CDR ``sensor_msgs/msg/Imu`` messages in bulk.
 
     Parameters
     ----------

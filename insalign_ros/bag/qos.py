@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""rosbag2 QoS profiles as YAML, in the exact form rosbag2 Jazzy writes them.
+"""
+rosbag2 QoS profiles as YAML, in the exact form rosbag2 Jazzy writes them.
 
 rosbag2 stores the offered QoS of every topic twice: as a YAML *string* in the MCAP channel
 metadata ``offered_qos_profiles``, and as a nested YAML list in the BagMetadata (``metadata.yaml``
@@ -43,7 +44,8 @@ _YAML_SPECIAL = frozenset(('~', 'null', 'true', 'false', 'yes', 'no', 'on', 'off
 def qos_profile(reliability='reliable', durability='volatile', *, history='unknown', depth=0,
                 liveliness='automatic', deadline=None, lifespan=None,
                 liveliness_lease_duration=None, avoid_ros_namespace_conventions=False):
-    """Build one offered QoS profile as the dict rosbag2 Jazzy serializes.
+    """
+    Build one offered QoS profile as the dict rosbag2 Jazzy serializes.
 
     Parameters
     ----------
@@ -159,7 +161,8 @@ def _flow_or_scalar(value):
 
 
 def yaml_cpp_dump(value):
-    """Serialize dicts, lists and scalars the way yaml-cpp's ``YAML::Dump`` does (block style).
+    """
+    Serialize dicts, lists and scalars the way yaml-cpp's ``YAML::Dump`` does (block style).
 
     Maps keep their insertion order, nested sequences are indented by two spaces, an empty
     collection goes on its own line as ``[]`` / ``{}``, empty strings become ``""``, None
@@ -182,7 +185,8 @@ def yaml_cpp_dump(value):
 
 
 def offered_qos_yaml(profiles):
-    """Serialize a list of QoS profile dicts into the channel-metadata string.
+    """
+    Serialize a list of QoS profile dicts into the channel-metadata string.
 
     Parameters
     ----------
@@ -214,7 +218,8 @@ _NAMED = {
 
 
 def resolve_qos(qos):
-    """Turn a QoS argument into ``(channel_yaml_string, list_of_profile_dicts)``.
+    """
+    Turn a QoS argument into ``(channel_yaml_string, list_of_profile_dicts)``.
 
     Parameters
     ----------

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-r"""Message definitions and type hashes of installed ROS 2 interfaces, as rosbag2 stores them.
+r"""
+Message definitions and type hashes of installed ROS 2 interfaces, as rosbag2 stores them.
 
 :func:`message_definition` rebuilds the ``ros2msg`` text that rosbag2's
 ``LocalMessageDefinitionSource`` writes into every MCAP Schema record: the root ``.msg`` text,
@@ -50,7 +51,8 @@ class DefinitionNotFoundError(LookupError):
 
 
 def ensure_ament_prefix_path():
-    """Set ``AMENT_PREFIX_PATH`` to ``sys.prefix`` in this process if it is unset or empty.
+    """
+    Set ``AMENT_PREFIX_PATH`` to ``sys.prefix`` in this process if it is unset or empty.
 
     The wheel-based venv does not set it, and ``ament_index_python`` raises without it.
 
@@ -66,7 +68,8 @@ def ensure_ament_prefix_path():
 
 
 def split_type_name(type_name):
-    """Split ``pkg/msg/Name`` or ``pkg/Name`` into ``(package, namespace, name)``.
+    """
+    Split ``pkg/msg/Name`` or ``pkg/Name`` into ``(package, namespace, name)``.
 
     Parameters
     ----------
@@ -172,7 +175,8 @@ def _definition(type_name):
 
 
 def message_definition(type_name):
-    """Return the full ``ros2msg`` definition text of an installed message type.
+    """
+    Return the full ``ros2msg`` definition text of an installed message type.
 
     Parameters
     ----------
@@ -197,7 +201,8 @@ def message_definition(type_name):
 
 
 def message_definition_with_encoding(type_name):
-    """Return ``(schema_encoding, text)``: ``'ros2msg'``, or ``'ros2idl'`` if no .msg exists.
+    """
+    Return ``(schema_encoding, text)``: ``'ros2msg'``, or ``'ros2idl'`` if no .msg exists.
 
     See :func:`message_definition` for the parameters.
     """
@@ -216,7 +221,8 @@ def _type_hash(type_name):
 
 
 def type_hash(type_name):
-    """Return the RIHS01 type description hash of an installed interface.
+    """
+    Return the RIHS01 type description hash of an installed interface.
 
     Parameters
     ----------

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign align``: align a recorded bag offline, as fast as the machine allows.
+"""
+``insalign align``: align a recorded bag offline, as fast as the machine allows.
 
 The bag's ``sensor_msgs/Imu`` (REP-145: FLU, specific force with gravity, rate w.r.t. inertial
 space) is read in bulk and fed to the same :class:`~insalign_ros.core.aligner.StaticAligner`
@@ -26,12 +27,12 @@ import sys
 
 import numpy as np
 
-from insalign_ros.options import align as align_config
-from insalign_ros.reporting import report
 from insalign_ros.core import frames
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.config import HEADING_MODELS
+from insalign_ros.options import align as align_config
 from insalign_ros.options import ConfigError
+from insalign_ros.reporting import report
 
 NODE_NAME = 'fine_alignment'
 OUTPUT_IMU_TOPIC = '/imu/data'
@@ -137,7 +138,7 @@ def align_arrays(data: dict, config, heading_deg=None, heading_sigma_deg=0.1, mo
 
 
 def print_summary(summary: dict, as_json: bool) -> None:
-    """A readable table, or (``as_json``) one JSON object on the last line."""
+    """Return a readable table, or (``as_json``) one JSON object on the last line."""
     if as_json:
         print(json.dumps(summary, sort_keys=True))
         return
@@ -162,8 +163,8 @@ def print_summary(summary: dict, as_json: bool) -> None:
 def write_output(path, data: dict, result: dict, config, world_frame='enu',
                  overwrite=False) -> None:
     """Write ``/imu/data`` (every input sample once a solution exists) and the status."""
-    from insalign_ros.messages import status as alignment_msgs
     from insalign_ros.bag import BagWriter, encode_imu_array
+    from insalign_ros.messages import status as alignment_msgs
     solutions = result['solutions']
     outputs = report.output_arrays(solutions, world_frame)
     t_ns = data['stamp_ns']

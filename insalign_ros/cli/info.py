@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign info BAG``: print the topics, types, counts and duration of a bag.
+"""
+``insalign info BAG``: print the topics, types, counts and duration of a bag.
 
 The layout follows ``ros2 bag info``. A truncated or unfinished bag is scanned instead of
 relying on its summary, and a warning line goes to stderr.

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Entry point of ``insalign``: dispatch to one module per sub-command.
+"""
+Entry point of ``insalign``: dispatch to one module per sub-command.
 
 Each sub-command lives in ``insalign_ros.cli.<module>``, which exposes
 ``add_parser(subparsers, name, help_text)`` (creates its parser and sets ``func`` to its

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign montecarlo``: reproduce the paper's Monte Carlo study (Figs. 1-8).
+"""
+``insalign montecarlo``: reproduce the paper's Monte Carlo study (Figs. 1-8).
 
 Runs case 1 (ZUPT) and/or case 2 (ZUPT + heading) over ``--runs`` runs, vectorized, prints a
 Markdown table of RMS error over runs against the filter's mean sigma at t = 10, 30, 60, 120,
@@ -25,11 +26,13 @@ import os
 # must be set before numpy is first imported (a no-op if it already was).
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
-import math  # noqa: E402
+import math  # noqa: E402, I100
 import sys  # noqa: E402
 import time  # noqa: E402
 
-from insalign_ros.core import units  # noqa: E402  (math only: no numpy at --help)
+from insalign_ros.core import \
+    units  # noqa: E402  (math only: no numpy at --help)
+
 TABLE_NAME = 'results.md'
 _UNITS = {'roll': ('roll [deg]', 1.0 / units.DEG, '.4g'),
           'pitch': ('pitch [deg]', 1.0 / units.DEG, '.4g'),
@@ -99,7 +102,7 @@ class _Progress:
 
 
 def command_line(args) -> str:
-    """The command that reproduces ``args`` (written into the table)."""
+    """Return the command that reproduces ``args`` (written into the table)."""
     parts = ['insalign montecarlo', f'--runs {args.runs}', f'--duration {args.duration:g}',
              '--case ' + ' '.join(str(c) for c in args.case), f'--seed {args.seed}',
              f'--latitude-deg {args.latitude_deg:g}']
@@ -118,7 +121,7 @@ def _row_cells(row):
 
 
 def markdown(results, args, figures=()) -> str:
-    """The Markdown report: set-up, the consistency tables (cases side by side), figures."""
+    """Return the Markdown report: set-up, the consistency tables (cases side by side), figures."""
     from insalign_ros.core import montecarlo
     first = results[0]
     low, high = montecarlo.ratio_band(first.runs)
@@ -128,13 +131,13 @@ def markdown(results, args, figures=()) -> str:
         f'Produced by `{command_line(args)}`.', '',
         f'Set-up: latitude {args.latitude_deg:g} deg, true attitude 0, IMU at 100 Hz with the '
         'Table 1 sensor (turn-on biases drawn per run), 1 s filter period, initial attitude '
-        'errors N(0, 1 deg) per axis per run (eq. 35), the body\'s true velocity at each '
+        "errors N(0, 1 deg) per axis per run (eq. 35), the body's true velocity at each "
         f'update N(0, {first.rest_motion_sd_mps * 1e3:g} mm/s) per axis (the ZUPT noise of '
         'eq. 34).'
         + (f' Case 2: heading reference = truth + N(0, {args.heading_sigma_deg:g} deg), '
            + ('a fresh reading at every update (eq. 36).' if args.heading_model == 'white'
               else 'one fixed error per run.') if 2 in args.case else ''), '',
-        f'RMS error over the {first.runs} runs against the filter\'s mean 1-sigma; ratio = RMS '
+        f"RMS error over the {first.runs} runs against the filter's mean 1-sigma; ratio = RMS "
         f'/ sigma. A consistent filter gives a ratio inside the chi-square 95 % band for '
         f'{first.runs} runs, [{low:.3f}, {high:.3f}] (consistent = yes).', '']
     header = ['quantity', 't [s]']

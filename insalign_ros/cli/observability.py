@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign observability``: rank and unobservable states of the paper's two cases.
+"""
+``insalign observability``: rank and unobservable states of the paper's two cases.
 
 The observability matrix O(F, H) of the level, static error model (eq. 22) with ZUPT (case 1,
 eq. 31) and with ZUPT plus a known heading (case 2, eq. 32), as in the paper's section

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign replay``: publish a bag's messages on their topics, as ``ros2 bag play`` does.
+"""
+``insalign replay``: publish a bag's messages on their topics, as ``ros2 bag play`` does.
 
 Messages go out as the recorded CDR bytes (``Publisher.publish(bytes)``), each topic with the
 QoS its publishers offered when it was recorded (MCAP channel metadata
@@ -130,7 +131,8 @@ def _policy(value, names):
 
 
 def recorded_qos(offered_qos_profiles: str):
-    """Playback QoS settings from a channel's ``offered_qos_profiles`` YAML.
+    """
+    Playback QoS settings from a channel's ``offered_qos_profiles`` YAML.
 
     Returns
     -------

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign set-heading | clear-heading | status``: talk to a running fine_alignment node.
+"""
+``insalign set-heading | clear-heading | status``: talk to a running fine_alignment node.
 
 - ``set-heading DEG [--sigma-deg S]`` calls ``<node>/set_heading``
   (insalign_interfaces/srv/SetHeading: heading of the body x axis clockwise from true north,

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign sim``: simulate a static IMU and write a ROS 2 MCAP bag, as fast as possible.
+"""
+``insalign sim``: simulate a static IMU and write a ROS 2 MCAP bag, as fast as possible.
 
 The bag holds, on the IMU topic (default ``/imu/data_raw``, sensor-data QoS), REP-145
 ``sensor_msgs/Imu`` in FLU, and beside it the ground truth:
@@ -32,8 +33,8 @@ import time
 
 import numpy as np
 
-from insalign_ros.options import sim as sim_config
 from insalign_ros.core import frames
+from insalign_ros.options import sim as sim_config
 from insalign_ros.options.sim import ConfigError, TRUTH_TYPES
 
 BLOCK_SAMPLES = 100_000
@@ -79,15 +80,16 @@ def run(args) -> int:
 
 
 def write_sim_bag(config: sim_config.SimConfig, path, overwrite: bool = False) -> dict:
-    """Simulate ``config`` and write it to the MCAP file ``path``; return counts and topics.
+    """
+    Simulate ``config`` and write it to the MCAP file ``path``; return counts and topics.
 
     Messages are written in stamp order (log time = stamp); at equal stamps the truth comes
     before the IMU sample it describes.
     """
     # Imported here so that `insalign --help` does not load the message packages.
-    from insalign_ros.messages import imu as messages
     from insalign_ros.bag import imu_cdr
     from insalign_ros.bag.writer import BagWriter
+    from insalign_ros.messages import imu as messages
 
     config.validate()
     simulator = config.simulator()

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""ROS-free alignment core (numpy, scipy and the standard library only).
+"""
+ROS-free alignment core (numpy, scipy and the standard library only).
 
 The contract every module here follows
 --------------------------------------

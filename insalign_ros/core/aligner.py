@@ -11,8 +11,10 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The static aligner: input gate, coarse alignment, then fine alignment, fed sample by sample
-or in bulk with identical results.
+"""
+The static aligner: input gate, coarse alignment, then fine alignment.
+
+Fed sample by sample or in bulk with identical results.
 
 This is the one object the live node, offline bag alignment and the Monte Carlo share::
 
@@ -46,9 +48,13 @@ class StaticAligner:
 
     def __init__(self, config: AlignmentConfig, runs: int | None = None,
                  initial_rot_nb=None):
-        """``initial_rot_nb`` (a Rotation stack over runs, FRD -> NED) overrides
-        ``config.initial_rph_rad`` when coarse alignment is off, e.g. per-run initial errors
-        of a Monte Carlo study."""
+        """
+        Create the aligner; ``initial_rot_nb`` may give the initial attitude.
+
+        ``initial_rot_nb`` (a Rotation stack over runs, FRD -> NED) overrides
+        ``config.initial_rph_rad`` when coarse alignment is off, e.g. per-run initial errors of a
+        Monte Carlo study.
+        """
         self.config = config.validate()
         self.runs = 1 if runs is None else int(runs)
         self._initial_rot_nb = initial_rot_nb
@@ -72,13 +78,13 @@ class StaticAligner:
         return self._phase
 
     @property
-    def filter(self) -> FineAlignmentFilter | None:
-        """The fine-alignment filter once coarse alignment is done."""
+    def filter(self) -> FineAlignmentFilter | None:  # noqa: A003 (public API name)
+        """Return the fine-alignment filter once coarse alignment is done."""
         return self._filter
 
     @property
     def solution(self) -> Solution | None:
-        """The latest solution (None before the first filter step)."""
+        """Return the newest filter solution, or None before the first filter step."""
         return self._solution
 
     @property
@@ -94,7 +100,8 @@ class StaticAligner:
         self._restart()
 
     def set_heading(self, heading_rad, sigma_rad, model=None) -> str:
-        """Use a known heading [rad] with 1-sigma ``sigma_rad`` from now on (case 2).
+        """
+        Use a known heading [rad] with 1-sigma ``sigma_rad`` from now on (case 2).
 
         Raises ``ValueError`` on a non-finite heading or a non-positive sigma; the filter is
         untouched then. Returns a human-readable description of what happened.
@@ -116,7 +123,8 @@ class StaticAligner:
                 if np.any(reset) else 'heading aiding started')
 
     def heading_measurement(self, heading_rad, sigma_rad, model=None) -> str:
-        """A reading of a continuous heading source (a heading topic, a dual-antenna GNSS).
+        """
+        Apply a reading of a continuous heading source (a heading topic, a dual-antenna GNSS).
 
         The first reading starts aiding like :meth:`set_heading`; later readings with the
         same model only replace the measured value, so a ``constant`` reference error stays
@@ -143,7 +151,8 @@ class StaticAligner:
         return 'heading aiding stopped'
 
     def add_samples(self, t_ns, f_b, omega_ib_b) -> list:
-        """Feed IMU samples; returns the solutions of the filter steps they completed.
+        """
+        Feed IMU samples; returns the solutions of the filter steps they completed.
 
         Parameters
         ----------
@@ -153,6 +162,7 @@ class StaticAligner:
             Specific force, FRD [m/s^2].
         omega_ib_b : array_like, shape ([runs,] n, 3)
             Angular rate w.r.t. inertial space, FRD [rad/s].
+
         """
         t_ns = np.asarray(t_ns, dtype=np.int64).reshape(-1)
         f_b = np.asarray(f_b, dtype=float)
@@ -175,7 +185,7 @@ class StaticAligner:
 
     @property
     def samples_rejected(self) -> int:
-        """Samples the input gate dropped."""
+        """Sample the input gate dropped."""
         return self.gate.counters.rejected
 
     # -- internals ----------------------------------------------------------------------
@@ -201,7 +211,8 @@ class StaticAligner:
         return self._fine(t_ns, f_b, omega_ib_b)
 
     def _coarse(self, t_ns, f_b, omega_ib_b):
-        """Collect the coarse window; at its end, align analytically and start fine.
+        """
+        Collect the coarse window; at its end, align analytically and start fine.
 
         A window with angular motion (sway) is aligned in inertial frames instead of from mean
         rates, and extended (up to ``coarse_max_duration_s``) until that heading is resolved.
@@ -346,8 +357,12 @@ class StaticAligner:
         return solution
 
     def _is_aligned(self, solution) -> bool:
-        """Heading and tilt sigmas below the thresholds (tilt bounded by the largest
-        horizontal attitude-error eigenvalue, which bounds both roll and pitch sigmas)."""
+        """
+        Return whether the heading and tilt sigmas are below the thresholds.
+
+        Tilt is bounded by the largest horizontal attitude-error eigenvalue, which bounds both roll
+        and pitch sigmas.
+        """
         if not (solution.heading_known and solution.stationary):
             return False
         cfg = self.config
@@ -360,7 +375,7 @@ class StaticAligner:
                     and np.all(heading_sd < cfg.aligned_heading_sd_rad))
 
     def _on_gap(self, gap_ns):
-        """A long gap: finish the partial interval, grow the covariance, restart intervals."""
+        """Handle a long gap: finish the partial interval, grow the covariance, restart."""
         if self._filter is None:
             self._coarse_data = None
             self._phase = PHASE_WAITING_FOR_DATA
@@ -370,7 +385,7 @@ class StaticAligner:
         self._t_prev_ns = None
 
     def _take_pending(self):
-        """The pending chunks joined: stamps (n,), f_b and omega_ib_b (runs, n, 3), dt (n,)."""
+        """Join the pending chunks: stamps (n,), f_b and omega_ib_b (runs, n, 3), dt (n,)."""
         if len(self._pending) == 1:
             return self._pending[0]
         return (np.concatenate([p[0] for p in self._pending]),

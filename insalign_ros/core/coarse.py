@@ -30,7 +30,8 @@ def _triad(primary, secondary):
 
 
 def coarse_align(f_b_mean, omega_ib_b_mean, latitude_rad) -> Rotation:
-    """Gyrocompass-and-level attitude FRD -> NED from mean specific force and rate at rest.
+    """
+    Gyrocompass-and-level attitude FRD -> NED from mean specific force and rate at rest.
 
     TRIAD with gravity as the primary vector (exact levelling) and Earth rate for heading.
     ``f_b_mean`` [m/s^2] and ``omega_ib_b_mean`` [rad/s] are FRD, shape ([runs,] 3).
@@ -51,7 +52,8 @@ def level(f_b_mean, heading_rad) -> Rotation:
 
 
 def coarse_heading_sd(gyro_bias_sd, gyro_arw, duration_s, latitude_rad) -> float:
-    """Predicted 1-sigma heading error of :func:`coarse_align` [rad] (first order).
+    """
+    Predicted 1-sigma heading error of :func:`coarse_align` [rad] (first order).
 
     The horizontal Earth rate ``Omega cos L`` is sensed through a gyro error of bias plus
     the angle random walk averaged over the window, ``ARW / sqrt(T)``.
@@ -62,19 +64,27 @@ def coarse_heading_sd(gyro_bias_sd, gyro_arw, duration_s, latitude_rad) -> float
 
 
 def heading_floor(gyro_bias_sd, latitude_rad) -> float:
-    """Gyrocompass floor of heading ``D_E / (Omega cos L)`` [rad]: the east gyro drift is
-    indistinguishable from the east component of Earth rate (unobservable in case 1)."""
+    """
+    Return the gyrocompass floor of heading ``D_E / (Omega cos L)`` [rad].
+
+    The east gyro drift is indistinguishable from the east component of Earth rate (unobservable in
+    case 1).
+    """
     return gyro_bias_sd / (earth.OMEGA_IE * abs(math.cos(latitude_rad)))
 
 
 def tilt_floor(accel_bias_sd, latitude_rad, height_m=0.0) -> float:
-    """Levelling floor ``B / g`` [rad]: a horizontal accelerometer bias is indistinguishable
-    from a tilt (B_N, B_E unobservable)."""
+    """
+    Return the levelling floor ``B / g`` [rad].
+
+    A horizontal accelerometer bias is indistinguishable from a tilt (B_N, B_E unobservable).
+    """
     return accel_bias_sd / earth.normal_gravity(latitude_rad, height_m)
 
 
 def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotation:
-    """Coarse alignment in inertial frames (PSINS ``aligni0``), robust to sway and vibration.
+    """
+    Coarse alignment in inertial frames (PSINS ``aligni0``), robust to sway and vibration.
 
     The gyros carry the body frame from its pose at the start, ``b0``, to every later pose,
     so the specific-force integral ``V_b0(t) = int C_b0b f_b dt`` is free of any angular
@@ -90,6 +100,8 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotat
         Rate [rad/s] and specific force [m/s^2], FRD; sample k covers ``dt_s[k]``.
     dt_s : ndarray, shape (N,)
         Sample intervals [s].
+    latitude_rad : float
+        Geodetic latitude [rad].
     block : int
         Samples per strapdown increment of the attitude chain.
 
@@ -97,6 +109,7 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotat
     -------
     Rotation
         FRD -> NED attitude at the end of the window (one per run).
+
     """
     omega_ib_b = np.asarray(omega_ib_b, dtype=float)
     lead = omega_ib_b.shape[:-2]
@@ -126,7 +139,8 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotat
 
 
 def _gravity_integral_n0(latitude_rad, t_s):
-    """``int_0^t C_n0n(tau) f_n dtau`` at rest [m/s], n0 = NED frozen at t = 0, shape (k, 3).
+    """
+    ``int_0^t C_n0n(tau) f_n dtau`` at rest [m/s], n0 = NED frozen at t = 0, shape (k, 3).
 
     ``C_n0n(tau)`` turns by Earth rate: with axis ``u``, rate ``W`` and ``f_n = (0, 0, -g)``,
     the integral is ``f sin(Wt)/W + (u x f)(1 - cos Wt)/W + u (u.f)(t - sin(Wt)/W)``.
@@ -141,7 +155,8 @@ def _gravity_integral_n0(latitude_rad, t_s):
 
 
 def inertial_frame_heading_sd(accel_vrw, gyro_bias_sd, duration_s, latitude_rad) -> float:
-    """Predicted 1-sigma heading error of :func:`inertial_frame_align` [rad] (first order).
+    """
+    Predicted 1-sigma heading error of :func:`inertial_frame_align` [rad] (first order).
 
     Earth rate turns gravity in inertial space, so the specific-force integral bends sideways
     by ``g cos(L) Omega T^2 / 4`` between the middle and the end of the window, against a
@@ -153,13 +168,18 @@ def inertial_frame_heading_sd(accel_vrw, gyro_bias_sd, duration_s, latitude_rad)
 
 
 def _inertial_frame_noise_gain(accel_vrw, latitude_rad) -> float:
-    """``4 VRW / (g cos(L) Omega)`` [rad s^1.5]: the VRW term of the inertial-frame heading
-    sigma is this over ``T^1.5`` (nominal g: a first-order prediction)."""
+    """
+    Return ``4 VRW / (g cos(L) Omega)`` [rad s^1.5].
+
+    The VRW term of the inertial-frame heading sigma is this over ``T^1.5`` (nominal g: a first-
+    order prediction).
+    """
     return 4.0 * accel_vrw / (9.8 * earth.OMEGA_IE * abs(math.cos(latitude_rad)))
 
 
 class CoarseWindow:
-    """The samples of a coarse-alignment window and the attitude they give.
+    """
+    The samples of a coarse-alignment window and the attitude they give.
 
     A window without angular motion is aligned from mean specific force and rate (TRIAD), the
     most accurate over short windows. Angular motion (wave or wind sway) makes the mean rate
@@ -209,8 +229,11 @@ class CoarseWindow:
                                  cfg.latitude_rad)
 
     def duration_needed_s(self, heading_sd_rad) -> float:
-        """Window length [s] at which :meth:`heading_sd` reaches ``heading_sd_rad`` (inf if
-        the drift floor alone exceeds it)."""
+        """
+        Return the window length [s] at which :meth:`heading_sd` reaches ``heading_sd_rad``.
+
+        Inf if the drift floor alone exceeds it.
+        """
         cfg = self.config
         floor = heading_floor(cfg.gyro_bias_sd, cfg.latitude_rad)
         if heading_sd_rad <= floor:

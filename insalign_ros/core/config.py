@@ -106,8 +106,8 @@ class AlignmentConfig:
                 raise ValueError(f'`{name}` must be a positive finite number, got {value}')
         for name in non_negative:
             value = getattr(self, name)
-            if not math.isfinite(value) or (value < 0.0 and name not in ('height_m',
-                                                                        'longitude_rad')):
+            signed = name in ('height_m', 'longitude_rad')
+            if not math.isfinite(value) or (value < 0.0 and not signed):
                 raise ValueError(f'`{name}` must be finite and non-negative, got {value}')
         if len(self.initial_attitude_sd_rad) != 3 or not all(
                 math.isfinite(v) and v > 0.0 for v in self.initial_attitude_sd_rad):
@@ -123,7 +123,7 @@ class AlignmentConfig:
         return self
 
     def with_sensor(self, spec: ImuErrorSpec) -> 'AlignmentConfig':
-        """The same configuration with the noise and bias figures of an IMU grade."""
+        """Return the same configuration with the noise and bias figures of an IMU grade."""
         tau = spec.bias_correlation_time_s
         return dataclasses.replace(
             self, accel_vrw=spec.accel_vrw, gyro_arw=spec.gyro_arw,

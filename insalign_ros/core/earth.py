@@ -49,7 +49,8 @@ def radii_of_curvature(latitude_rad: float) -> tuple[float, float]:
 
 
 def normal_gravity(latitude_rad: float, height_m: float = 0.0) -> float:
-    """Magnitude of WGS-84 normal gravity (gravitation plus centrifugal) [m/s^2].
+    """
+    Magnitude of WGS-84 normal gravity (gravitation plus centrifugal) [m/s^2].
 
     Somigliana's formula on the ellipsoid with the second-order height correction
     (NIMA TR8350.2, eq. 4-1 and 4-3).
@@ -62,7 +63,7 @@ def normal_gravity(latitude_rad: float, height_m: float = 0.0) -> float:
 
 
 def gravity_n(latitude_rad: float, height_m: float = 0.0) -> np.ndarray:
-    """Normal gravity vector in NED [m/s^2], shape (3,): (0, 0, +g) (pointing down)."""
+    """Normalize gravity vector in NED [m/s^2], shape (3,): (0, 0, +g) (pointing down)."""
     return np.array([0.0, 0.0, normal_gravity(latitude_rad, height_m)])
 
 

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The linear error model of the paper (eq. 19-26, 31-32), generalized to any attitude.
+"""
+The linear error model of the paper (eq. 19-26, 31-32), generalized to any attitude.
 
 State order (eq. 20): ``dV_N dV_E dV_D phi_N phi_E phi_D`` followed by the accelerometer bias
 and gyro drift. The paper writes the biases in NED (``B_N..``, ``D_N..``); the filter keeps them
@@ -52,7 +53,8 @@ def skew(v):
 
 
 def system_matrix(C_nb, f_n, latitude_rad, height_m=0.0):
-    """Continuous-time error dynamics F (eq. 22), shape (..., 12, 12).
+    """
+    Continuous-time error dynamics F (eq. 22), shape (..., 12, 12).
 
     Parameters
     ----------
@@ -60,6 +62,11 @@ def system_matrix(C_nb, f_n, latitude_rad, height_m=0.0):
         Estimated attitude, FRD -> NED.
     f_n : ndarray, shape (..., 3)
         Specific force in NED [m/s^2] (``(0, 0, -g)`` at rest).
+    latitude_rad : float
+        Geodetic latitude [rad].
+    height_m : float
+        Height above the ellipsoid [m].
+
     """
     C_nb = np.asarray(C_nb, dtype=float)
     lead = np.broadcast_shapes(C_nb.shape[:-2], np.shape(f_n)[:-1])
@@ -78,7 +85,8 @@ def system_matrix(C_nb, f_n, latitude_rad, height_m=0.0):
 
 
 def process_noise_density(accel_vrw, gyro_arw, accel_bias_rw=0.0, gyro_bias_rw=0.0):
-    """Continuous process-noise density Qc (eq. 21, 33), shape (12, 12).
+    """
+    Continuous process-noise density Qc (eq. 21, 33), shape (12, 12).
 
     ``accel_vrw`` [m/s/sqrt(s)] drives the velocity errors and ``gyro_arw`` [rad/sqrt(s)] the
     attitude errors; both are isotropic, so the body-to-NED rotation leaves them unchanged.
@@ -96,7 +104,8 @@ def zupt_matrix():
 
 
 def heading_jacobian(C_nb):
-    """Row of H for the heading measurement (eq. 32) for any tilt, shape (..., 3).
+    """
+    Row of H for the heading measurement (eq. 32) for any tilt, shape (..., 3).
 
     Heading ``psi = atan2(C[1,0], C[0,0])``; with ``C_est = (I - [phi x]) C_true`` its error is
     ``d psi = H_psi . phi``. Level, this is ``(0, 0, -1)``: the paper's eq. 32 writes +1, the

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs.
+"""
+The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs.
 
 One :class:`FineAlignmentFilter` holds the INS solution (attitude, velocity, position) and
 the error-state mean and covariance of ``runs`` independent alignments; a single run is the
@@ -104,7 +105,8 @@ class FineAlignmentFilter:
 
     # -- heading reference -------------------------------------------------------------
     def set_heading(self, heading_rad, sigma_rad, model=None):
-        """Start (or replace) heading aiding with a reference heading [rad] and its sigma.
+        """
+        Start (or replace) heading aiding with a reference heading [rad] and its sigma.
 
         Returns the runs whose INS heading was re-initialized to the reference because it
         was unknown or outside the linear range (more than 3 sigma off or over 5 deg).
@@ -132,8 +134,12 @@ class FineAlignmentFilter:
         return reset
 
     def update_reference(self, heading_rad, sigma_rad=None):
-        """A new reading of the same heading source [rad]: only the measured value (and
-        optionally its sigma) changes; a ``constant``-model reference error state is kept."""
+        """
+        Apply a new reading of the same heading source [rad].
+
+        Only the measured value (and optionally its sigma) changes; a ``constant``-model reference
+        error state is kept.
+        """
         if self.heading_ref_rad is None:
             raise ValueError('no heading reference is set: call set_heading first')
         self.heading_ref_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float),
@@ -160,7 +166,8 @@ class FineAlignmentFilter:
         self.P[:, :, _PHI_D] = 0.0
 
     def _reset_heading(self, runs, innovation, sigma, model):
-        """Rotate the INS about down so its heading equals the reference (selected runs).
+        """
+        Rotate the INS about down so its heading equals the reference (selected runs).
 
         The velocity and attitude errors live on the INS's own NED axes, which turn with it:
         they and their covariance rotate too (``T P T^T``), so the learnt tilt/accelerometer-
@@ -199,8 +206,12 @@ class FineAlignmentFilter:
 
     # -- the filter step ----------------------------------------------------------------
     def _discretize(self, C_nb, T):
-        """Phi and Qd over ``T`` [s]; F depends on the attitude only, so they are reused
-        while no DCM element moved by more than ``_F_REUSE_TOL``."""
+        """
+        Return Phi and Qd over ``T`` [s].
+
+        F depends on the attitude only, so they are reused while no DCM element moved by more than
+        ``_F_REUSE_TOL``.
+        """
         cache = self._cache
         if (cache is not None and cache[1] == T
                 and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL):
@@ -210,7 +221,8 @@ class FineAlignmentFilter:
         return Phi, Qd
 
     def step(self, rotvec_b, dv_b, duration_s, C_bb=None) -> StepResult:
-        """One filter interval: mechanize, predict, update (ZUPT [+ heading]), feed back.
+        """
+        One filter interval: mechanize, predict, update (ZUPT [+ heading]), feed back.
 
         ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
         (shape (runs, 3)), ``duration_s`` the time it covers [s]; ``C_bb`` (runs, 3, 3), the
@@ -259,8 +271,12 @@ class FineAlignmentFilter:
                           accepted=accepted)
 
     def _nav_rotation(self, omega_en_n, T):
-        """DCM of ``-(omega_ie + omega_en) T``: the Earth-rate part is cached per ``T``, the
-        transport rate (|omega_en T| ~ 1e-9 rad at rest) enters to first order."""
+        """
+        Return the DCM of ``-(omega_ie + omega_en) T``.
+
+        The Earth-rate part is cached per ``T``, the transport rate (|omega_en T| ~ 1e-9 rad at
+        rest) enters to first order.
+        """
         if self._nav_cache is None or self._nav_cache[0] != T:
             self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
         return self._nav_cache[1] @ (np.eye(3) - error_model.skew(omega_en_n * T))
@@ -288,7 +304,7 @@ class FineAlignmentFilter:
         return H, R, np.concatenate([innovation, heading_innovation[:, None]], axis=1)
 
     def _feed_back(self):
-        """Closed loop: correct velocity and attitude, zero those states."""
+        """Close loop: correct velocity and attitude, zero those states."""
         self.v_n = self.v_n - self.x[:, error_model.DV]
         self.C_nb = Rotation.from_rotvec(self.x[:, error_model.PHI]).as_matrix() @ self.C_nb
         self.x[:, :6] = 0.0

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The one place where NED/FRD (the core) meets ENU/FLU (REP-103), plus attitude angles.
+"""
+The one place where NED/FRD (the core) meets ENU/FLU (REP-103), plus attitude angles.
 
 Everything that crosses the ROS boundary is converted here and nowhere else:
 
@@ -58,12 +59,14 @@ def rot_nb_from_rph(roll_rad, pitch_rad, heading_rad) -> Rotation:
 
 
 def rph_from_rot_nb(rot_nb: Rotation):
-    """Aerospace roll, pitch, heading [rad] of a rotation FRD body -> NED.
+    """
+    Aerospace roll, pitch, heading [rad] of a rotation FRD body -> NED.
 
     Returns
     -------
     roll, pitch, heading : float or ndarray
         Roll and pitch in [-pi, pi) and [-pi/2, pi/2]; heading in [0, 2 pi).
+
     """
     heading, pitch, roll = np.moveaxis(rot_nb.as_euler('ZYX'), -1, 0)
     return roll, pitch, wrap_to_2pi(heading)
@@ -111,7 +114,7 @@ def rot_enu_flu_from_rot_nb(rot_nb: Rotation) -> Rotation:
 
 
 def rot_nb_from_rot_enu_flu(rot_enu_flu: Rotation) -> Rotation:
-    """The core's FRD -> NED rotation from a REP-145 orientation (FLU w.r.t. ENU)."""
+    """Return the core's FRD -> NED rotation from a REP-145 orientation (FLU w.r.t. ENU)."""
     return _ROT_ENU_NED * rot_enu_flu * _ROT_FRD_FLU
 
 

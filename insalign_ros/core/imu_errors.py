@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""IMU error specifications and the named sensor grades.
+"""
+IMU error specifications and the named sensor grades.
 
 All figures are 1-sigma and SI: accelerometer bias [m/s^2], velocity random walk
 [m/s/sqrt(s)], gyro bias [rad/s], angle random walk [rad/sqrt(s)], bias instability (the

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Vectorized simulation of a static (or swaying) strapdown IMU on the rotating Earth.
+"""
+Vectorized simulation of a static (or swaying) strapdown IMU on the rotating Earth.
 
 The output is what a REP-145 IMU measures, in the core's FRD body frame: specific force
 ``f_b`` (gravity reaction included, about (0, 0, -g) when level) and angular rate w.r.t.
@@ -75,7 +76,8 @@ class Site:
 
 @dataclasses.dataclass(frozen=True)
 class Disturbances:
-    """The violations of rest the paper names; everything is off by default.
+    """
+    The violations of rest the paper names; everything is off by default.
 
     Sway (wave or wind) and sinusoidal angular vibration move the attitude about its fixed mean
     (the measured rate follows from the attitude motion); sinusoidal and random engine
@@ -112,7 +114,7 @@ class Disturbances:
 
     @property
     def moves_attitude(self) -> bool:
-        """True if sway or angular vibration makes the attitude time-varying."""
+        """Return True if sway or angular vibration makes the attitude time-varying."""
         return bool(np.any(self.sway_amplitude_rad) or self.vibration_angular_amplitude_rad)
 
 
@@ -149,12 +151,12 @@ class StaticImuData:
 
     @property
     def rot_nb_true(self) -> Rotation:
-        """True rotation FRD body -> NED per sample (n rotations)."""
+        """Return the true rotation FRD body -> NED per sample (n rotations)."""
         return frames.rot_nb_from_rph(*self.rph_true.T)
 
 
 def _attitude_history(t_s, rph_rad, disturbances):
-    """True Euler angles [rad] and their rates [rad/s], shapes (n, 3), under sway/vibration."""
+    """Return the true Euler angles [rad] and rates [rad/s], shape (n, 3), under sway/vibration."""
     rph = np.broadcast_to(np.asarray(rph_rad, dtype=float), (len(t_s), 3)).copy()
     rph_dot = np.zeros_like(rph)
     oscillations = [(np.asarray(disturbances.sway_amplitude_rad, dtype=float),
@@ -199,7 +201,8 @@ def _check_rate(rate_hz) -> float:
 
 
 class StaticImuSimulator:
-    """Stream IMU samples of a static (or swaying) sensor, block after block.
+    """
+    Stream IMU samples of a static (or swaying) sensor, block after block.
 
     Parameters
     ----------
@@ -223,6 +226,7 @@ class StaticImuSimulator:
     The Gauss-Markov bias ``x`` follows ``x[k] = a x[k-1] + sqrt(1 - a^2) sd w[k]`` with
     ``a = exp(-dt / tau)`` and ``x[-1]`` drawn from the stationary distribution, so the process
     is stationary from the first sample.
+
     """
 
     def __init__(self, site: Site, rph_rad, rate_hz: float, spec: ImuErrorSpec, rng,
@@ -251,32 +255,32 @@ class StaticImuSimulator:
     # ----------------------------------------------------------------- properties
     @property
     def spec(self) -> ImuErrorSpec:
-        """The sensor error figures (SI)."""
+        """Return the sensor error figures (SI)."""
         return self._spec
 
     @property
     def site(self) -> Site:
-        """Current site."""
+        """Return the current site."""
         return self._site
 
     @property
     def rph_rad(self) -> np.ndarray:
-        """Current mean true roll, pitch, heading [rad], shape (3,)."""
+        """Return the current mean true roll, pitch, heading [rad], shape (3,)."""
         return self._rph.copy()
 
     @property
     def disturbances(self) -> Disturbances:
-        """Current disturbances."""
+        """Return the current disturbances."""
         return self._disturbances
 
     @property
     def rate_hz(self) -> float:
-        """Current sample rate [Hz]."""
+        """Return the current sample rate [Hz]."""
         return self._rate_hz
 
     @property
     def samples_done(self) -> int:
-        """Number of samples produced so far."""
+        """Return the number of samples produced so far."""
         return self._samples
 
     @property
@@ -308,7 +312,8 @@ class StaticImuSimulator:
     def reconfigure(self, site: Site | None = None, rph_rad=None,
                     disturbances: Disturbances | None = None,
                     rate_hz: float | None = None) -> None:
-        """Change the truth or the rate from the next sample on; errors and time continue.
+        """
+        Change the truth or the rate from the next sample on; errors and time continue.
 
         Everything is validated before anything changes, so a ValueError leaves the simulator
         as it was.
@@ -330,12 +335,14 @@ class StaticImuSimulator:
 
     # ----------------------------------------------------------------- simulation
     def next_block(self, n: int) -> StaticImuData:
-        """Simulate the next ``n`` samples.
+        """
+        Simulate the next ``n`` samples.
 
         Returns
         -------
         StaticImuData
             ``t_s`` continues from the previous block; arrays have shape ([runs,] n, 3).
+
         """
         if int(n) != n or n < 0:
             raise ValueError(f'`n` must be a non-negative number of samples, got {n}')
@@ -393,7 +400,8 @@ class StaticImuSimulator:
 
 
 def _gauss_markov(x_prev, w, sd, tau_s, dt_s):
-    """Continue first-order Gauss-Markov sequences along axis -2.
+    """
+    Continue first-order Gauss-Markov sequences along axis -2.
 
     ``x_prev`` has shape ([runs,] 3), ``w`` (standard normals) ([runs,] n, 3). Returns the
     sequence, shape ([runs,] n, 3), and its last state.
@@ -410,7 +418,8 @@ def _gauss_markov(x_prev, w, sd, tau_s, dt_s):
 def simulate_static_imu(site: Site, rph_rad, duration_s: float, rate_hz: float,
                         spec: ImuErrorSpec, rng, disturbances: Disturbances | None = None,
                         runs: int | None = None) -> StaticImuData:
-    """Simulate a static IMU record in one go (deterministic for an integer seed).
+    """
+    Simulate a static IMU record in one go (deterministic for an integer seed).
 
     Parameters
     ----------
@@ -434,6 +443,7 @@ def simulate_static_imu(site: Site, rph_rad, duration_s: float, rate_hz: float,
     StaticImuData
         Identical to :meth:`StaticImuSimulator.next_block` calls on a simulator built with the
         same arguments, however the record is cut into blocks.
+
     """
     if not (math.isfinite(duration_s) and duration_s > 0.0):
         raise ValueError(f'`duration_s` must be positive seconds, got {duration_s}')

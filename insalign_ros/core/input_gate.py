@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Defined reactions to bad IMU input, shared by the live node and offline alignment.
+"""
+Defined reactions to bad IMU input, shared by the live node and offline alignment.
 
 Every sample is either accepted or counted under one reason; the stream is cut where the
 aligner must react (a backward time jump resets it, a long gap restarts the filter
@@ -43,15 +44,19 @@ class GateCounters:
 
     @property
     def rejected(self) -> int:
-        """Samples dropped, all reasons."""
+        """Sample dropped, all reasons."""
         return (self.non_finite + self.zero_stamp + self.duplicate + self.out_of_order
                 + self.implausible)
 
 
 @dataclasses.dataclass(frozen=True)
 class Segment:
-    """A piece of the stream: ``kind`` is 'data' (``index`` of accepted samples), 'reset'
-    (a backward time jump before them) or 'gap' (``gap_ns`` of missing data before them)."""
+    """
+    A piece of the stream.
+
+    ``kind`` is 'data' (``index`` of accepted samples), 'reset' (a backward time jump before them)
+    or 'gap' (``gap_ns`` of missing data before them).
+    """
 
     kind: str
     index: np.ndarray | None = None
@@ -95,8 +100,12 @@ class InputGate:
         return self._split_slowly(t_ns, finite, plausible)
 
     def _accepts_one(self, t, f_b, omega_ib_b) -> bool:
-        """Scalar fast path of the live node (one message per call): True and the stamp kept
-        if the sample passes every check; False sends it through the full path."""
+        """
+        Check one sample on the scalar fast path of the live node (one message per call).
+
+        True and the stamp kept if the sample passes every check; False sends it through the full
+        path.
+        """
         f = np.reshape(f_b, 3).tolist()
         w = np.reshape(omega_ib_b, 3).tolist()
         if not all(map(math.isfinite, f + w)) or t <= 0:

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Kalman-filter building blocks, batched over any leading axes (filterpy vocabulary).
+"""
+Kalman-filter building blocks, batched over any leading axes (filterpy vocabulary).
 
 Shapes: ``x`` (..., n), ``P`` (..., n, n), ``H`` (..., m, n), ``R`` (..., m, m).
 """
@@ -21,7 +22,8 @@ from scipy import linalg
 
 
 def van_loan(F, Qc, T):
-    """Exact discretization of ``dx/dt = F x + w``, ``E[w w^T] = Qc delta(t)`` over ``T``.
+    """
+    Exact discretization of ``dx/dt = F x + w``, ``E[w w^T] = Qc delta(t)`` over ``T``.
 
     Van Loan (1978): with ``M = [[-F, Qc], [0, F^T]] T``, ``expm(M) = [[., Phi^-1 Qd],
     [0, Phi^T]]``.
@@ -30,6 +32,7 @@ def van_loan(F, Qc, T):
     -------
     Phi, Qd : ndarray, shape (..., n, n)
         State transition matrix and discrete process-noise covariance.
+
     """
     F = np.asarray(F, dtype=float)
     n = F.shape[-1]
@@ -56,15 +59,20 @@ def predict(x, P, Phi, Qd):
 
 
 def update(x, P, innovation, H, R, accept=None):
-    """Measurement update in Joseph form.
+    """
+    Measurement update in Joseph form.
 
     ``P = (I - K H) P (I - K H)^T + K R K^T`` stays symmetric positive semi-definite under
     round-off and is valid for any gain, which the gated (rejected) runs rely on.
 
     Parameters
     ----------
+    x, P : ndarray, shape (..., n) and (..., n, n)
+        Prior mean and covariance.
     innovation : ndarray, shape (..., m)
         Measurement minus its prediction ``z - H x``.
+    H, R : ndarray, shape (..., m, n) and (..., m, m)
+        Measurement matrix and measurement noise covariance.
     accept : ndarray of bool, shape (...), optional
         Runs whose update is applied; the others keep ``x`` and ``P`` (zero gain).
 
@@ -74,6 +82,7 @@ def update(x, P, innovation, H, R, accept=None):
     nis : ndarray, shape (...)
         Normalized innovation squared ``innovation^T S^-1 innovation`` (chi-square with m
         degrees of freedom when the filter is consistent).
+
     """
     PHt = P @ np.swapaxes(H, -1, -2)
     S_inv = np.linalg.inv(H @ PHt + R)

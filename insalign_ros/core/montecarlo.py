@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The paper's Monte Carlo study (section "Simulation Results", Figs. 1-8), vectorized over runs.
+"""
+The paper's Monte Carlo study (section "Simulation Results", Figs. 1-8), vectorized over runs.
 
 One :class:`~insalign_ros.core.aligner.StaticAligner` with ``runs`` independent alignments is
 fed a static IMU simulated in chunks (memory stays bounded for long records)::
@@ -88,7 +89,7 @@ class Consistency:
 
     @property
     def consistent(self) -> bool:
-        """The ratio lies in the chi-square band."""
+        """Return whether the ratio lies in the chi-square band."""
         return self.low <= self.ratio <= self.high
 
 
@@ -104,13 +105,14 @@ class NeesStatistic:
 
     @property
     def consistent(self) -> bool:
-        """The mean NEES lies in the chi-square band."""
+        """Return whether the mean NEES lies in the chi-square band."""
         return self.low <= self.mean <= self.high
 
 
 @dataclasses.dataclass
 class StudyResult:
-    """Histories of one case over all runs; arrays have shape (runs, steps, ...).
+    """
+    Histories of one case over all runs; arrays have shape (runs, steps, ...).
 
     Angles in rad, accelerometer bias in m/s^2, gyro drift in rad/s, velocity in m/s. Errors are
     estimate minus truth (angles wrapped to [-pi, pi)); sigmas are the filter's 1-sigma.
@@ -185,7 +187,7 @@ class StudyResult:
         raise ValueError(f'`quantity` must be one of {QUANTITIES}, got {quantity!r}')
 
     def table_times(self, times=TABLE_TIMES_S) -> list:
-        """The times of ``times`` [s] that this study reached."""
+        """Return the times of ``times`` [s] that this study reached."""
         return [float(t) for t in times if t <= self.t_s[-1] + 1e-6]
 
     def statistics(self, times=TABLE_TIMES_S, quantities=QUANTITIES, level=0.95) -> list:
@@ -248,12 +250,15 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
               spec: ImuErrorSpec = GRADES['paper'], heading_sigma_deg: float = 0.1,
               heading_model: str = 'white', rph_true_deg=(0.0, 0.0, 0.0),
               rest_motion: bool = True, progress=None) -> StudyResult:
-    """Run ``runs`` static alignments of one case and collect their histories.
+    """
+    Run ``runs`` static alignments of one case and collect their histories.
 
     Parameters
     ----------
     case : int
         1 (ZUPT) or 2 (ZUPT and a heading reference of ``heading_sigma_deg`` [deg]).
+    heading_sigma_deg : float
+        1-sigma of the heading reference in case 2 [deg].
     runs : int
         Monte Carlo runs, all in one batched aligner.
     duration_s, rate_hz : float
@@ -280,6 +285,7 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
         bias at 10-30 s; with it every ratio is 0.95-1.07).
     progress : callable, optional
         Called as ``progress(done_s, duration_s)`` after each chunk.
+
     """
     config = AlignmentConfig(latitude_rad=math.radians(latitude_deg), coarse_duration_s=0.0,
                              heading_model=heading_model)
@@ -355,7 +361,7 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
 
 
 def _initial_solution(f) -> Solution:
-    """The filter's state at the time origin (before the first step) as a Solution."""
+    """Return the filter's state at the time origin (before the first step) as a Solution."""
     return Solution(
         t_ns=_EPOCH_NS, phase=PHASE_FINE, C_nb=f.C_nb.copy(), P=f.P.copy(),
         accel_bias_b=f.accel_bias_b, gyro_bias_b=f.gyro_bias_b, velocity_n=f.v_n.copy(),
@@ -364,7 +370,8 @@ def _initial_solution(f) -> Solution:
 
 
 class _RestMotion:
-    """A body nominally at rest whose true velocity at every filter update is N(0, sd^2).
+    """
+    A body nominally at rest whose true velocity at every filter update is N(0, sd^2).
 
     Between updates the velocity changes linearly, so the IMU senses the constant specific
     force ``(v_k - v_(k-1)) / T`` (NED, rotated into the body) over period ``k``.

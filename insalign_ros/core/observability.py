@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Observability of the alignment error model (the paper's section "Observability Analyses").
+"""
+Observability of the alignment error model (the paper's section "Observability Analyses").
 
 ``O(F, H) = [H; H F; ...; H F^(n-1)]`` for a time-invariant segment, and the stripped
 observability matrix of Meskin and Bar-Itzhack (1992) for piecewise-constant segments, which
@@ -59,28 +60,29 @@ def stripped_observability_matrix(segments):
     return np.vstack([observability_matrix(F, H) for F, H in segments])
 
 
-def _equilibrate(O):
+def _equilibrate(O):  # noqa: E741 (O: observability matrix)
     """Scale rows then columns of O to unit infinity norm (rank is invariant)."""
-    O = np.asarray(O, dtype=float)
+    O = np.asarray(O, dtype=float)  # noqa: E741 (O: observability matrix)
     row = np.abs(O).max(axis=1)
-    O = O[row > 0] / row[row > 0, None]
+    O = O[row > 0] / row[row > 0, None]  # noqa: E741 (O: observability matrix)
     col = np.abs(O).max(axis=0)
     return O / np.where(col > 0, col, 1.0)
 
 
 def _rank(M, threshold) -> int:
-    """Number of singular values of M above ``threshold``."""
+    """Return the number of singular values of M above ``threshold``."""
     return int(np.sum(np.linalg.svd(M, compute_uv=False) > threshold)) if M.size else 0
 
 
-def numerical_rank(O, tol=_RANK_TOL) -> int:
+def numerical_rank(O, tol=_RANK_TOL) -> int:  # noqa: E741 (O: observability matrix)
     """Rank of O after equilibration, singular values below ``tol * s_max`` dropped."""
     O_eq = _equilibrate(O)
     return _rank(O_eq, tol * np.linalg.norm(O_eq, 2)) if O_eq.size else 0
 
 
-def unobservable_states(O, names=error_model.STATE_NAMES, tol=_RANK_TOL):
-    """The first set of ``n - rank`` states whose removal leaves the rest observable.
+def unobservable_states(O, names=error_model.STATE_NAMES, tol=_RANK_TOL):  # noqa: E741
+    """
+    Return the first set of ``n - rank`` states whose removal leaves the rest observable.
 
     At rest almost no state is observable on its own: only combinations such as
     ``g phi_E + B_N`` are. Like the paper, we name the sensor errors that cannot be
@@ -103,7 +105,7 @@ def unobservable_states(O, names=error_model.STATE_NAMES, tol=_RANK_TOL):
     raise AssertionError('a rank-deficient matrix always has a removable set of columns')
 
 
-def analyse(name, O, names=error_model.STATE_NAMES) -> ObservabilityResult:
+def analyse(name, O, names=error_model.STATE_NAMES) -> ObservabilityResult:  # noqa: E741
     """Rank and unobservable states of an observability matrix."""
     return ObservabilityResult(name, numerical_rank(O), unobservable_states(O, names))
 

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""A snapshot of the alignment after one filter step, with derived angles and sigmas.
+"""
+A snapshot of the alignment after one filter step, with derived angles and sigmas.
 
 Derived quantities (Euler angles, their sigmas) are computed on first access only, so that
 offline alignment of long records pays for them only where they are used.
@@ -78,7 +79,8 @@ class Solution:
 
     @functools.cached_property
     def rph_cov(self):
-        """Covariance of roll, pitch, heading [rad^2], shape (runs, 3, 3).
+        """
+        Covariance of roll, pitch, heading [rad^2], shape (runs, 3, 3).
 
         First order: with ``rot_true = Rotation.from_rotvec(phi) * rot_est`` and
         ``C = Rz(heading) Ry(pitch) Rx(roll)``, a small rotation about NED axes is

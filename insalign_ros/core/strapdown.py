@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Strapdown mechanization (the paper's eq. 1-5) in a two-speed form for numpy.
+"""
+Strapdown mechanization (the paper's eq. 1-5) in a two-speed form for numpy.
 
 The fast loop is vectorized: for each filter interval the body angle increments and velocity
 increments of its IMU samples are combined with coning and sculling sums (Savage's
@@ -27,7 +28,8 @@ from insalign_ros.core import earth
 
 
 def segment_increments(omega_ib_b, f_b, dt_s, starts):
-    """Rotation vector and velocity increment of each segment of consecutive samples.
+    """
+    Rotation vector and velocity increment of each segment of consecutive samples.
 
     Sample k holds a constant rate and specific force over ``dt_s[k]``; within a segment the
     body's rotation since the segment start is the running rotation vector
@@ -59,6 +61,7 @@ def segment_increments(omega_ib_b, f_b, dt_s, starts):
         Velocity increment in the body frame at the segment start [m/s].
     duration_s : ndarray, shape (K,)
         Time each segment covers [s].
+
     """
     dt = np.asarray(dt_s, dtype=float)
     starts = np.asarray(starts)
@@ -80,8 +83,11 @@ def segment_increments(omega_ib_b, f_b, dt_s, starts):
 
 
 def _exclusive_segment_sum(values, starts, counts):
-    """Running sum of ``values`` along axis -2 that restarts at each segment and excludes
-    the current sample, shape of ``values``."""
+    """
+    Return the run sum of ``values`` along axis -2, shape of ``values``.
+
+    The sum restarts at each segment and excludes the current sample.
+    """
     cumulative = np.cumsum(values, axis=-2)
     before_start = np.take(cumulative, starts, axis=-2) - np.take(values, starts, axis=-2)
     return cumulative - values - np.repeat(before_start, counts, axis=-2)
@@ -99,7 +105,8 @@ def cross(a, b):
 
 
 def transport_rate_n(v_n, latitude_rad, height_m, radii=None):
-    """Turn rate of NED w.r.t. the Earth, omega_en_n [rad/s], shape ([runs,] 3).
+    """
+    Turn rate of NED w.r.t. the Earth, omega_en_n [rad/s], shape ([runs,] 3).
 
     ``radii`` are the meridian and prime-vertical radii [m] if already known.
     """
@@ -111,7 +118,8 @@ def transport_rate_n(v_n, latitude_rad, height_m, radii=None):
 
 
 def update_attitude(C_nb, rotvec_b, omega_in_n, duration_s, C_bb=None, C_nn=None):
-    """Eq. 5 over one interval: ``C_nb <- C_nn C_nb C_bb``, shape ([runs,] 3, 3).
+    """
+    Eq. 5 over one interval: ``C_nb <- C_nn C_nb C_bb``, shape ([runs,] 3, 3).
 
     ``rotvec_b`` is the body rotation over the interval [rad], ``omega_in_n`` the turn rate of
     NED w.r.t. inertial space (Earth plus transport rate) [rad/s]. ``C_bb`` and ``C_nn``, the
@@ -133,7 +141,8 @@ def update_attitude(C_nb, rotvec_b, omega_in_n, duration_s, C_bb=None, C_nn=None
 
 
 def update_velocity(v_n, C_nb, dv_b, g_n, omega_ie_n, omega_en_n, duration_s):
-    """Eq. 4 over one interval: specific-force, Coriolis and gravity terms [m/s], NED.
+    """
+    Eq. 4 over one interval: specific-force, Coriolis and gravity terms [m/s], NED.
 
     ``C_nb`` is the attitude at the start of the interval; the half-interval rotation of
     the navigation frame is compensated to first order.

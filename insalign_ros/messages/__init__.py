@@ -11,7 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The ROS message boundary: IMU arrays <-> sensor_msgs/Imu (``imu``, ``imu_wire`` for
-serialized bytes), the AlignmentStatus message (``status``) and /diagnostics (``diagnostics``).
+"""
+The ROS message boundary.
 
-Imports the core and the bag format below it; never the node, the CLI or the tools."""
+IMU arrays <-> sensor_msgs/Imu (``imu``, ``imu_wire`` for serialized bytes), the AlignmentStatus
+message (``status``) and /diagnostics (``diagnostics``).
+
+Imports the core and the bag format below it; never the node, the CLI or the tools.
+"""

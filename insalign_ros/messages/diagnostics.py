@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``/diagnostics`` of the fine_alignment node: three statuses with levels a user can act on.
+"""
+``/diagnostics`` of the fine_alignment node: three statuses with levels a user can act on.
 
 diagnostic_updater has no PyPI wheel, so the node builds ``diagnostic_msgs/DiagnosticArray``
 itself from these functions, once per :data:`PERIOD_S` of wall time:

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The ROS message boundary for IMU data: core arrays <-> ROS messages, ns <-> Time.
+"""
+The ROS message boundary for IMU data: core arrays <-> ROS messages, ns <-> Time.
 
 The core works in NED/FRD (see :mod:`insalign_ros.core`); messages follow REP-103/145 (FLU
 body, ENU world). Every frame change below goes through :mod:`insalign_ros.core.frames`.
@@ -26,9 +27,9 @@ sensor_msgs/Imu produced here (REP-145, ``imu/data_raw``):
 - ``*_covariance``: diagonal, the per-sample white-noise variance of the sensor.
 """
 
-import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
+import numpy as np
 from rosgraph_msgs.msg import Clock
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import Imu
@@ -64,7 +65,8 @@ def header(stamp_ns: int, frame_id: str) -> Header:
 
 
 def rep145_imu_arrays(f_b, omega_ib_b, accel_noise_sd: float, gyro_noise_sd: float) -> dict:
-    """REP-145 field arrays (FLU) from core measurements (FRD), vectorized.
+    """
+    REP-145 field arrays (FLU) from core measurements (FRD), vectorized.
 
     Parameters
     ----------
@@ -82,6 +84,7 @@ def rep145_imu_arrays(f_b, omega_ib_b, accel_noise_sd: float, gyro_noise_sd: flo
         [m^2/s^4], ``gyro_cov`` (9,) [rad^2/s^2], ``orientation_xyzw`` (4,) identity,
         ``orientation_cov`` (9,) with -1 first; the keywords of
         :func:`insalign_ros.bag.imu_cdr.encode_imu`.
+
     """
     accel_cov = frames.cov_flu_from_frd(np.eye(3) * accel_noise_sd ** 2)
     gyro_cov = frames.cov_flu_from_frd(np.eye(3) * gyro_noise_sd ** 2)
@@ -101,7 +104,8 @@ def _fill_vector(vector, values):
 
 def imu_msg(stamp_ns: int, frame_id: str, accel_flu, gyro_flu, accel_cov, gyro_cov,
             orientation_xyzw=IDENTITY_XYZW, orientation_cov=NO_ORIENTATION_COVARIANCE) -> Imu:
-    """One sensor_msgs/Imu from FLU arrays (no frame change here).
+    """
+    One sensor_msgs/Imu from FLU arrays (no frame change here).
 
     Parameters
     ----------
@@ -117,6 +121,7 @@ def imu_msg(stamp_ns: int, frame_id: str, accel_flu, gyro_flu, accel_cov, gyro_c
         Row-major covariances, FLU / ENU axes.
     orientation_xyzw : array_like, shape (4,)
         orientation, scalar last.
+
     """
     msg = Imu(header=header(stamp_ns, frame_id))
     _fill_vector(msg.linear_acceleration, accel_flu)
@@ -131,7 +136,8 @@ def imu_msg(stamp_ns: int, frame_id: str, accel_flu, gyro_flu, accel_cov, gyro_c
 
 def imu_msgs(stamps_ns, frame_id: str, f_b, omega_ib_b, accel_noise_sd: float,
              gyro_noise_sd: float) -> list:
-    """REP-145 sensor_msgs/Imu messages from core measurements (FRD), one per stamp.
+    """
+    REP-145 sensor_msgs/Imu messages from core measurements (FRD), one per stamp.
 
     ``stamps_ns`` has shape (n,) [ns]; ``f_b`` [m/s^2] and ``omega_ib_b`` [rad/s] shape (n, 3),
     FRD. Returns a list of n Imu (FLU).
@@ -143,7 +149,8 @@ def imu_msgs(stamps_ns, frame_id: str, f_b, omega_ib_b, accel_noise_sd: float,
 
 
 def imu_arrays_from_msgs(msgs) -> dict:
-    """Core arrays (FRD) from a sequence of sensor_msgs/Imu (FLU, REP-145).
+    """
+    Core arrays (FRD) from a sequence of sensor_msgs/Imu (FLU, REP-145).
 
     Returns
     -------
@@ -152,6 +159,7 @@ def imu_arrays_from_msgs(msgs) -> dict:
         ``accel_cov_b``, ``gyro_cov_b`` (n, 3, 3) FRD; ``accel_flu``, ``gyro_flu`` (n, 3) as
         received; ``orientation_xyzw`` (n, 4) and ``orientation_cov`` (n, 9) as received;
         ``frame_id`` list of n str.
+
     """
     n = len(msgs)
     stamp_ns = np.array([ns_from_stamp(m.header.stamp) for m in msgs], dtype=np.int64)
@@ -190,7 +198,7 @@ def orientation_msg(stamp_ns: int, frame_id: str, rot_nb: Rotation) -> Quaternio
 
 
 def rot_nb_from_orientation_msg(msg) -> Rotation:
-    """The core rot_nb (FRD -> NED) from a geometry_msgs/Quaternion(Stamped) (FLU w.r.t. ENU)."""
+    """Return the core rot_nb (FRD -> NED) of a geometry_msgs/Quaternion(Stamped) (FLU, ENU)."""
     q = getattr(msg, 'quaternion', msg)
     return frames.rot_nb_from_rot_enu_flu(Rotation.from_quat([q.x, q.y, q.z, q.w]))
 

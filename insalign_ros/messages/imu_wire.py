@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""One ``sensor_msgs/Imu`` at a time, straight from and to its CDR bytes (no rclpy, no numpy).
+"""
+One ``sensor_msgs/Imu`` at a time, straight from and to its CDR bytes (no rclpy, no numpy).
 
 The live node subscribes and publishes serialized messages: building a Python ``Imu`` costs
 about 30 us each way, parsing the bytes here about 2 us. The wire layout is the one documented
@@ -42,7 +43,8 @@ class ImuWireError(ValueError):
 
 
 def decode(data):
-    """Parse one serialized Imu.
+    """
+    Parse one serialized Imu.
 
     Returns
     -------
@@ -55,6 +57,7 @@ def decode(data):
     ------
     ImuWireError
         On a short buffer, an unknown encapsulation or a bad frame_id.
+
     """
     if len(data) < imu_cdr.MIN_SIZE or data[0] != 0 or data[1] not in _ENCAPSULATION:
         raise ImuWireError(f'not a CDR sensor_msgs/Imu ({len(data)} bytes)')

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""ROS messages of the aligner's outputs (AlignmentStatus) from report summaries.
+"""
+ROS messages of the aligner's outputs (AlignmentStatus) from report summaries.
 
 No frame conversion happens here: :mod:`insalign_ros.reporting.report` (through
 :mod:`insalign_ros.core.frames`) has already put everything on REP-103 axes.
@@ -31,7 +32,11 @@ def _vector3(values) -> Vector3:
 
 
 def status_msg(summary: dict, stamp_ns: int, frame_id: str) -> AlignmentStatus:
-    """AlignmentStatus from :func:`insalign_ros.reporting.report.summarize` (or a waiting summary)."""
+    """
+    Build an AlignmentStatus from :func:`~insalign_ros.reporting.report.summarize`.
+
+    Or from a waiting summary.
+    """
     msg = AlignmentStatus()
     msg.header = messages.header(stamp_ns, frame_id)
     msg.phase = int(summary['phase_id'])
@@ -52,4 +57,3 @@ def status_msg(summary: dict, stamp_ns: int, frame_id: str) -> AlignmentStatus:
     msg.samples_rejected = int(summary['rejected_samples'])
     msg.message = summary['message']
     return msg
-

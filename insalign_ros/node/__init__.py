@@ -11,6 +11,10 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The live ``fine_alignment`` node and everything only it uses: the node itself
-(``fine_alignment``), the streaming aligner wrapper (``live_alignment``), its parameters
-(``params``), TF/executor helpers (``support``) and the crash-safe MCAP recorder (``recorder``)."""
+"""
+The live ``fine_alignment`` node and everything only it uses.
+
+The node itself (``fine_alignment``), the streaming aligner wrapper (``live_alignment``), its
+parameters (``params``), TF/executor helpers (``support``) and the crash-safe MCAP recorder
+(``recorder``).
+"""

@@ -11,10 +11,12 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``fine_alignment``: static INS fine alignment of a live IMU (a thin translator).
+"""
+``fine_alignment``: static INS fine alignment of a live IMU (a thin translator).
 
-Messages -> :mod:`insalign_ros.messages.imu_wire` -> :class:`~insalign_ros.node.live_alignment.LiveAlignment`
-(the core aligner ``insalign align`` runs, fed the message stamps) -> messages. Parameters:
+Messages -> :mod:`insalign_ros.messages.imu_wire` ->
+:class:`~insalign_ros.node.live_alignment.LiveAlignment` (the core aligner ``insalign align``
+runs, fed the message stamps) -> messages. Parameters:
 :mod:`insalign_ros.node.params` (``config/fine_alignment.yaml``); ``latitude_deg`` is required.
 
 - Subscribes ``imu/data_raw`` (sensor_msgs/Imu, sensor-data QoS, depth 100, ``qos_overrides``)
@@ -51,19 +53,19 @@ from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.exceptions import ParameterException  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,  # noqa: E402
-                       ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.qos_overriding_options import QoSOverridingOptions  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from insalign_ros.messages import status as alignment_msgs  # noqa: E402
 from insalign_ros.messages import diagnostics  # noqa: E402
-from insalign_ros.messages import imu_wire  # noqa: E402
 from insalign_ros.messages import imu as messages  # noqa: E402
+from insalign_ros.messages import imu_wire  # noqa: E402
+from insalign_ros.messages import status as alignment_msgs  # noqa: E402
 from insalign_ros.node import params as node_params  # noqa: E402
-from insalign_ros.node import support as node_support  # noqa: E402
 from insalign_ros.node import recorder  # noqa: E402
+from insalign_ros.node import support as node_support  # noqa: E402
 from insalign_ros.node.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
 from insalign_ros.options import ConfigError  # noqa: E402
 
@@ -122,7 +124,7 @@ class FineAlignmentNode(Node):
 
     @property
     def executor_name(self) -> str:
-        """The ``executor`` parameter: 'events' or 'single'."""
+        """Return the ``executor`` parameter: 'events' or 'single'."""
         return self._settings.executor
 
     # ------------------------------------------------------------------ IMU input

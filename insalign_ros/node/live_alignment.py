@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The aligner as the live node drives it, one IMU message at a time (ROS-free).
+"""
+The aligner as the live node drives it, one IMU message at a time (ROS-free).
 
 :class:`LiveAlignment` wraps :class:`~insalign_ros.core.aligner.StaticAligner` (the same object
 ``insalign align`` runs, fed the same stamps, so the estimates are the same) and keeps what the
@@ -25,11 +26,11 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.reporting import report
-from insalign_ros.options.align import check_heading_request
 from insalign_ros.core import frames
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
+from insalign_ros.options.align import check_heading_request
+from insalign_ros.reporting import report
 
 _COUNTER_NAMES = ('non_finite', 'zero_stamp', 'duplicate', 'out_of_order', 'implausible',
                   'time_jumps', 'gaps')
@@ -37,7 +38,8 @@ _NAN3 = [math.nan] * 3
 
 
 def heading_from_pose(xyzw, variance: float, sigma_floor_rad: float = 0.0):
-    """Return (heading [rad], sigma [rad]) of a heading pose (PoseWithCovarianceStamped).
+    """
+    Return (heading [rad], sigma [rad]) of a heading pose (PoseWithCovarianceStamped).
 
     ``xyzw``: orientation of the FLU body w.r.t. ENU; ``variance``: the yaw variance
     ``covariance[35]`` [rad^2], which must be positive; the sigma is raised to
@@ -63,7 +65,8 @@ class LiveAlignment:
 
     # -- per message ------------------------------------------------------------------------
     def feed(self, t_ns: int, accel_flu, gyro_flu):
-        """Feed one sample (FLU, SI, stamp [ns]).
+        """
+        Feed one sample (FLU, SI, stamp [ns]).
 
         Returns ``(accepted, solutions, event)``: whether the input gate took the sample, the
         solutions of the filter steps it completed, and None or ``(kind, text)`` with kind
@@ -92,7 +95,8 @@ class LiveAlignment:
         return reason
 
     def output_doubles(self, doubles, imu_offset=0):
-        """Return the 37 doubles of ``imu/data`` for an input Imu's, or None before fine alignment.
+        """
+        Return the 37 doubles of ``imu/data`` for an input Imu's, or None before fine alignment.
 
         Orientation and its covariance, bias-corrected rate and specific force with the bias
         variances added to their covariances.

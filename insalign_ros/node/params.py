@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""ROS parameters of the ``fine_alignment`` node: every aligner option plus the node's own.
+"""
+ROS parameters of the ``fine_alignment`` node: every aligner option plus the node's own.
 
 The aligner options are :data:`insalign_ros.options.align.OPTIONS` (the ``insalign align`` flags
 in snake_case, unit in the name); :data:`NODE_OPTIONS` adds output, recording and diagnostics
@@ -29,8 +30,8 @@ import dataclasses
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
-from insalign_ros.options import align as align_config
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.options import align as align_config
 from insalign_ros.options import ConfigError, Option
 
 WORLD_FRAMES = ('enu', 'ned')
@@ -77,7 +78,7 @@ class Settings:
 
     @property
     def tf_parent(self) -> str:
-        """The TF parent frame: fixed_frame, or the world frame's name."""
+        """Return the TF parent frame: fixed_frame, or the world frame's name."""
         return self.values['fixed_frame'] or self.values['world_frame']
 
 

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The node's MCAP recorder, never fatal: the project's crash-safe BagWriter.
+"""
+The node's MCAP recorder, never fatal: the project's crash-safe BagWriter.
 
 A failure (unwritable path, existing file, disk full) is reported once through ``on_error``,
 kept in :attr:`Recorder.error` for the diagnostics, and ends the recording; every later write is
@@ -29,7 +30,8 @@ FLUSH_PERIOD_S = 1.0
 
 
 def bag_path(record_path: str, node_name: str) -> str:
-    """Return the file to write: ``record_path``, or a new time-named file in that directory.
+    """
+    Return the file to write: ``record_path``, or a new time-named file in that directory.
 
     A directory is an existing one or a path ending with a separator.
     """
@@ -58,7 +60,7 @@ class Recorder:
 
     @property
     def state(self) -> str:
-        """'recording', 'failed' or 'closed'."""
+        """Return the state: 'recording', 'failed' or 'closed'."""
         if self.error:
             return 'failed'
         return 'recording' if self._writer is not None else 'closed'

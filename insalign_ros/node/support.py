@@ -22,7 +22,8 @@ TF_TOPIC = '/tf'
 
 
 def make_executor(name: str):
-    """Return the executor named ``name``: 'events' or 'single'.
+    """
+    Return the executor named ``name``: 'events' or 'single'.
 
     'events' is rclpy's EventsExecutor (about ten times the message rate of the
     SingleThreadedExecutor here); 'single' is used if this rclpy lacks it.
@@ -40,7 +41,8 @@ def make_executor(name: str):
 
 
 class TfOutput:
-    """Publish ``/tf`` from the fixed frame to the IMU frame.
+    """
+    Publish ``/tf`` from the fixed frame to the IMU frame.
 
     tf2_msgs/TFMessage is built directly (tf2_ros has no wheel); when tf2_msgs is not installed
     either, the output is inactive and says so once in the log.
@@ -59,7 +61,7 @@ class TfOutput:
 
     @property
     def active(self) -> bool:
-        """True if transforms are published."""
+        """Return True if transforms are published."""
         return self._pub is not None
 
     def publish(self, stamp, parent: str, child: str, xyzw) -> None:

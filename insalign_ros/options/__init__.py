@@ -11,9 +11,13 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The option tables: every option once, with its unit in its name, behind both the CLI
-flags and the ROS parameters. ``option`` defines :class:`Option`; ``align`` holds the
-aligner/node table, ``sim`` the simulator table. ROS-free; imports only the core."""
+"""
+The option tables: every option once, with its unit in its name.
+
+They are behind both the CLI flags and the ROS parameters. ``option`` defines :class:`Option`;
+``align`` holds the aligner/node table, ``sim`` the simulator table. ROS-free; imports only the
+core.
+"""
 
 from insalign_ros.options.option import ConfigError, Option
 

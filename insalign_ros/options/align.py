@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The options of the aligner: one definition shared by ``insalign align`` and ``fine_alignment``.
+"""
+The options of the aligner: one definition shared by ``insalign align`` and ``fine_alignment``.
 
 Every option is declared once in :data:`OPTIONS` with its unit in its name, as for the
 simulator (:mod:`insalign_ros.options.sim`; both use :class:`insalign_ros.options.Option`):
@@ -93,8 +94,11 @@ OPTIONS_BY_NAME = {option.name: option for option in OPTIONS}
 
 
 def check_heading_request(heading_deg, sigma_deg) -> None:
-    """Raise ``ValueError`` (the reason as text) unless a known heading is valid: a
-    ``~/set_heading`` request or ``insalign align --heading-deg`` (degrees, sigma > 0)."""
+    """
+    Raise ``ValueError`` (the reason as text) unless a known heading is valid.
+
+    A ``~/set_heading`` request or ``insalign align --heading-deg`` (degrees, sigma > 0).
+    """
     if not math.isfinite(heading_deg):
         raise ValueError(f'heading_deg must be finite, got {heading_deg}')
     if not -360.0 <= heading_deg <= 360.0:
@@ -123,7 +127,7 @@ def check_values(values: dict) -> dict:
 
 
 def alignment_config(values: dict) -> AlignmentConfig:
-    """The core configuration (SI) from option values; ``ConfigError`` if any is invalid."""
+    """Return the core configuration (SI) from option values; ``ConfigError`` if any is invalid."""
     v = check_values(values)
     initial_rph = None
     if v['initial_attitude'] == 'given':

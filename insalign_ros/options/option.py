@@ -11,9 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""A typed, ranged option with its unit in its name: the one definition behind a CLI flag
-and a ROS parameter (used by :mod:`insalign_ros.options.sim` and
-:mod:`insalign_ros.options.align`). ROS-free and light to import.
+"""
+A typed, ranged option with its unit in its name.
+
+The one definition behind a CLI flag and a ROS parameter (used by :mod:`insalign_ros.options.sim`
+and :mod:`insalign_ros.options.align`). ROS-free and light to import.
 """
 
 import dataclasses
@@ -36,7 +38,7 @@ class Option:
     """Default value in the option's unit; None means 'taken from the grade'."""
     unit: str
     """Unit as people write it ('' if none)."""
-    help: str
+    help: str  # noqa: A003 (the argparse word)
     """One-line description, without the unit."""
     minimum: float | None = None
     maximum: float | None = None
@@ -58,34 +60,35 @@ class Option:
 
     @property
     def flag(self) -> str:
-        """The CLI flag, e.g. ``--latitude-deg``."""
+        """Return the CLI flag, e.g. ``--latitude-deg``."""
         return '--' + self.name.replace('_', '-')
 
     @property
     def in_cli(self) -> bool:
-        """True if ``insalign sim`` has this option."""
+        """Return True if ``insalign sim`` has this option."""
         return self.where in ('both', 'cli')
 
     @property
     def in_node(self) -> bool:
-        """True if the ``imu_sim`` node has this parameter."""
+        """Return True if the ``imu_sim`` node has this parameter."""
         return self.where in ('both', 'node')
 
     def default_for(self, target: str):
-        """Default for 'cli' or 'node'."""
+        """Return the default for 'cli' or 'node'."""
         if target == 'node' and self.node_default is not _INHERIT:
             return self.node_default
         return self.default
 
     def describe(self) -> str:
-        """Description with the unit and the range, as shown in --help and descriptors."""
+        """Return the description with the unit and the range (--help and descriptors)."""
         text = self.help + (f' [{self.unit}]' if self.unit else '')
         if self.default is None and self.unset_means:
             text += f'; default: {self.unset_means}'
         return text
 
     def add_argument(self, parser) -> None:
-        """Add this option's flag to an argparse parser (dest = the option name).
+        """
+        Add this option's flag to an argparse parser (dest = the option name).
 
         Types are not range-checked here: :meth:`check` does it, with one clear message.
         """
@@ -105,7 +108,7 @@ class Option:
         parser.add_argument(self.flag, *self.cli_aliases, **kwargs)
 
     def range_text(self) -> str:
-        """The accepted interval, e.g. '(0, 10000]'."""
+        """Return the accepted interval, e.g. '(0, 10000]'."""
         lo = '(' if self.exclusive_minimum else '['
         hi = ')' if self.exclusive_maximum else ']'
         return f'{lo}{_fmt(self.minimum)}, {_fmt(self.maximum)}{hi}'

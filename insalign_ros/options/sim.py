@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The options of the IMU simulator: one definition shared by ``insalign sim`` and ``imu_sim``.
+"""
+The options of the IMU simulator: one definition shared by ``insalign sim`` and ``imu_sim``.
 
 Every option is declared once in :data:`OPTIONS`, with its unit in its name. The CLI derives
 its flags from it (``latitude_deg`` -> ``--latitude-deg``), the node its ROS parameters (same
@@ -130,7 +131,8 @@ _NAME_RE = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
 
 class SimConfig:
-    """Values of the simulator options (in the options' units), checked one by one.
+    """
+    Values of the simulator options (in the options' units), checked one by one.
 
     Build it with ``SimConfig(target, **values)`` where ``target`` is 'cli' or 'node' (which
     options exist and their defaults); read values as attributes (``config.latitude_deg``).
@@ -186,7 +188,7 @@ class SimConfig:
         return dict(self._values)
 
     def replace(self, **changes) -> 'SimConfig':
-        """A copy with some values changed (checked like the constructor)."""
+        """Return a copy with some values changed (checked like the constructor)."""
         return SimConfig(self._target, **{**self._values, **changes})
 
     def validate(self) -> 'SimConfig':
@@ -202,30 +204,30 @@ class SimConfig:
 
     # ------------------------------------------------------------ core objects (SI)
     def site(self) -> Site:
-        """The core Site (radians, metres), validated."""
+        """Return the core Site (radians, metres), validated."""
         return Site(self.latitude_deg * units.DEG, self.longitude_deg * units.DEG,
                     self.height_m).validate()
 
     def rph_rad(self) -> np.ndarray:
-        """True mean roll, pitch, heading [rad], shape (3,)."""
+        """Return the true mean roll, pitch, heading [rad], shape (3,)."""
         return np.array([self.roll_deg, self.pitch_deg, self.heading_deg]) * units.DEG
 
     def spec(self) -> imu_errors.ImuErrorSpec:
-        """The grade's error figures with every given override applied (SI), validated."""
+        """Return the grade's error figures with every given override applied (SI), validated."""
         overrides = {field: self._values[name] * scale
                      for name, (field, scale) in FIGURE_OVERRIDES.items()
                      if self._values[name] is not None}
         return dataclasses.replace(imu_errors.grade(self.grade), **overrides).validate()
 
     def error_figures(self) -> dict:
-        """The resolved error figures in the options' units, keyed by option name."""
+        """Return the resolved error figures in the options' units, keyed by option name."""
         spec = self.spec()
         # Rounded to 12 digits so that 0.06 reads 0.06, not 0.060000000000000005.
         return {name: float(f'{getattr(spec, field) / scale:.12g}')
                 for name, (field, scale) in FIGURE_OVERRIDES.items()}
 
     def disturbances(self) -> Disturbances:
-        """The core Disturbances (SI), validated."""
+        """Return the core Disturbances (SI), validated."""
         return Disturbances(
             sway_amplitude_rad=tuple(units.DEG * np.array(
                 [self.sway_roll_deg, self.sway_pitch_deg, self.sway_heading_deg])),
@@ -238,7 +240,7 @@ class SimConfig:
         ).validate()
 
     def simulator(self, runs: int | None = None) -> StaticImuSimulator:
-        """A streaming simulator seeded with ``seed``."""
+        """Return a streaming simulator seeded with ``seed``."""
         self.validate()
         return StaticImuSimulator(self.site(), self.rph_rad(), self.rate_hz, self.spec(),
                                   np.random.default_rng(self.seed), self.disturbances(), runs)
@@ -249,7 +251,8 @@ class SimConfig:
         return int(round(self.start_time_s * 1e9))
 
     def stamps_ns(self, first_index: int, n: int, origin_ns: int | None = None) -> np.ndarray:
-        """Return the stamps [ns] of samples first_index .. first_index + n - 1, int64 (n,).
+        """
+        Return the stamps [ns] of samples first_index .. first_index + n - 1, int64 (n,).
 
         ``origin_ns`` is the stamp of sample 0 (default ``start_time_ns``). Each stamp is
         rounded on its own, so no error accumulates at rates that do not divide 1e9.
@@ -262,7 +265,8 @@ class SimConfig:
 
     # ------------------------------------------------------------ truth record
     def truth_config(self, simulator: StaticImuSimulator | None = None) -> dict:
-        """Everything needed to score a result, JSON-ready (the /imu/truth/config payload).
+        """
+        Everything needed to score a result, JSON-ready (the /imu/truth/config payload).
 
         With ``simulator``, the drawn turn-on biases are included (FLU, SI).
         """
@@ -326,7 +330,8 @@ TRUTH_TYPES = {
 
 
 def truth_topics(imu_topic: str) -> dict:
-    """Truth topic names in the namespace of an IMU topic, by :data:`TRUTH_TYPES` key.
+    """
+    Truth topic names in the namespace of an IMU topic, by :data:`TRUTH_TYPES` key.
 
     ``'/imu/data_raw'`` gives ``'/imu/truth/orientation'`` etc.; a relative IMU topic gives
     relative names (``'imu/truth/orientation'``).
@@ -337,7 +342,8 @@ def truth_topics(imu_topic: str) -> dict:
 
 
 def truth_sample_mask(t_s, rate_hz: float, truth_rate_hz: float = TRUTH_RATE_HZ) -> np.ndarray:
-    """True for the first sample at or after each whole truth period, bool shape (n,).
+    """
+    Return True for the first sample at or after each whole truth period, bool shape (n,).
 
     ``t_s`` [s since the start of the simulation], shape (n,), sampled at ``rate_hz``.
     """

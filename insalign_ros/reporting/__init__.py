@@ -11,5 +11,9 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Reporting: the alignment summary (``report``, shared by ``insalign align`` and the node)
-and matplotlib figures (``plots``). Above the core, below the node and the command line."""
+"""
+Reporting: the alignment summary and figures.
+
+``report`` is shared by ``insalign align`` and the node, ``plots`` draws matplotlib figures. Above
+the core, below the node and the command line.
+"""

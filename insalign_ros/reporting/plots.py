@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Figures of the Monte Carlo study: what the paper's Figs. 1-8 show, one PNG each.
+"""
+Figures of the Monte Carlo study: what the paper's Figs. 1-8 show, one PNG each.
 
 Matplotlib is used through its object-oriented API with the Agg canvas (no pyplot, no global
 backend switch, no display needed). Every figure has one column per case, so the paper's
@@ -26,9 +27,9 @@ runs with their truth dashed in the same colour.
 import math
 import os
 
-import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+import numpy as np
 
 from insalign_ros.core import units
 
@@ -90,8 +91,11 @@ def _save(fig, directory, name, legend_handles=None):
 
 
 def _histories(ax, t, estimate, truth=None, zoom=None):
-    """Estimates of the first runs (solid) and the truth: per run (dashed, same colour) for
-    an array, one black dashed line for a number."""
+    """
+    Plot estimates of the first runs (solid) and the truth.
+
+    Per run (dashed, same colour) for an array, one black dashed line for a number.
+    """
     n = t.size if zoom is None else int(np.searchsorted(t, zoom, side='right'))
     shown = min(SHOWN_RUNS, estimate.shape[0])
     for r in range(shown):
@@ -231,7 +235,8 @@ def fig8_gyro_drift(results, directory):
 
 
 def write_figures(results, directory) -> list:
-    """Write the eight PNGs for the studies ``results`` (one column each) into ``directory``.
+    """
+    Write the eight PNGs for the studies ``results`` (one column each) into ``directory``.
 
     Returns the paths written, in the paper's order.
     """

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""What an alignment reports, in REP-103 terms and in people's units (ROS-free).
+"""
+What an alignment reports, in REP-103 terms and in people's units (ROS-free).
 
 :func:`summarize` turns a core :class:`~insalign_ros.core.solution.Solution` into one flat
 dict: the JSON of ``insalign align --json``, the fields of ``AlignmentStatus`` and the values
@@ -40,8 +41,11 @@ def floors(config: AlignmentConfig) -> dict:
 
 
 def orientation_covariance_enu(solution, run=0) -> np.ndarray:
-    """Attitude-error covariance about ENU axes [rad^2], (3, 3); yaw variance pi^2 when the
-    heading is unknown."""
+    """
+    Return the attitude-error covariance about ENU axes [rad^2], (3, 3).
+
+    The yaw variance is pi^2 when the heading is unknown.
+    """
     return frames.cov_enu_from_ned(_reported_phi_cov(solution, run))
 
 
@@ -101,7 +105,8 @@ def describe(summary: dict) -> str:
 
 
 def output_arrays(solutions, world_frame='enu') -> dict:
-    """What ``imu/data`` carries after each solution, stacked over solutions (run 0).
+    """
+    Return what ``imu/data`` carries after each solution, stacked over solutions (run 0).
 
     Returns arrays: ``orientation_xyzw`` (E, 4) of the sensor w.r.t. the world (ENU/FLU, or
     NED/FRD for ``world_frame='ned'``); ``orientation_covariance`` (E, 9) about the world axes

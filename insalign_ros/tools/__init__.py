@@ -11,5 +11,9 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Process tools: the two-process demo (``python -m insalign_ros.tools.demo``) and the helpers
-that start and stop ROS processes (``ros_process``), also used by the tests."""
+"""
+Process tools: the two-process demo and ROS process helpers.
+
+``demo`` is ``python -m insalign_ros.tools.demo``; ``ros_process`` starts and stops ROS processes,
+also for the tests.
+"""

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``make demo``: the live two-node alignment, case 1 (ZUPT only) then case 2 (+ heading).
+"""
+``make demo``: the live two-node alignment, case 1 (ZUPT only) then case 2 (+ heading).
 
 Two processes in a ROS domain of their own (loopback discovery only): ``imu_sim`` publishes a
 static paper-grade IMU (Table 1) on ``imu/data_raw`` and the simulated time on ``/clock``,

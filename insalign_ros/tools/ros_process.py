@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Run ROS 2 nodes and tools as subprocesses: isolated environment, clean stop, output kept.
+"""
+Run ROS 2 nodes and tools as subprocesses: isolated environment, clean stop, output kept.
 
 Used by the demo and by the tests that need several processes. There is no ``launch`` on the
 PyPI wheels, so this is the small part of it we need:
@@ -46,7 +47,8 @@ _TAIL_LINES = 2000
 
 
 def ros_environment(domain_id=None, base=None) -> dict:
-    """Environment for ROS children: LOCALHOST discovery, `domain_id`, ament index, PYTHONPATH.
+    """
+    Environment for ROS children: LOCALHOST discovery, `domain_id`, ament index, PYTHONPATH.
 
     Parameters
     ----------
@@ -104,7 +106,8 @@ def domain_is_quiet(domain_id: int, listen_s: float = 0.5) -> bool:
 
 
 def free_domain_id(seed=None, listen_s: float = 0.5, attempts: int = 5) -> int:
-    """Pick a domain id (1..200, from the pid) on which no other node answers.
+    """
+    Pick a domain id (1..200, from the pid) on which no other node answers.
 
     Tries up to `attempts` candidates, listening `listen_s` on each; if all are busy, returns
     the last one tried (concurrent users are then at least unlikely to share it).
@@ -144,7 +147,8 @@ def parameter_args(values: dict) -> list:
 
 
 class RosProcess:
-    """A child process with its output drained in background threads.
+    """
+    A child process with its output drained in background threads.
 
     Parameters
     ----------
@@ -210,12 +214,12 @@ class RosProcess:
 
     @property
     def stdout(self) -> str:
-        """Collected standard output (last lines)."""
+        """Collect standard output (last lines)."""
         return '\n'.join(self.lines['stdout'])
 
     @property
     def stderr(self) -> str:
-        """Collected standard error (last lines)."""
+        """Collect standard error (last lines)."""
         return '\n'.join(self.lines['stderr'])
 
     def tail(self, n: int = 15, stream: str = 'stderr') -> str:
@@ -232,7 +236,8 @@ class RosProcess:
         return self.proc.returncode
 
     def stop(self, sig=signal.SIGINT, timeout_s: float = 10.0):
-        """Send `sig` if running and wait; SIGKILL after `timeout_s`. Return the exit code.
+        """
+        Send `sig` if running and wait; SIGKILL after `timeout_s`. Return the exit code.
 
         A process that needed SIGKILL returns ``-9`` (so a caller checking for 0 sees it).
         """

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Subprocess tests: a SIGKILLed live writer leaves a bag rosbags reads; bytes are stable.
+"""
+Subprocess tests: a SIGKILLed live writer leaves a bag rosbags reads; bytes are stable.
 
 The bytes of a bag must not depend on the process that wrote it.
 """

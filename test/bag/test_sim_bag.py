@@ -24,14 +24,14 @@ pytest.importorskip('rclpy')
 rosbags_highlevel = pytest.importorskip('rosbags.highlevel')
 rosbags_typesys = pytest.importorskip('rosbags.typesys')
 
-from insalign_ros.options import sim as sim_config  # noqa: E402
 from insalign_ros.cli.main import main  # noqa: E402
 from insalign_ros.core import earth, frames, units  # noqa: E402
+from insalign_ros.options import sim as sim_config  # noqa: E402
 
 ARGV = ['--duration', '20', '--rate', '100', '--roll-deg', '10', '--pitch-deg', '-5',
         '--heading-deg', '137', '--latitude-deg', '30', '--height-m', '120', '--seed', '7']
-CONFIG = dict(duration_s=20.0, rate_hz=100.0, roll_deg=10.0, pitch_deg=-5.0, heading_deg=137.0,
-              latitude_deg=30.0, height_m=120.0, seed=7)
+CONFIG = {'duration_s': 20.0, 'rate_hz': 100.0, 'roll_deg': 10.0, 'pitch_deg': -5.0,
+          'heading_deg': 137.0, 'latitude_deg': 30.0, 'height_m': 120.0, 'seed': 7}
 
 
 def read_bag(path):

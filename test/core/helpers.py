@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Shared simulation helpers for the core tests (test/core/test_*.py of the alignment core).
+"""
+Shared simulation helpers for the core tests (test/core/test_*.py of the alignment core).
 
 Import as ``from helpers import ...``: pytest puts test/core on sys.path (rootdir
 conftest, no __init__.py), so this module is found next to the tests that use it.
@@ -40,7 +41,8 @@ def stamps_ns(n, rate_hz, t0_ns=T0_NS):
 
 
 def perfect_measurements(rot_nb, latitude_rad, height_m=0.0):
-    """Error-free specific force and rate of an IMU at rest, FRD, shape ([runs,] 3).
+    """
+    Error-free specific force and rate of an IMU at rest, FRD, shape ([runs,] 3).
 
     ``f_b = C_bn (-g_n)`` and ``omega_ib_b = C_bn omega_ie_n``.
     """
@@ -51,7 +53,8 @@ def perfect_measurements(rot_nb, latitude_rad, height_m=0.0):
 
 def perfect_imu(rph_rad, latitude_rad, duration_s, rate_hz, accel_bias_b=None,
                 gyro_bias_b=None, height_m=0.0):
-    """Make a noise-free static record with constant biases.
+    """
+    Make a noise-free static record with constant biases.
 
     ``accel_bias_b``/``gyro_bias_b`` of shape (runs, 3) give a batched record of shape
     (runs, n, 3); without them the record has shape (n, 3).
@@ -121,7 +124,8 @@ def mean_nees_band(runs, dof, confidence=0.95):
 
 
 def initial_rot_with_errors(rot_nb_true, sd_rad, rng, runs):
-    """Per-run initial attitudes whose errors phi are drawn from N(0, diag(sd^2)).
+    """
+    Per-run initial attitudes whose errors phi are drawn from N(0, diag(sd^2)).
 
     ``rot_true = exp(phi) rot_est``, i.e. ``rot_est = exp(-phi) rot_true``; returns the
     estimates (a Rotation stack) and phi, shape (runs, 3).
@@ -131,7 +135,8 @@ def initial_rot_with_errors(rot_nb_true, sd_rad, rng, runs):
 
 
 def run_aligner(config, t_ns, f_b, omega_ib_b, runs=None, initial_rot_nb=None, heading=None):
-    """Feed a record to a new StaticAligner in one batch; returns (aligner, solutions).
+    """
+    Feed a record to a new StaticAligner in one batch; returns (aligner, solutions).
 
     ``heading`` is an optional ``(heading_rad, sigma_rad, model)`` given before the data.
     """
@@ -147,7 +152,8 @@ DEG_PER_HOUR = units.DEG_PER_HOUR
 
 
 def rest_motion_specific_force(rng, runs, intervals, per_interval, period_s, sd_mps, rot_bn):
-    """Specific force of the rest motion the paper's ZUPT noise stands for (eq. 28, 34).
+    """
+    Specific force of the rest motion the paper's ZUPT noise stands for (eq. 28, 34).
 
     The body's true velocity at each filter update (every ``per_interval`` samples after
     sample 0, ``period_s`` apart) is white, N(0, sd^2) per NED axis, and linear in between;

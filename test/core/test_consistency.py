@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Small seeded Monte Carlo: is the filter's sigma the size of its error (NEES).
+"""
+Small seeded Monte Carlo: is the filter's sigma the size of its error (NEES).
 
 The paper's set-up (section "Simulation Results"): Table 1 sensor with per-run turn-on
 biases, initial attitude errors drawn from P0 (1 deg per axis, eq. 35), 1 s filter period,
@@ -45,7 +46,8 @@ QUANTITIES = ('roll', 'pitch', 'heading', 'B_D')
 
 
 def monte_carlo(case, rph_rad, latitude_rad, seed, runs=RUNS, duration_s=DURATION_S):
-    """Run one seeded scenario: RMS(error / sigma) and mean attitude NEES over time.
+    """
+    Run one seeded scenario: RMS(error / sigma) and mean attitude NEES over time.
 
     Returns {t_s: (ratios in QUANTITIES order, mean NEES)} at TIMES_S and at the end.
     """
@@ -91,7 +93,8 @@ def monte_carlo(case, rph_rad, latitude_rad, seed, runs=RUNS, duration_s=DURATIO
 
 
 def assert_consistent(result, runs=RUNS):
-    """Check every figure is in the family-wise band, at most two RMS ones outside 95 %.
+    """
+    Check every figure is in the family-wise band, at most two RMS ones outside 95 %.
 
     One scenario has 12 RMS figures and 3 NEES figures. If each were required inside its own
     95 % band, a perfectly consistent filter would fail somewhere for about half the seeds

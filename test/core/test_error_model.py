@@ -103,7 +103,8 @@ def test_system_matrix_any_attitude_and_batched():
 
 
 def test_system_matrix_matches_the_mechanization():
-    """Columns of expm(F T) against one-sided perturbations of the strapdown mechanization.
+    """
+    Columns of expm(F T) against one-sided perturbations of the strapdown mechanization.
 
     Tilted (roll 8, pitch -6, heading 250 deg): a perturbation of one error state (psi-angle
     convention C_est = (I - [phi x]) C_true, biases in body axes) is mechanized with the

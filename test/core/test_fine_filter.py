@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The fine-alignment EKF: the paper's covariance analysis, the physical floors, heading models.
+"""
+The fine-alignment EKF: the paper's covariance analysis, the physical floors, heading models.
 
 The numbers pinned here are the issue's table (section 3): level, L = 35.7 deg, Table 1 and
 eq. 33-36 with Table 1's gyro figure, 1 s filter period, noise-free increments.
@@ -158,7 +159,8 @@ def floor_run():
 
 
 def test_tilt_floor_is_horizontal_accel_bias_over_g(floor_run):
-    """Check roll error = -B_E/g and pitch error = +B_N/g.
+    """
+    Check roll error = -B_E/g and pitch error = +B_N/g.
 
     psi-angle convention: dV_N' = g phi_E + B_N, dV_E' = -g phi_N + B_E. ZUPTs null the
     velocity, so phi_E = -B_N/g and phi_N = +B_E/g; rot_est = exp(-phi) rot_true gives
@@ -181,7 +183,8 @@ def test_tilt_floor_is_horizontal_accel_bias_over_g(floor_run):
 
 
 def test_heading_floor_is_east_gyro_drift_over_horizontal_earth_rate(floor_run):
-    """Check heading error = -(D_E + w_D B_E/g) / (Omega cos L).
+    """
+    Check heading error = -(D_E + w_D B_E/g) / (Omega cos L).
 
     phi_E' = -w_D phi_N + w_N phi_D - D_E = 0 at rest, so phi_D = (D_E + w_D phi_N)/w_N
     and the heading error is -phi_D: an east drift turns the INS heading west (negative).

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Hand-worked cases for every function of insalign_ros.core.frames.
+"""
+Hand-worked cases for every function of insalign_ros.core.frames.
 
 Expected values are written out from the geometry (which way each body axis points), not
 computed with the functions under test.
@@ -71,7 +72,7 @@ def test_rot_enu_flu_axes(name, roll, pitch, heading, columns):
 
 
 def canonical(q):
-    """The quaternion (x, y, z, w) of the pair +-q whose first non-zero of (w, x, y, z) is > 0."""
+    """Return the one of +-q (x, y, z, w) whose first non-zero of (w, x, y, z) is > 0."""
     q = np.asarray(q, dtype=float)
     for value in (q[3], q[0], q[1], q[2]):
         if abs(value) > 1e-12:

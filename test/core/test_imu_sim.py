@@ -21,10 +21,9 @@ import pytest
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.options import sim as sim_config
 from insalign_ros.core import earth, frames, imu_errors, units
-from insalign_ros.core.imu_sim import (Disturbances, simulate_static_imu, Site,
-                                       StaticImuSimulator)
+from insalign_ros.core.imu_sim import Disturbances, simulate_static_imu, Site, StaticImuSimulator
+from insalign_ros.options import sim as sim_config
 
 D = math.radians
 LAT = D(45.0)
@@ -238,22 +237,22 @@ def test_vibration_amplitudes():
 
 
 @pytest.mark.parametrize('kwargs,match', [
-    (dict(rate_hz=-100.0), 'rate_hz'),
-    (dict(rate_hz=float('nan')), 'rate_hz'),
-    (dict(duration_s=-1.0), 'duration_s'),
-    (dict(site=Site(D(95.0))), 'latitude'),
-    (dict(site=Site(float('nan'))), 'latitude'),
-    (dict(rph_rad=[0.0, D(90.0), 0.0]), 'pitch'),
-    (dict(rph_rad=[float('nan'), 0.0, 0.0]), 'rph_rad'),
-    (dict(spec=dataclasses.replace(PAPER, gyro_arw=-1.0)), 'gyro_arw'),
-    (dict(spec=dataclasses.replace(PAPER, accel_vrw=float('nan'))), 'accel_vrw'),
-    (dict(disturbances=Disturbances(sway_frequency_hz=0.0)), 'frequenc'),
-    (dict(disturbances=Disturbances(vibration_accel_amplitude_mps2=-1.0)), 'vibration'),
-    (dict(runs=0), 'runs'),
+    ({'rate_hz': -100.0}, 'rate_hz'),
+    ({'rate_hz': float('nan')}, 'rate_hz'),
+    ({'duration_s': -1.0}, 'duration_s'),
+    ({'site': Site(D(95.0))}, 'latitude'),
+    ({'site': Site(float('nan'))}, 'latitude'),
+    ({'rph_rad': [0.0, D(90.0), 0.0]}, 'pitch'),
+    ({'rph_rad': [float('nan'), 0.0, 0.0]}, 'rph_rad'),
+    ({'spec': dataclasses.replace(PAPER, gyro_arw=-1.0)}, 'gyro_arw'),
+    ({'spec': dataclasses.replace(PAPER, accel_vrw=float('nan'))}, 'accel_vrw'),
+    ({'disturbances': Disturbances(sway_frequency_hz=0.0)}, 'frequenc'),
+    ({'disturbances': Disturbances(vibration_accel_amplitude_mps2=-1.0)}, 'vibration'),
+    ({'runs': 0}, 'runs'),
 ])
 def test_validation_errors(kwargs, match):
-    args = dict(site=SITE, rph_rad=[0.0, 0.0, 0.0], duration_s=1.0, rate_hz=100.0, spec=PAPER,
-                rng=0)
+    args = {'site': SITE, 'rph_rad': [0.0, 0.0, 0.0], 'duration_s': 1.0, 'rate_hz': 100.0,
+            'spec': PAPER, 'rng': 0}
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         simulate_static_imu(**args)
@@ -292,15 +291,15 @@ def test_config_maps_options_to_si():
 
 
 @pytest.mark.parametrize('values,message', [
-    (dict(rate_hz=-5.0), '`rate_hz` must be within (0, 10000] Hz, got -5'),
-    (dict(rate_hz=0.0), '`rate_hz` must be within (0, 10000] Hz, got 0'),
-    (dict(latitude_deg=95.0), '`latitude_deg` must be within [-90, 90] deg, got 95'),
-    (dict(latitude_deg=float('nan')), '`latitude_deg` must be a finite number'),
-    (dict(pitch_deg=90.0), '`pitch_deg` must be within (-90, 90) deg'),
-    (dict(grade='consumer'), '`grade` must be one of'),
-    (dict(seed=1.5), '`seed` must be an integer'),
-    (dict(accel_bias_ug=-1.0), '`accel_bias_ug` must be within'),
-    (dict(frame_id=''), '`frame_id` must be a non-empty name'),
+    ({'rate_hz': -5.0}, '`rate_hz` must be within (0, 10000] Hz, got -5'),
+    ({'rate_hz': 0.0}, '`rate_hz` must be within (0, 10000] Hz, got 0'),
+    ({'latitude_deg': 95.0}, '`latitude_deg` must be within [-90, 90] deg, got 95'),
+    ({'latitude_deg': float('nan')}, '`latitude_deg` must be a finite number'),
+    ({'pitch_deg': 90.0}, '`pitch_deg` must be within (-90, 90) deg'),
+    ({'grade': 'consumer'}, '`grade` must be one of'),
+    ({'seed': 1.5}, '`seed` must be an integer'),
+    ({'accel_bias_ug': -1.0}, '`accel_bias_ug` must be within'),
+    ({'frame_id': ''}, '`frame_id` must be a non-empty name'),
 ])
 def test_config_rejects_bad_values(values, message):
     with pytest.raises(sim_config.ConfigError) as info:

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The Monte Carlo study: shapes, determinism, chi-square consistency, figures and the CLI.
+"""
+The Monte Carlo study: shapes, determinism, chi-square consistency, figures and the CLI.
 
 A consistent filter puts RMS error / mean sigma over R runs inside the chi-square band
 ``sqrt(chi2.ppf([0.025, 0.975], R) / R)`` 95 % of the time. The studies here are seeded, so
@@ -27,7 +28,7 @@ import pytest
 
 from insalign_ros.core import montecarlo as mc
 
-SMALL = dict(runs=10, duration_s=150.0, seed=4)
+SMALL = {'runs': 10, 'duration_s': 150.0, 'seed': 4}
 
 
 @pytest.fixture(scope='module')
@@ -98,8 +99,12 @@ def test_small_study_is_consistent(small, case):
 
 
 def test_still_body_makes_the_filter_pessimistic():
-    """Without the rest motion the ZUPT noise the filter assumes is absent: early tilt
-    errors are well below the filter's sigma (the reason the study moves the body)."""
+    """
+    Without the rest motion the filter is pessimistic.
+
+    The ZUPT noise the filter assumes is absent: early tilt errors are well below the filter's
+    sigma (the reason the study moves the body).
+    """
     res = mc.run_study(1, runs=30, duration_s=10.0, seed=3, rest_motion=False)
     assert res.rest_motion_sd_mps == 0.0
     row = res.statistics(times=(10.0,), quantities=('roll',))[0]

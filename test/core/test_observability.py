@@ -40,7 +40,8 @@ def test_as_dict_is_the_cli_json():
 
 
 def _null_vectors(latitude_rad):
-    """Return the unobservable directions worked out from eq. 9-14 (level, north, at rest).
+    """
+    Return the unobservable directions worked out from eq. 9-14 (level, north, at rest).
 
     dV stays zero for all time iff g phi_E + B_N = 0, -g phi_N + B_E = 0, B_D = 0 and phi is
     constant, which fixes D_N = w_D phi_E, D_D = -w_N phi_E, w_N phi_D = D_E + w_D phi_N.
@@ -78,7 +79,8 @@ def test_unobservable_directions_span_the_null_space(latitude_deg):
 
 
 def _cancellation(obs, v):
-    """Return |sum_j O_ij v_j| / sum_j |O_ij v_j| per row (0: v is a null vector).
+    """
+    Return |sum_j O_ij v_j| / sum_j |O_ij v_j| per row (0: v is a null vector).
 
     Rows with no contribution count as 0.
     """

@@ -26,7 +26,8 @@ PERFECT = imu_errors.ImuErrorSpec(0.0, 0.0, 0.0, 0.0)
 
 
 def brute_force_increments(omega, f, dt, starts):
-    """Per-sample loop of the sums segment_increments documents (second order in phi).
+    """
+    Per-sample loop of the sums segment_increments documents (second order in phi).
 
     phi    = alpha_prev + beta_prev (running angle sum plus running coning sum)
     rotvec = sum dth + 1/2 phi x dth + 1/12 (phi x (phi x dth) + dth x (dth x phi))

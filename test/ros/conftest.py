@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Fixtures for tests that run nodes as subprocesses and talk to them from the test process.
+"""
+Fixtures for tests that run nodes as subprocesses and talk to them from the test process.
 
 The test process uses its own rclpy Context (not the default one), so these fixtures combine
 with ``ros_context`` from test/conftest.py. Subprocesses inherit the ROS environment set there
@@ -63,7 +64,7 @@ class Graph:
 
 @pytest.fixture
 def graph():
-    """A rclpy node ``test_<id>`` in its own context, spun by a SingleThreadedExecutor."""
+    """Return a rclpy node ``test_<id>`` in its own context, spun by a SingleThreadedExecutor."""
     rclpy = pytest.importorskip('rclpy')
     from rclpy.executors import SingleThreadedExecutor
 
@@ -115,7 +116,8 @@ class NodeProcess:
 
 @pytest.fixture
 def start_node():
-    """Start nodes: ``start_node(module, *parameters, name=None) -> NodeProcess``.
+    """
+    Start nodes: the fixture is called with ``module, *parameters, name=None``.
 
     Every node still running at the end of the test gets SIGINT (then SIGKILL).
     """

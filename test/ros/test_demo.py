@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``python -m insalign_ros.tools.demo --quick`` end to end (imu_sim + fine_alignment processes)."""
+"""``python -m insalign_ros.tools.demo --quick`` end to end (imu_sim + fine_alignment)."""
 
 import importlib.util
 import re
@@ -22,9 +22,9 @@ import pytest
 
 pytest.importorskip('rclpy')
 
+from insalign_ros.bag.reader import bag_summary  # noqa: E402
 from insalign_ros.tools import demo  # noqa: E402
 from insalign_ros.tools import ros_process  # noqa: E402
-from insalign_ros.bag.reader import bag_summary  # noqa: E402
 
 ROW = re.compile(r'^(roll|pitch|heading)\s+(\S+)' + r' \|\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)' * 2,
                  re.M)

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The fine_alignment node in-process, fed over DDS by a test node.
+"""
+The fine_alignment node in-process, fed over DDS by a test node.
 
 Conventions, services, every bad-input case, the heading topic, parameters, recording, and
 equality with ``insalign align`` on the same bag.
@@ -28,12 +29,12 @@ import pytest
 
 pytest.importorskip('rclpy')
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402, I100
 from geometry_msgs.msg import PoseWithCovarianceStamped  # noqa: E402
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
 from insalign_interfaces.srv import SetHeading  # noqa: E402
-import rclpy  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
+import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
@@ -41,14 +42,14 @@ from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from insalign_ros.options import align as align_config  # noqa: E402
-from insalign_ros.messages import imu as messages  # noqa: E402
-from insalign_ros.reporting import report  # noqa: E402
 from insalign_ros.bag import iter_bag, read_imu  # noqa: E402
 from insalign_ros.cli import main as cli_main  # noqa: E402
 from insalign_ros.cli.align import align_arrays  # noqa: E402
 from insalign_ros.core import earth, frames  # noqa: E402
+from insalign_ros.messages import imu as messages  # noqa: E402
 from insalign_ros.node.fine_alignment import FineAlignmentNode, StartupError  # noqa: E402
+from insalign_ros.options import align as align_config  # noqa: E402
+from insalign_ros.reporting import report  # noqa: E402
 
 LAT_DEG = 45.0
 T0_NS = 1_700_000_000_000_000_000

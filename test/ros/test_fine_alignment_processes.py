@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""imu_sim and fine_alignment as two processes over Fast DDS.
+"""
+imu_sim and fine_alignment as two processes over Fast DDS.
 
 Accuracy against the truth, set-heading (case 2), refused requests, recording across SIGKILL,
 SIGINT and SIGTERM, the parameter file and the missing latitude.
@@ -28,7 +29,7 @@ import pytest
 
 pytest.importorskip('rclpy')
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
 from insalign_interfaces.srv import SetHeading  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
@@ -37,9 +38,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
-from insalign_ros.messages import imu_wire  # noqa: E402
 from insalign_ros.bag.reader import bag_summary  # noqa: E402
 from insalign_ros.core import frames  # noqa: E402
+from insalign_ros.messages import imu_wire  # noqa: E402
 
 SIM, NODE = 'sim_node.imu_sim_node', 'insalign_ros.node.fine_alignment'
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)

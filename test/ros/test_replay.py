@@ -22,18 +22,17 @@ import pytest
 
 pytest.importorskip('rclpy')
 
-from geometry_msgs.msg import QuaternionStamped  # noqa: E402
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
-                       ReliabilityPolicy)
+from geometry_msgs.msg import QuaternionStamped  # noqa: E402, I100
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from insalign_ros.tools import ros_process  # noqa: E402
 from insalign_ros.bag.reader import iter_bag, read_imu  # noqa: E402
 from insalign_ros.cli import main as cli  # noqa: E402
 from insalign_ros.cli import replay  # noqa: E402
+from insalign_ros.tools import ros_process  # noqa: E402
 
 IMU = '/imu/data_raw'
 ORIENTATION = '/imu/truth/orientation'

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``insalign set-heading | clear-heading | status`` against a fake node in the test process.
+"""
+``insalign set-heading | clear-heading | status`` against a fake node in the test process.
 
 The fake node (its own context, spun in a thread) offers ``~/set_heading``,
 ``~/clear_heading`` and a transient-local ``~/status``, so these tests do not depend on the
@@ -30,16 +31,16 @@ import pytest
 
 pytest.importorskip('rclpy')
 
+from insalign_interfaces.msg import AlignmentStatus  # noqa: E402, I100
+from insalign_interfaces.srv import SetHeading  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
-from insalign_interfaces.srv import SetHeading  # noqa: E402
-from insalign_ros.tools import ros_process  # noqa: E402
 from insalign_ros.cli import main as cli  # noqa: E402
 from insalign_ros.cli import service_calls  # noqa: E402
+from insalign_ros.tools import ros_process  # noqa: E402
 
 
 class FakeAligner:

@@ -1,0 +1,21 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""What the ament linter tests check: the package's Python sources, from the repository root."""
+
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SOURCES = [str(ROOT / name) for name in ('insalign_ros', 'sim_node', 'test', 'bench', 'tools',
+                                         'setup.py')]
+"""The trees the linters read (never .venv, build/ or generated interfaces)."""
