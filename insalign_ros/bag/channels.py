@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The topics of a bag being written: one Schema record per type, one Channel per topic.
+"""
+The topics of a bag being written: one Schema record per type, one Channel per topic.
 
 :class:`Channels` numbers schemas and channels from 1 in the order they are added, keeps their
 records (the summary section repeats them), the message count and next sequence number of
@@ -30,7 +31,8 @@ def topic_name(topic):
 
 
 class Channels:
-    """Schemas and channels of one bag.
+    """
+    Schemas and channels of one bag.
 
     Attributes
     ----------
@@ -51,7 +53,8 @@ class Channels:
         self.seq = {}
 
     def add(self, name, type_name, qos_yaml, profiles, definition, type_hash, out):
-        """Register topic `name` (with its ``/``); append new Schema/Channel records to `out`.
+        """
+        Register topic `name` (with its ``/``); append new Schema/Channel records to `out`.
 
         `type_name` is normalized, `qos_yaml` and `profiles` are what
         :func:`insalign_ros.bag.qos.resolve_qos` returns; `definition` and `type_hash` are

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Chunks of a bag being read: decompression, record walk, message-index lookup, salvage.
+"""
+Chunks of a bag being read: decompression, record walk, message-index lookup, salvage.
 
 A :class:`Chunk` is where a Chunk record's data lies in the file. Its messages are found from
 its MessageIndex records when they are usable (:func:`from_index`: a few numpy operations, no
@@ -31,7 +32,8 @@ _CHUNK_HEAD = struct.Struct('<QQQI')  # start, end, uncompressed size, uncompres
 
 
 class Chunk:
-    """One chunk: time range, compression, data at ``buf[lo:hi]``, and what was read of it.
+    """
+    One chunk: time range, compression, data at ``buf[lo:hi]``, and what was read of it.
 
     ``index`` maps channel id to the (log time, offset) pairs of its MessageIndex record,
     ``data`` caches the decompressed records and ``walked`` the message arrays of
@@ -51,7 +53,8 @@ class Chunk:
 
 
 def chunk_head(buf, lo):
-    """Decode the Chunk record whose content starts at ``buf[lo]``.
+    """
+    Decode the Chunk record whose content starts at ``buf[lo]``.
 
     Returns (start, end, uncompressed size, CRC, compression, data start, data end).
     """
@@ -62,7 +65,8 @@ def chunk_head(buf, lo):
 
 
 def decompress(buf, chunk, zstd):
-    """Return the records of `chunk`, checked against its size and CRC (any error if corrupt).
+    """
+    Return the records of `chunk`, checked against its size and CRC (any error if corrupt).
 
     `zstd` is a ``zstandard.ZstdDecompressor``; lz4 chunks need the ``lz4`` package.
     """
@@ -84,7 +88,8 @@ def decompress(buf, chunk, zstd):
 
 
 def salvage(buf, lo, zstd):
-    """Return a partial :class:`Chunk` of the records of a Chunk cut by the end of `buf`.
+    """
+    Return a partial :class:`Chunk` of the records of a Chunk cut by the end of `buf`.
 
     `lo` is where the record's content starts; the data is decompressed as far as it goes
     (a streaming decompressor returns what the complete frames hold). None if nothing can be
@@ -112,7 +117,8 @@ def salvage(buf, lo, zstd):
 
 
 def walk(data, register):
-    """Walk the records of a chunk's `data`.
+    """
+    Walk the records of a chunk's `data`.
 
     Parameters
     ----------
@@ -150,7 +156,8 @@ def walk(data, register):
 
 
 def from_index(chunk, data, cids):
-    """Message arrays of the channels `cids` of `chunk`, from its MessageIndex records.
+    """
+    Message arrays of the channels `cids` of `chunk`, from its MessageIndex records.
 
     Returns the arrays of :func:`walk` (grouped by channel), or None if the index does not
     match the records in `data` (then walk them instead).

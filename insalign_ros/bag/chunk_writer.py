@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The open chunk of the writer: message records, their message index, and the Chunk record.
+"""
+The open chunk of the writer: message records, their message index, and the Chunk record.
 
 Messages are appended to one uncompressed buffer (one record at a time, or many equal-size
 rows at once with numpy), with the time and offset of each for the channel's MessageIndex.
@@ -30,7 +31,8 @@ from insalign_ros.bag.records import OP_MESSAGE, OP_MESSAGE_INDEX, record
 
 
 class OpenChunk:
-    """Records of the chunk being filled (uncompressed), its time range and message index.
+    """
+    Records of the chunk being filled (uncompressed), its time range and message index.
 
     Attributes
     ----------
@@ -62,7 +64,8 @@ class OpenChunk:
         self._extend(1, log_time_ns, log_time_ns)
 
     def append_rows(self, cid, seq0, rows, log_t, pub_t):
-        """Append one Message record per row of `rows` (uint8, (k, size)) in one numpy copy.
+        """
+        Append one Message record per row of `rows` (uint8, (k, size)) in one numpy copy.
 
         `seq0` is the sequence number of the first row; `log_t` and `pub_t` are the k times
         [ns]. The bytes are those k :meth:`append` calls would give.
@@ -112,7 +115,8 @@ class OpenChunk:
         return parts, offsets, pos - chunk_end_offset
 
     def encode(self, chunk_offset, compression, compressor):
-        """Compress the chunk into its Chunk and MessageIndex records, to write at `chunk_offset`.
+        """
+        Compress the chunk into its Chunk and MessageIndex records, to write at `chunk_offset`.
 
         Parameters
         ----------

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Crash safety of an unfinished bag: a file that always ends in a valid tail, and a flush timer.
+"""
+Crash safety of an unfinished bag: a file that always ends in a valid tail, and a flush timer.
 
 :class:`TailFile` writes by position. Each flush writes the new data followed by
 :data:`UNFINISHED_TAIL` (``DataEnd``, an empty ``Footer`` and the closing magic) in one
@@ -32,7 +33,8 @@ UNFINISHED_TAIL = DATA_END + footer()
 
 
 class TailFile:
-    """A new bag file written by offset; `pos` is the end of the data written so far [bytes].
+    """
+    A new bag file written by offset; `pos` is the end of the data written so far [bytes].
 
     Parameters
     ----------
@@ -83,7 +85,8 @@ class TailFile:
 
 
 class FlushTimer:
-    """Daemon thread that calls `tick` every `interval` seconds until stopped.
+    """
+    Daemon thread that calls `tick` every `interval` seconds until stopped.
 
     It holds `tick` (a bound method) only through a weak reference, so an abandoned writer is
     still freed, and its finalizer still closes the file; the thread then ends by itself.

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Deterministic CDR of rclpy messages: ``serialize_message`` with its alignment padding zeroed.
+"""
+Deterministic CDR of rclpy messages: ``serialize_message`` with its alignment padding zeroed.
 
 rclpy leaves the XCDR1 alignment padding bytes uninitialized, so equal messages serialize to
 different bytes between runs. :func:`serialize_deterministic` walks the message's field types
@@ -84,7 +85,8 @@ def _padding_ranges(msg):
 
 
 def serialize_deterministic(msg):
-    """``rclpy.serialization.serialize_message`` with the alignment padding set to zero.
+    """
+    ``rclpy.serialization.serialize_message`` with the alignment padding set to zero.
 
     Parameters
     ----------

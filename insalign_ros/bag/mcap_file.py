@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The parsed structure of one MCAP file, read as far as its records are complete.
+"""
+The parsed structure of one MCAP file, read as far as its records are complete.
 
 :class:`BagFile` reads the whole file, its Header and (if the file was finished) its summary
 section, then walks the data section once: Schema, Channel and Metadata records are decoded,
@@ -43,7 +44,8 @@ class BagReadError(ValueError):
 
 
 class BagFile:
-    """The parsed structure of one MCAP file (records walked, chunks decompressed lazily).
+    """
+    The parsed structure of one MCAP file (records walked, chunks decompressed lazily).
 
     Attributes
     ----------

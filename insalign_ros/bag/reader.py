@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Fast, truncation-tolerant reader of ROS 2 MCAP bags.
+"""
+Fast, truncation-tolerant reader of ROS 2 MCAP bags.
 
 The file is read into memory and its records are walked directly (``struct.unpack_from``,
 zstd/lz4 chunk decompression); message indexes, when present, locate the messages of a channel
@@ -133,7 +134,8 @@ def _ordered(bag, cids):
 
 
 def iter_bag(path, topics=None):
-    """Iterate over the messages of an MCAP bag in log-time order.
+    """
+    Iterate over the messages of an MCAP bag in log-time order.
 
     Parameters
     ----------
@@ -194,7 +196,8 @@ def _imu_channels(table, topic):
 
 
 def read_imu(path, topic=None):
-    """Read and decode every ``sensor_msgs/msg/Imu`` message of one topic in bulk.
+    """
+    Read and decode every ``sensor_msgs/msg/Imu`` message of one topic in bulk.
 
     Parameters
     ----------
@@ -246,7 +249,8 @@ def read_imu(path, topic=None):
 
 
 def bag_summary(path):
-    """Summarize a bag like ``ros2 bag info``: topics, types, counts, time range, compression.
+    """
+    Summarize a bag like ``ros2 bag info``: topics, types, counts, time range, compression.
 
     Uses the summary section when the file has one, and scans the records otherwise (so an
     unfinished or truncated file works too).

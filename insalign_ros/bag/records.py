@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""MCAP record framing: magic, opcodes, strings and maps, and the records both sides share.
+"""
+MCAP record framing: magic, opcodes, strings and maps, and the records both sides share.
 
 Everything here is the byte layout of the MCAP specification (little-endian; a record is opcode
 u8, content length u64, content), encoded for the writer and decoded for the reader, so that the

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The ``rosbag2`` Metadata record: rosbag2's ``metadata.yaml`` (BagMetadata version 9) in MCAP.
+"""
+The ``rosbag2`` Metadata record: rosbag2's ``metadata.yaml`` (BagMetadata version 9) in MCAP.
 
 rosbag2_storage_mcap stores the bag's metadata in one Metadata record named ``rosbag2`` whose
 ``serialized_metadata`` value is the YAML that ``ros2 bag info`` and ``ros2 bag play`` read.
@@ -27,7 +28,8 @@ RECORD_NAME = 'rosbag2'
 
 
 def metadata_record(file_name, topics, message_count, start, end, custom_data, ros_distro):
-    """Return the ``rosbag2`` Metadata record of a single-file bag.
+    """
+    Return the ``rosbag2`` Metadata record of a single-file bag.
 
     Parameters
     ----------

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The end of a finished bag: Metadata, DataEnd, the summary section and the real Footer.
+"""
+The end of a finished bag: Metadata, DataEnd, the summary section and the real Footer.
 
 :func:`closing_blob` writes what ``BagWriter.close()`` puts in place of the unfinished tail:
 the Metadata record, ``DataEnd``, the summary (Schema, Channel, Statistics, ChunkIndex and
@@ -28,7 +29,8 @@ from insalign_ros.bag.records import OP_STATISTICS, OP_SUMMARY_OFFSET, record, R
 
 
 def closing_blob(offset, metadata, schemas, channels, counts, chunk_indexes, start, end):
-    """Bytes that end a bag whose data section ends at `offset`.
+    """
+    Bytes that end a bag whose data section ends at `offset`.
 
     Parameters
     ----------
@@ -77,7 +79,8 @@ def closing_blob(offset, metadata, schemas, channels, counts, chunk_indexes, sta
 
 
 def read_summary(buf, data_start, register):
-    """Parse the summary section of the file `buf`, if it has one.
+    """
+    Parse the summary section of the file `buf`, if it has one.
 
     Parameters
     ----------

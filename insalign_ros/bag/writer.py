@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Crash-safe, deterministic writer of single-file ROS 2 MCAP bags.
+"""
+Crash-safe, deterministic writer of single-file ROS 2 MCAP bags.
 
 The file is what rosbag2_storage_mcap (Jazzy) writes, so ``ros2 bag info/play file.mcap``,
 Foxglove, rosbags and the mcap tools read it: profile ``ros2``, schemas ``ros2msg`` built from
@@ -78,7 +79,8 @@ class BagWriteError(OSError):
 
 
 class BagWriter:
-    """Write ROS 2 messages into one ``.mcap`` file.
+    """
+    Write ROS 2 messages into one ``.mcap`` file.
 
     Parameters
     ----------
@@ -170,11 +172,12 @@ class BagWriter:
 
     @property
     def closed(self):
-        """True once :meth:`close` has run."""
+        """Whether :meth:`close` has run."""
         return self._closed
 
     def add_topic(self, topic, type_name, qos='reliable', *, definition=None, type_hash=None):
-        """Register a topic; returns its MCAP channel id (the same id for a repeated call).
+        """
+        Register a topic; returns its MCAP channel id (the same id for a repeated call).
 
         Parameters
         ----------
@@ -212,7 +215,8 @@ class BagWriter:
                                       type_hash, self._pending)
 
     def write(self, topic, cdr_bytes, log_time_ns, publish_time_ns=None):
-        """Append one serialized message.
+        """
+        Append one serialized message.
 
         Parameters
         ----------
@@ -245,7 +249,8 @@ class BagWriter:
             self._maybe_flush()
 
     def write_many(self, topic, messages, log_time_ns, publish_time_ns=None):
-        """Append many messages of one topic at once (vectorized when they have equal sizes).
+        """
+        Append many messages of one topic at once (vectorized when they have equal sizes).
 
         Parameters
         ----------
@@ -299,7 +304,8 @@ class BagWriter:
                 self._maybe_flush()
 
     def write_message(self, topic, msg, log_time_ns, publish_time_ns=None):
-        """Serialize a ROS message with rclpy and append it (rclpy is imported only here).
+        """
+        Serialize a ROS message with rclpy and append it (rclpy is imported only here).
 
         rclpy leaves its CDR alignment padding uninitialized (it differs between runs); the
         padding is zeroed here, and the result checked by deserializing it, so that equal
@@ -314,7 +320,8 @@ class BagWriter:
             self._flush_locked()
 
     def close(self):
-        """Flush, write the rosbag2 metadata record, the summary and the footer; idempotent.
+        """
+        Flush, write the rosbag2 metadata record, the summary and the footer; idempotent.
 
         Raises
         ------
