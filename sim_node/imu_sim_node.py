@@ -43,7 +43,6 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile
@@ -54,6 +53,7 @@ from std_msgs.msg import String
 
 from insalign_ros.core import frames
 from insalign_ros.messages import imu as messages
+from insalign_ros.node.support import run_node, StartupError
 from insalign_ros.options import sim as sim_config
 from insalign_ros.options.sim import ConfigError, OPTIONS, SimConfig
 
@@ -67,10 +67,6 @@ MAX_SAMPLES_PER_TICK = 20_000
 _PARAMETER_TYPES = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER,
                     str: Parameter.Type.STRING, bool: Parameter.Type.BOOL}
 _NODE_OPTIONS = [option for option in OPTIONS if option.in_node]
-
-
-class StartupError(RuntimeError):
-    """The initial parameters are invalid (already logged)."""
 
 
 def descriptor(option: sim_config.Option) -> ParameterDescriptor:
@@ -255,27 +251,8 @@ def _reason(err: Exception) -> str:
 
 def main(args=None) -> int:
     """Run the node until duration_s elapses, SIGINT or SIGTERM; returns the exit code."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = ImuSimNode()
-        rclpy.spin_until_future_complete(node, node.done)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError:
-        code = 1
-    except Exception:  # noqa: B902 - re-raised unless a signal shut the context down
-        # SIGTERM shuts the context down from rclpy's signal thread; an executor caught between
-        # its context check and building its wait set then raises RCLError ("the given context
-        # is not valid") instead of ExternalShutdownException. That is a normal stop.
-        if node is None or node.context.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(args, ImuSimNode,
+                    lambda node: rclpy.spin_until_future_complete(node, node.done))
 
 
 if __name__ == '__main__':

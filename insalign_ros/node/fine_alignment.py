@@ -51,7 +51,6 @@ from rcl_interfaces.msg import SetParametersResult  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.exceptions import ParameterException  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -67,6 +66,7 @@ from insalign_ros.node import params as node_params  # noqa: E402
 from insalign_ros.node import recorder  # noqa: E402
 from insalign_ros.node import support as node_support  # noqa: E402
 from insalign_ros.node.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
+from insalign_ros.node.support import StartupError  # noqa: E402
 from insalign_ros.options import ConfigError  # noqa: E402
 
 NODE_NAME = 'fine_alignment'
@@ -74,10 +74,6 @@ IMU_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.VOLATILE)
 STATUS_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 THROTTLE_S = 5.0
-
-
-class StartupError(RuntimeError):
-    """The initial parameters are invalid (already logged)."""
 
 
 class FineAlignmentNode(Node):
@@ -333,25 +329,16 @@ class FineAlignmentNode(Node):
         super().destroy_node()
 
 
+def _spin(node: 'FineAlignmentNode') -> None:
+    executor = node_support.make_executor(node.executor_name)
+    executor.add_node(node)
+    while rclpy.ok() and not node.stop_requested:  # not spin(): see node_support
+        executor.spin_once(timeout_sec=0.25)
+
+
 def main(args=None) -> int:
     """Run the node until SIGINT or SIGTERM (exit 0); 1 if the parameters are invalid."""
-    rclpy.init(args=args)
-    node, code = None, 0
-    try:
-        node = FineAlignmentNode()
-        executor = node_support.make_executor(node.executor_name)
-        executor.add_node(node)
-        while rclpy.ok() and not node.stop_requested:  # not spin(): see node_support
-            executor.spin_once(timeout_sec=0.25)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError:
-        code = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return node_support.run_node(args, FineAlignmentNode, _spin)
 
 
 if __name__ == '__main__':

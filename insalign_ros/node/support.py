@@ -11,14 +11,48 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Small pieces of the fine_alignment node: its executor, its TF output, recorded topics."""
+"""Small pieces of the nodes: start-up and shutdown, the executor, TF output, recorded topics."""
 
 from geometry_msgs.msg import TransformStamped
-from rclpy.executors import SingleThreadedExecutor
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from insalign_ros.messages import status as alignment_msgs
 
 TF_TOPIC = '/tf'
+
+
+class StartupError(RuntimeError):
+    """The initial parameters are invalid (already logged)."""
+
+
+def run_node(args, make_node, spin) -> int:
+    """
+    Run a node until it is done, SIGINT or SIGTERM (exit code 0); 1 if it cannot start.
+
+    ``make_node()`` builds the node (raising :class:`StartupError` on invalid parameters);
+    ``spin(node)`` runs it and returns when the node is done.
+    """
+    rclpy.init(args=args)
+    node, code = None, 0
+    try:
+        node = make_node()
+        spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except StartupError:
+        code = 1
+    except Exception:  # noqa: B902 - re-raised unless a signal shut the context down
+        # SIGTERM shuts the context down from rclpy's signal thread; an executor caught between
+        # its context check and building its wait set then raises RCLError ("the given context
+        # is not valid") instead of ExternalShutdownException. That is a normal stop.
+        if node is None or node.context.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
 
 
 def make_executor(name: str):
