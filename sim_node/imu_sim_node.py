@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``imu_sim``: publish a simulated static IMU live (REP-145, ``imu/data_raw``).
+"""
+``imu_sim``: publish a simulated static IMU live (REP-145, ``imu/data_raw``).
 
 A thin translator: ROS parameters -> :class:`insalign_ros.options.sim.SimConfig` -> the core's
 :class:`~insalign_ros.core.imu_sim.StaticImuSimulator` -> :mod:`insalign_ros.messages.imu` ->
@@ -38,22 +39,22 @@ import sys
 import time
 
 from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
-import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, QoSProfile
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from insalign_ros.messages import imu as messages
-from insalign_ros.options import sim as sim_config
 from insalign_ros.core import frames
+from insalign_ros.messages import imu as messages
+from insalign_ros.node.support import run_node, StartupError
+from insalign_ros.options import sim as sim_config
 from insalign_ros.options.sim import ConfigError, OPTIONS, SimConfig
 
 NODE_NAME = 'imu_sim'
@@ -68,12 +69,8 @@ _PARAMETER_TYPES = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER,
 _NODE_OPTIONS = [option for option in OPTIONS if option.in_node]
 
 
-class StartupError(RuntimeError):
-    """The initial parameters are invalid (already logged)."""
-
-
 def descriptor(option: sim_config.Option) -> ParameterDescriptor:
-    """ParameterDescriptor of an option: description with the unit, range, read-only flag."""
+    """Return the ParameterDescriptor of an option: description with unit, range, read-only."""
     desc = ParameterDescriptor(description=option.describe(), read_only=not option.live)
     if option.minimum is not None:
         desc.additional_constraints = f'within {option.range_text()}'
@@ -175,7 +172,7 @@ class ImuSimNode(Node):
 
     # ------------------------------------------------------------------ publishing
     def _sim_time_now(self) -> float:
-        """Simulated time due now [s since the start of the simulation]."""
+        """Simulate time due now [s since the start of the simulation]."""
         return self._seg_sim0 + (time.monotonic() - self._seg_wall0) * self._config.time_scale
 
     def _restart_timer(self):
@@ -246,7 +243,7 @@ class ImuSimNode(Node):
 
 
 def _reason(err: Exception) -> str:
-    """The useful part of an rclpy parameter exception (or any error) as one line."""
+    """Return the useful part of an rclpy parameter exception (or any error) as one line."""
     text = str(err)
     match = re.search(r'Reason: (.*): [\w.]+$', text, re.S)
     return (match.group(1) if match else text).replace('\n', ' ')
@@ -254,27 +251,8 @@ def _reason(err: Exception) -> str:
 
 def main(args=None) -> int:
     """Run the node until duration_s elapses, SIGINT or SIGTERM; returns the exit code."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = ImuSimNode()
-        rclpy.spin_until_future_complete(node, node.done)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError:
-        code = 1
-    except Exception:  # noqa: B902 - re-raised unless a signal shut the context down
-        # SIGTERM shuts the context down from rclpy's signal thread; an executor caught between
-        # its context check and building its wait set then raises RCLError ("the given context
-        # is not valid") instead of ExternalShutdownException. That is a normal stop.
-        if node is None or node.context.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(args, ImuSimNode,
+                    lambda node: rclpy.spin_until_future_complete(node, node.done))
 
 
 if __name__ == '__main__':
