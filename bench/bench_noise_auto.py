@@ -15,8 +15,9 @@
 
 Three configurations over the same 600 s, 100 Hz bag (read once): ``noise: auto`` (the
 default: identification, refinement, monitor), ``grade: paper`` (figures given, monitor on) and
-``grade: paper`` with the monitor off (``adapt_noise`` False: neither). Best of 9 in CPU time (process_time), interleaved,
-because this shared machine's load moves single figures by +-30 %. Also the live node's path
+``grade: paper`` with the monitor off (``adapt_noise`` False: neither). Best of 9 in CPU time
+(process_time), interleaved, because this shared machine's load moves single figures by
++-30 %. Also the live node's path
 (one sample per call) for auto and given.
 
 Run: ``.venv/bin/python bench/bench_noise_auto.py``.
@@ -83,7 +84,7 @@ def run():
             align.align_arrays(read_imu(bag)[0], config)
             full[name].append(time.process_time() - start)
     t_auto, t_bare = min(full['noise auto (default)']), min(full['grade paper, monitor off'])
-    print(f'insalign align, read + decode + align (best of 9, CPU time)')
+    print('insalign align, read + decode + align (best of 9, CPU time)')
     print(f'  noise auto (default)         {t_auto * 1e3:8.1f} ms  {n / t_auto:12,.0f} samples/s'
           f'  {(t_auto / t_bare - 1.0) * 100.0:+6.1f} %')
     print(f'  grade paper, monitor off     {t_bare * 1e3:8.1f} ms  {n / t_bare:12,.0f} samples/s')

@@ -54,8 +54,12 @@ class PeriodHistory:
         self._period_s = None
 
     def add(self, mean_b, period_s, queued):
-        """Period means (runs, k, 3) over ``period_s`` [s] each; ``queued``: wait for
-        :meth:`commit`."""
+        """
+        Add period means (runs, k, 3) over ``period_s`` [s] each.
+
+        Period means (runs, k, 3) over ``period_s`` [s] each; ``queued``: wait for
+        :meth:`commit`.
+        """
         self._period_s = float(np.mean(period_s)) if np.size(period_s) else self._period_s
         if queued:
             self._queue.append([mean_b, 0])
@@ -74,13 +78,17 @@ class PeriodHistory:
                 self._queue.pop(0)
 
     def restart(self):
-        """A gap: start a new continuous record (the old one is dropped)."""
+        """Start a new continuous record after a gap (the old one is dropped)."""
         self._kept = []
         self._queue = []
 
     def random_walk(self, q_white) -> np.ndarray:
-        """Bias random walk per axis [unit/sqrt(s)] explaining the excess over the white
-        density ``q_white`` (3,) [unit^2 s]; zeros where there is no significant excess."""
+        """
+        Return the bias random walk per axis [unit/sqrt(s)] beyond the white noise.
+
+        Bias random walk per axis [unit/sqrt(s)] explaining the excess over the white
+        density ``q_white`` (3,) [unit^2 s]; zeros where there is no significant excess.
+        """
         if not self._kept or self._period_s is None:
             return np.zeros(3)
         y = np.concatenate(self._kept, axis=1) if len(self._kept) > 1 else self._kept[0]

@@ -347,8 +347,12 @@ class FineAlignmentFilter:
         return F
 
     def set_white_noise(self, accel_vrw, gyro_arw):
-        """Use new white-noise densities (VRW [m/s/sqrt(s)], ARW [rad/sqrt(s)]) from the next
-        step on; any inflation applied by :meth:`inflate_noise` is kept on top."""
+        """
+        Use new white-noise densities from the next step on.
+
+        Use new white-noise densities (VRW [m/s/sqrt(s)], ARW [rad/sqrt(s)]) from the next
+        step on; any inflation applied by :meth:`inflate_noise` is kept on top.
+        """
         scale = self._noise_inflation
         self._Qc[:3, :3] = np.eye(3) * accel_vrw ** 2 * scale
         self._Qc[3:6, 3:6] = np.eye(3) * gyro_arw ** 2 * scale
@@ -361,7 +365,10 @@ class FineAlignmentFilter:
         self._cache = None
 
     def add_bias_variance(self, accel_var, gyro_var):
-        """Widen the bias priors by ``accel_var`` [m^2/s^4] and ``gyro_var`` [rad^2/s^2] per
+        """
+        Widen the bias priors (bias instability found late).
+
+        Widen the bias priors by ``accel_var`` [m^2/s^4] and ``gyro_var`` [rad^2/s^2] per
         axis (bias instability found late: the bias is that much less certain than assumed).
 
         The horizontal biases are unobservable at rest: ZUPTs see only ``g phi_E - B_N``,
@@ -393,8 +400,12 @@ class FineAlignmentFilter:
             self.P += var * down[:, :, None] * down[:, None, :]
 
     def inflate_noise(self, factor):
-        """Scale the white process noise (VRW, ARW) and the velocity/attitude covariance by
-        ``factor`` (variances): the remedy of the consistency monitor (core/nis_monitor)."""
+        """
+        Scale the white process noise and the velocity/attitude covariance.
+
+        Scale the white process noise (VRW, ARW) and the velocity/attitude covariance by
+        ``factor`` (variances): the remedy of the consistency monitor (core/nis_monitor).
+        """
         factor = float(factor)
         self._noise_inflation *= factor
         self._Qc[:6, :6] *= factor
@@ -404,9 +415,13 @@ class FineAlignmentFilter:
         self._cache = None
 
     def zupt_innovation_parts(self):
-        """Per-axis variances [m^2/s^2] of a ZUPT innovation, averaged over runs and axes:
+        """
+        Return the ZUPT innovation variance and its white-process-noise share.
+
+        Per-axis variances [m^2/s^2] of a ZUPT innovation, averaged over runs and axes:
         the whole predicted one ``H P H^T + R`` and the share of the last interval's white
-        process noise ``H Qd H^T`` (for covariance matching of Q, core/nis_monitor)."""
+        process noise ``H Qd H^T`` (for covariance matching of Q, core/nis_monitor).
+        """
         qd = 0.0 if self._cache is None else float(
             np.mean(np.trace(np.broadcast_to(self._cache[3], (self.runs, N_STATES, N_STATES))
                              [:, :3, :3], axis1=-2, axis2=-1))) / 3.0

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The mismatch Monte Carlo: is the alignment honest on an IMU it was not told about?
+"""
+The mismatch Monte Carlo: honest alignment on an IMU it was not told about.
 
 For each simulated IMU (:data:`CASES`: every grade, and the paper's IMU under random and
 sinusoidal vibration and under sway), ``runs`` seeded runs with a random attitude (roll and
@@ -93,8 +94,12 @@ class CaseResult:
 
 
 def simulate_runs(name, runs, duration_s, rate_hz, seed):
-    """Per-run records with random attitudes: stamps (n,), f_b and omega_ib_b (runs, n, 3)
-    FRD, and the true rph (runs, n, 3) [rad]."""
+    """
+    Simulate per-run records with random attitudes.
+
+    Per-run records with random attitudes: stamps (n,), f_b and omega_ib_b (runs, n, 3)
+    FRD, and the true rph (runs, n, 3) [rad].
+    """
     grade, disturbances = CASES[name]
     spec = imu_errors.GRADES[grade]
     site = imu_sim.Site(math.radians(LATITUDE_DEG))
@@ -140,13 +145,17 @@ def run_case(name, runs=50, duration_s=600.0, rate_hz=100.0, seed=1, config=None
 
 
 def given_paper_config() -> AlignmentConfig:
-    """The old default of ``insalign align`` with no grade: Table 1 as given, no adaptation
-    (to reproduce the issue's table)."""
+    """
+    Return the old default of ``insalign align`` with no grade (Table 1 as given).
+
+    The old default of ``insalign align`` with no grade: Table 1 as given, no adaptation
+    (to reproduce the issue's table).
+    """
     return AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), adapt_noise=False)
 
 
 def table(results) -> str:
-    """The README table (markdown)."""
+    """Format the results as the markdown table of the README."""
     lines = ['| IMU (simulated) | runs | RMS err/sigma roll, pitch, heading | 95 % band '
              '| max abs err/sigma | heading sigma [deg] | restarts | noise auto identified |',
              '|---|---|---|---|---|---|---|---|']

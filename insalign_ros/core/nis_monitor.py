@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Consistency monitor on the innovations: does the noise model match this IMU?
+"""
+Consistency monitor on the innovations: does the noise model match this IMU.
 
 A consistent filter's NIS is chi-square with ``m`` degrees of freedom at every update, and
 independent between updates, so the sum over a window of ``N`` accepted updates (and over the
@@ -98,8 +99,12 @@ class NisMonitor:
         self._restart_window()
 
     def add(self, nis, dof, accepted) -> float:
-        """One update's NIS (runs,) with ``dof`` each; returns the ratio of a window that
-        failed high (adapt now, :meth:`matched_inflation`), 1.0 otherwise."""
+        """
+        Add one update's NIS and test the window when it is full.
+
+        One update's NIS (runs,) with ``dof`` each; returns the ratio of a window that
+        failed high (adapt now, :meth:`matched_inflation`), 1.0 otherwise.
+        """
         if np.size(nis) == 1:  # one alignment (the node, insalign align): scalar path
             value = float(np.reshape(nis, -1)[0])
             if bool(np.reshape(accepted, -1)[0]) and math.isfinite(value):
@@ -125,9 +130,13 @@ class NisMonitor:
         return verdict.ratio
 
     def matched_inflation(self, ratio, innovation_var, process_var) -> float:
-        """Factor on the white process noise that explains a window's NIS ``ratio``, given
+        """
+        Return the factor on the white process noise that explains a NIS ratio.
+
+        Factor on the white process noise that explains a window's NIS ``ratio``, given
         the predicted innovation variance and its white-process-noise share (per axis);
-        recorded in :attr:`inflation` (capped at ``MAX_INFLATION`` in total)."""
+        recorded in :attr:`inflation` (capped at ``MAX_INFLATION`` in total).
+        """
         factor = 1.0 + (ratio - 1.0) * innovation_var / max(process_var, 1e-30)
         factor = min(max(factor, ratio), MAX_INFLATION / self.inflation)
         self.inflation *= factor
@@ -141,7 +150,7 @@ class NisMonitor:
         return Verdict(ratio=nis_sum / dof, low=float(low), high=float(high), dof=dof)
 
     def warning(self) -> str:
-        """The user-facing text once a window failed high ('' otherwise)."""
+        """Return the user-facing text once a window failed high ('' otherwise)."""
         if not self.failures:
             return ''
         return (f'the noise model does not match this IMU: windowed NIS {self.worst_ratio:.3g}'
@@ -157,4 +166,3 @@ class NisMonitor:
                 'nis_ratio_high': None if v is None else v.high,
                 'state': 'collecting' if v is None else v.state,
                 'windows_failed': self.failures, 'noise_inflation': self.inflation}
-

@@ -110,8 +110,12 @@ class _Scale:
         # weight (k,), count (k,), next row]
 
     def add(self, y, step_s, interval=None):
-        """``y`` (runs, n, 3) of mean values over ``step_s`` (scalar or (n,)) each; with
-        ``interval`` (n,) (non-decreasing ids) the sums are queued per interval."""
+        """
+        Add mean values over ``step_s`` each.
+
+        ``y`` (runs, n, 3) of mean values over ``step_s`` (scalar or (n,)) each; with
+        ``interval`` (n,) (non-decreasing ids) the sums are queued per interval.
+        """
         n = y.shape[1]
         if n == 0:
             return
@@ -189,17 +193,25 @@ class NoiseIdentifier:
         self._runs = 1
 
     def add_samples(self, f_b, omega_ib_b, dt_s, interval=None):
-        """Raw samples: specific force [m/s^2] and rate [rad/s], FRD, shape (runs, n, 3);
+        """
+        Add raw samples.
+
+        Raw samples: specific force [m/s^2] and rate [rad/s], FRD, shape (runs, n, 3);
         ``dt_s`` the sample intervals [s], shape (n,) (or a scalar). With ``interval`` (n,),
-        the filter interval of each sample, they wait for :meth:`commit`."""
+        the filter interval of each sample, they wait for :meth:`commit`.
+        """
         self._runs = f_b.shape[0]
         self._accel_sample.add(f_b, dt_s, interval)
         self._gyro_sample.add(omega_ib_b, dt_s, interval)
 
     def add_periods(self, dv_b, rotvec_b, duration_s, queued=False):
-        """Filter-period increments: velocity [m/s] and rotation vector [rad], FRD, shape
+        """
+        Add filter-period increments.
+
+        Filter-period increments: velocity [m/s] and rotation vector [rad], FRD, shape
         (runs, k, 3), over ``duration_s`` [s], shape (k,); ``queued``: wait for
-        :meth:`commit`, one period per call."""
+        :meth:`commit`, one period per call.
+        """
         duration_s = np.asarray(duration_s, dtype=float).reshape(-1)
         interval = np.arange(duration_s.size) if queued else None
         accel, gyro = dv_b / duration_s[:, None], rotvec_b / duration_s[:, None]
@@ -226,7 +238,7 @@ class NoiseIdentifier:
         return self._accel_sample.count
 
     def estimate(self) -> NoiseEstimate | None:
-        """The densities to use (None until at least three samples are in)."""
+        """Return the densities to use (None until at least three samples are in)."""
         q_accel_s, q_gyro_s = self._accel_sample.density(), self._gyro_sample.density()
         if q_accel_s is None:
             return None
@@ -249,8 +261,12 @@ _Z = {p: float(stats.norm.ppf(p)) for p in (_SIGNIFICANCE, _UPPER_BOUND, 1.0 - _
 
 
 def _chi2_quantile_ratio(p, dof):
-    """``chi2.ppf(p, dof) / dof``; Wilson-Hilferty above 30 dof (within 0.5 %; scipy's ppf
-    costs ~100 us, called at every refinement)."""
+    """
+    Return ``chi2.ppf(p, dof) / dof``, fast.
+
+    ``chi2.ppf(p, dof) / dof``; Wilson-Hilferty above 30 dof (within 0.5 %; scipy's ppf
+    costs ~100 us, called at every refinement).
+    """
     if dof < 30:
         return float(stats.chi2.ppf(p, dof)) / dof
     c = 2.0 / (9.0 * dof)
@@ -258,7 +274,7 @@ def _chi2_quantile_ratio(p, dof):
 
 
 def _slow_motion(q_sample, period: _Scale) -> bool:
-    """The filter-period density significantly above the per-sample one on some axis."""
+    """Tell whether the filter-period density is significantly above the per-sample one."""
     q_period = period.density()
     if q_period is None:
         return False
@@ -338,7 +354,8 @@ class NoiseReport:
 
 
 def auto_config(config: AlignmentConfig, estimate: NoiseEstimate):
-    """The configuration ``noise: auto`` runs with, and its :class:`NoiseReport`.
+    """
+    Return the configuration ``noise: auto`` runs with, and its :class:`NoiseReport`.
 
     White noise from ``estimate``; turn-on bias priors and bias instability (bias random walk
     in Q, :meth:`AlignmentConfig.with_sensor`) from the class of the identified gyro ARW.
@@ -361,7 +378,7 @@ def auto_config(config: AlignmentConfig, estimate: NoiseEstimate):
 
 
 def given_report(config: AlignmentConfig, source='given figures') -> NoiseReport:
-    """The :class:`NoiseReport` of a configuration whose figures were given."""
+    """Return the :class:`NoiseReport` of a configuration whose figures were given."""
     return NoiseReport(
         mode='given', noise_class='', gyro_arw_dpsh=config.gyro_arw / units.DEG_PER_SQRT_HOUR,
         accel_vrw_mps_sqrth=config.accel_vrw / units.MPS_PER_SQRT_HOUR,
@@ -370,5 +387,5 @@ def given_report(config: AlignmentConfig, source='given figures') -> NoiseReport
 
 
 def changed_enough(old: float, new: float, tolerance=0.02) -> bool:
-    """True when a refined density moved by more than ``tolerance`` (relative)."""
+    """Tell whether a refined density moved by more than ``tolerance`` (relative)."""
     return not math.isclose(old, new, rel_tol=tolerance)

@@ -63,8 +63,12 @@ class NoiseSupervisor:
         return self._warnings + ([text] if text else [])
 
     def _warn(self, text):
-        """Add a warning; one of the same kind (the same first two words) is
-        replaced by the newer one (a coarse window extended or restarted says it again)."""
+        """
+        Add a warning, replacing one of the same kind.
+
+        Add a warning; one of the same kind (the same first two words) is
+        replaced by the newer one (a coarse window extended or restarted says it again).
+        """
         if not text or text in self._warnings:
             return
         kind = text.split()[:2]
@@ -72,7 +76,7 @@ class NoiseSupervisor:
         self._summary = None
 
     def coarse_config(self, f_b, omega_ib_b, dt_s):
-        """The configuration for a finished coarse window (runs, n, 3 FRD; dt (n,) [s])."""
+        """Return the configuration for a finished coarse window (runs, n, 3 FRD; dt (n,))."""
         # Identified in both modes (1000 samples: cheap); only auto tunes the filter with it.
         self.identifier = noise_online.NoiseIdentifier()
         self.identifier.add_samples(f_b, omega_ib_b, dt_s)
@@ -103,17 +107,21 @@ class NoiseSupervisor:
         return tuned
 
     def start_filter(self, fine_filter):
-        """A new filter: carry the inflation the monitor found over to it."""
+        """Carry the inflation the monitor found over to a new filter."""
         self.monitor.restart()
         self._steps = self._uncommitted = 0
         if self.monitor.inflation != 1.0:
             fine_filter.inflate_noise(self.monitor.inflation)
 
     def add_interval_data(self, f_b, omega_ib_b, dt_s, dv_b, rotvec_b, duration_s, starts):
-        """Samples (runs, n, 3) and the increments (runs, k, 3) of ``k`` completed intervals
+        """
+        Queue the samples and increments of completed intervals.
+
+        Samples (runs, n, 3) and the increments (runs, k, 3) of ``k`` completed intervals
         (``starts``: index of each interval's first sample). They are queued and taken in one
         interval per filter step (:meth:`after_step`), so a bag in one call and the live
-        node's sample-by-sample feed give the same estimates."""
+        node's sample-by-sample feed give the same estimates.
+        """
         if not self.auto:
             return
         interval = np.zeros(dt_s.size, dtype=np.int64)
@@ -122,11 +130,11 @@ class NoiseSupervisor:
         self.identifier.add_periods(dv_b, rotvec_b, duration_s, queued=True)
 
     def unqueued_step(self):
-        """The next step's interval was not queued (a partial interval flushed at a gap)."""
+        """Note that the next step's interval was not queued (a partial one at a gap)."""
         self._uncommitted -= 1
 
     def restart_intervals(self):
-        """A gap: the next samples do not follow the last ones."""
+        """Forget the last samples at a gap: the next ones do not follow them."""
         self.identifier.restart()
 
     def after_step(self, fine_filter, result):
@@ -182,8 +190,12 @@ class NoiseSupervisor:
         self._summary = None
 
     def summary(self) -> dict:
-        """Everything for the JSON, the status and /diagnostics (cached until it changes:
-        every solution carries it)."""
+        """
+        Return everything for the JSON, the status and /diagnostics.
+
+        Everything for the JSON, the status and /diagnostics (cached until it changes:
+        every solution carries it).
+        """
         if self._summary is None:
             self._summary = self._make_summary()
         return self._summary

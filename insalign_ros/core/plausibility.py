@@ -47,8 +47,12 @@ _MAX_VRW = max(c.accel_vrw for c in NOISE_CLASSES.values())
 
 
 def rest_warnings(f_mean_b, omega_mean_b, estimate=None) -> list:
-    """Warnings for the mean specific force [m/s^2] and rate [rad/s] of a rest window (FRD,
-    shape ([runs,] 3)) and the identified noise (a ``NoiseEstimate`` or None)."""
+    """
+    Return the warnings on a rest window and its identified noise.
+
+    Warnings for the mean specific force [m/s^2] and rate [rad/s] of a rest window (FRD,
+    shape ([runs,] 3)) and the identified noise (a ``NoiseEstimate`` or None).
+    """
     f = np.asarray(f_mean_b, dtype=float).reshape(-1, 3)
     w = np.asarray(omega_mean_b, dtype=float).reshape(-1, 3)
     warnings = []
@@ -83,9 +87,8 @@ def rest_warnings(f_mean_b, omega_mean_b, estimate=None) -> list:
     return warnings
 
 
-
 def given_figures_warning(config, estimate) -> str:
-    """A warning when the given ARW or VRW is far below what the data show ('' if not)."""
+    """Warn when the given ARW or VRW is far below what the data show ('' if not)."""
     if estimate is None:
         return ''
     from insalign_ros.core import noise_classes  # the class of what the data show

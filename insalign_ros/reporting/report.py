@@ -98,9 +98,13 @@ def summarize(solution, config: AlignmentConfig, run=0) -> dict:
 
 
 def noise_fields(noise) -> dict:
-    """The noise model's part of a summary (``Solution.noise``, or None before fine
+    """
+    Return the noise model's part of a summary.
+
+    The noise model's part of a summary (``Solution.noise``, or None before fine
     alignment): mode, what was identified, the assumed bias priors, the NIS monitor and the
-    data warnings."""
+    data warnings.
+    """
     noise = noise or {}
     return {'noise_mode': noise.get('noise_mode', ''),
             'noise_identified': dict(noise.get('noise_identified', {})),
@@ -127,7 +131,7 @@ def describe(summary: dict) -> str:
 
 
 def _noise_suffix(summary) -> str:
-    """What the heading sigma assumes (stated wherever it is shown), and any warning."""
+    """Say what the heading sigma assumes (stated wherever it is shown), and any warning."""
     text = f'; {summary["noise_text"]}' if summary.get('noise_text') else ''
     if summary.get('warnings'):
         text += f'; WARNING: {summary["warnings"][-1]}'

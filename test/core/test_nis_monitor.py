@@ -78,8 +78,12 @@ def _vibration_data(seed=2):
 
 
 def test_wrong_figures_given_are_caught_and_adapted():
-    """Table 1 given on the vibration data (VRW 20x too small): the monitor warns and inflates
-    the process noise; roll and pitch then cover their errors (they were 2-3 sigma off)."""
+    """
+    Catch and adapt wrong figures given (Table 1 on vibration data).
+
+    Table 1 given on the vibration data (VRW 20x too small): the monitor warns and inflates
+    the process noise; roll and pitch then cover their errors (they were 2-3 sigma off).
+    """
     t_ns, data = _vibration_data()
     aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=False,
                                             adapt_noise=True))
@@ -146,8 +150,12 @@ def test_noise_beyond_any_grade_warns():
 
 
 def test_a_wrong_grade_given_is_named():
-    """A MEMS IMU aligned with the paper's figures given: one warning names the identified
-    noise and its class, and the monitor reports the mismatch."""
+    """
+    Name a wrong grade given (MEMS data, paper figures).
+
+    A MEMS IMU aligned with the paper's figures given: one warning names the identified
+    noise and its class, and the monitor reports the mismatch.
+    """
     site = imu_sim.Site(LAT)
     data = imu_sim.simulate_static_imu(site, np.radians([1.0, -2.0, 137.0]), 120.0, 100.0,
                                        imu_errors.GRADES['mems'], 5)

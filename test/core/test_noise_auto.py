@@ -52,9 +52,13 @@ def _align(grade, rph_deg, seed, disturbances, config, duration_s=600.0, rate_hz
 
 @pytest.mark.parametrize('case', sorted(ISSUE_CASES))
 def test_issue_table_reproduced_with_table1_then_honest_with_auto(case):
-    """With Table 1 as given (the old default), each bad case is 5+ sigma off somewhere;
+    """
+    Reproduce the issue's table with Table 1, then be honest with noise auto.
+
+    With Table 1 as given (the old default), each bad case is 5+ sigma off somewhere;
     with noise auto every angle is within 3 sigma or the heading is reported unknown, and
-    there is no restart."""
+    there is no restart.
+    """
     grade, rph, seed, disturbances = ISSUE_CASES[case]
     given = AlignmentConfig(latitude_rad=LAT, noise_auto=False, adapt_noise=False)
     _, _, ratio_given = _align(grade, rph, seed, disturbances, given)
@@ -69,8 +73,12 @@ def test_issue_table_reproduced_with_table1_then_honest_with_auto(case):
 
 
 def test_vibration_bag_does_not_restart_and_says_what_it_identified():
-    """The issue's vibration bag (15 restarts with Table 1): no restart, the paper class, the
-    identified ARW is the sensor's and the vibration's together (0.01 and 0.03 deg/sqrt(h))."""
+    """
+    Stop the restarts on the issue's vibration bag and say what was identified.
+
+    The issue's vibration bag (15 restarts with Table 1): no restart, the paper class, the
+    identified ARW is the sensor's and the vibration's together (0.01 and 0.03 deg/sqrt(h)).
+    """
     aligner, last, _ = _align('paper', (0.0, 0.0, 30.0), 2, RANDOM_VIBRATION,
                               AlignmentConfig(latitude_rad=LAT, noise_auto=True))
     identified = last.noise['noise_identified']
@@ -121,8 +129,12 @@ def _identify(disturbances, duration_s=120.0):
 
 
 def test_sinusoidal_vibration_is_identified_at_the_filter_period():
-    """A 25 Hz engine vibration is large per sample but averages out over the 1 s period: the
-    filter-period estimate is used, close to the sensor's own noise (at its 84 % bound)."""
+    """
+    Identify a sinusoidal vibration at the filter period.
+
+    A 25 Hz engine vibration is large per sample but averages out over the 1 s period: the
+    filter-period estimate is used, close to the sensor's own noise (at its 84 % bound).
+    """
     estimate = _identify(imu_sim.Disturbances(vibration_accel_amplitude_mps2=0.5,
                                               vibration_angular_amplitude_rad=math.radians(0.01)))
     paper = imu_errors.GRADES['paper']
@@ -160,12 +172,16 @@ def test_mismatch_monte_carlo_small(case):
 @pytest.mark.slow
 @pytest.mark.parametrize('case', list(mismatch_study.CASES))
 def test_mismatch_monte_carlo(case, request):
-    """>= 50 seeded runs per case, random attitude and heading, no grade given: RMS(error /
+    """
+    Run the mismatch Monte Carlo (50 runs of 600 s per case).
+
+    >= 50 seeded runs per case, random attitude and heading, no grade given: RMS(error /
     sigma) inside the chi-square 95 % band (heading unknown counts as honest), nothing beyond
     4 sigma, no restart.
 
     Under sway the pitch ratio is 1.2-1.3 (seeds 1, 2), the same with the paper's own figures
-    given: a limit of the filter under sway, not of the noise model (issue 8 report)."""
+    given: a limit of the filter under sway, not of the noise model (issue 8 report).
+    """
     if 'sway' in case:
         request.applymarker(pytest.mark.xfail(reason='tilt 1.2-1.3x overconfident under sway '
                                                      'with any noise model', strict=False))
@@ -173,8 +189,12 @@ def test_mismatch_monte_carlo(case, request):
 
 
 def test_chunking_does_not_change_the_result():
-    """A bag in one call and the live node's feed (here 7-sample chunks) give the same
-    solutions with noise auto: the identification never sees samples ahead of its step."""
+    """
+    Give the same result however the input is chunked.
+
+    A bag in one call and the live node's feed (here 7-sample chunks) give the same
+    solutions with noise auto: the identification never sees samples ahead of its step.
+    """
     data = imu_sim.simulate_static_imu(SITE, np.radians([1.0, 2.0, 70.0]), 60.0, 100.0,
                                        imu_errors.GRADES['tactical'], 4, RANDOM_VIBRATION)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
@@ -197,10 +217,14 @@ def test_chunking_does_not_change_the_result():
 
 
 def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors():
-    """A paper-class gyro with a 0.5 deg/h Gauss-Markov instability (300 s), which the class
+    """
+    Put a bias instability seen in the data into Q and widen the priors.
+
+    A paper-class gyro with a 0.5 deg/h Gauss-Markov instability (300 s), which the class
     table does not have: the Allan variance at 64 s shows it (truth K = 2.45 deg/h/sqrt(h)),
     it enters Q, and the heading is no longer overconfident (7x with the class's prior
-    alone, measured while building this)."""
+    alone, measured while building this).
+    """
     spec = dataclasses.replace(imu_errors.GRADES['paper'],
                                gyro_bias_instability=0.5 * units.DEG_PER_HOUR,
                                bias_correlation_time_s=300.0)
