@@ -17,14 +17,16 @@ Per axis, the overlapping Allan deviation (``allantools.oadev``) on log-spaced c
 is read the way IEEE Std 952 Annex C, allan_variance_ros, imu_utils and kalibr_allan read it:
 
 - white noise ``N`` (ARW [rad/sqrt(s)], VRW [m/s/sqrt(s)]): the line of slope -1/2 through the
-  points whose local slope is -1/2 (+-:data:`SLOPE_TOLERANCE`), read at tau = 1 s;
+  longest run of points whose local slope is -1/2 (+-:data:`SLOPE_TOLERANCE`), read at
+  tau = 1 s;
 - bias instability ``B`` ([rad/s], [m/s^2]): the minimum of the flat region (local slope
   within +-:data:`FLAT_TOLERANCE`) divided by :data:`FLICKER_FLOOR` = sqrt(2 ln 2 / pi) = 0.664;
 - rate random walk ``K`` ([rad/s/sqrt(s)], [m/s^2/sqrt(s)]): the line of slope +1/2 through the
   points whose local slope is +1/2, read at tau = 3 s.
 
 A region the record does not show gives an upper bound instead (``*_resolved`` False): no
-term can exceed the measured curve anywhere, so e.g. ``B <= min(adev) / 0.664``.
+term can exceed the measured curve anywhere, so e.g. ``B <= min(adev exp(2 sigma_rel)) / 0.664``
+(a 2-sigma bound: the curve's own scatter must not make the bound too tight).
 
 The filter does not see the sensor's asymptotes but its data at two time scales: each IMU
 interval (the strapdown increments) and each filter period (the ZUPT). Vibration, aliased
@@ -58,6 +60,8 @@ FLAT_TOLERANCE = 0.25
 """A point is in the flat (bias instability) region if |local slope| is within this."""
 SLOPE_HALF_WIDTH = 2
 """Local slope: weighted line fit over this many points either side (0.4 decade in all)."""
+MIN_RUN = 5
+"""Fewest points (half a decade) a -1/2 or +1/2 region must hold to be read as one."""
 MIN_DURATION_S = 60.0
 """Shortest record identified [s]: 60 clusters at a 1 s filter period (about 9 % 1-sigma)."""
 MIN_SAMPLES = 100
@@ -208,18 +212,43 @@ def _line_fit(log_values, rel_sigma):
     return math.exp(mean), math.hypot(float(rel_sigma.min()), scatter)
 
 
-def _first_minimum(slope, smooth, index) -> int:
-    """Index of the first local minimum of the smoothed curve past the first -1/2 point.
+def _bound(log_values, rel):
+    """2-sigma upper bound of a term from the point that bounds it most tightly."""
+    j = int(np.argmin(log_values + 2.0 * rel))
+    return math.exp(log_values[j] + 2.0 * rel[j]), float(rel[j])
 
-    The search starts where white noise first shows, so that the ripple a sinusoid leaves at
-    the shortest cluster times is not taken for a floor. The last index if the curve never
-    turns up.
+
+def _longest_run(mask) -> np.ndarray:
+    """Indices of the longest run of consecutive True values of mask (empty if none)."""
+    best, start = np.empty(0, dtype=int), None
+    for i, value in enumerate(np.append(np.asarray(mask, dtype=bool), False)):
+        if value and start is None:
+            start = i
+        elif not value and start is not None:
+            if i - start > best.size:
+                best = np.arange(start, i)
+            start = None
+    return best
+
+
+def _plateau(tau_s, slope) -> np.ndarray:
+    """Indices of the longest run of flat points if it spans a decade of tau, else empty."""
+    run = _longest_run(np.abs(slope) <= FLAT_TOLERANCE)
+    return run if run.size and tau_s[run[-1]] >= 10.0 * tau_s[run[0]] else run[:0]
+
+
+def _first_minimum(slope, smooth, start) -> int:
+    """Index of the first local minimum of the smoothed curve from index ``start`` on.
+
+    The search starts in the white-noise region, so that the ripple a sinusoid leaves at the
+    shortest cluster times is not taken for a floor. The last index if the curve never turns
+    up, ``start`` if it never falls.
     """
-    white = np.flatnonzero(np.abs(slope + 0.5) <= SLOPE_TOLERANCE)
-    start = int(white[0]) if white.size else 0
+    if slope[start] >= 0.0:  # the curve rises from the start (a random walk, no white noise)
+        return start
     turns = np.flatnonzero((slope[start:-1] < 0.0) & (slope[start + 1:] >= 0.0)) + start + 1
     if not turns.size:
-        return int(index[-1])
+        return slope.size - 1
     i = int(turns[0])
     return i - 1 if smooth[i - 1] < smooth[i] else i
 
@@ -237,34 +266,47 @@ def fit_axis(tau_s, adev, samples: int, rate_hz: float, filter_period_s: float =
     slope, smooth_log = local_slopes(tau_s, adev, rel)
     smooth = np.exp(smooth_log)
     index = np.arange(tau_s.size)
-    i_floor = _first_minimum(slope, smooth, index)
-
-    white_region = np.abs(slope + 0.5) <= SLOPE_TOLERANCE
-    white = np.flatnonzero(white_region & (index <= i_floor))
+    # The white region is the longest run of -1/2 slopes: a sinusoid's ripple at short
+    # cluster times or a Gauss-Markov tail far beyond its correlation time gives short ones.
+    white = _longest_run(np.abs(slope + 0.5) <= SLOPE_TOLERANCE)
+    if white.size < MIN_RUN:
+        white = white[:0]
+    i_floor = _first_minimum(slope, smooth, int(white[0]) if white.size else 0)
     white_values = np.log(adev * np.sqrt(tau_s / WHITE_READ_TAU_S))
     if white.size:
         n_white, n_rel = _line_fit(white_values[white], rel[white])
-    else:  # no -1/2 region: the largest white noise the curve allows
-        j = int(np.argmin(white_values))
-        n_white, n_rel = math.exp(white_values[j]), float(rel[j])
+    else:  # no -1/2 region: the largest white noise the curve allows (2 sigma)
+        n_white, n_rel = _bound(white_values, rel)
 
     # A floor is seen when the curve turns up and, beyond it, rises clearly (2 sigma) above
-    # the white-noise line; otherwise the lowest point bounds any bias instability.
+    # the white-noise line, or when it stays flat for a decade (neither white noise nor a
+    # random walk is flat); otherwise the lowest point bounds any bias instability.
     white_line = n_white * np.sqrt(WHITE_READ_TAU_S / tau_s)
     beyond = index > i_floor
+    plateau = _plateau(tau_s, slope)
     floor_resolved = bool(
         i_floor < tau_s.size - 1 and abs(slope[i_floor]) <= FLAT_TOLERANCE
         and np.any(adev[beyond] > white_line[beyond] * np.exp(2.0 * rel[beyond])))
-    j_floor = i_floor if floor_resolved else int(np.argmin(smooth))
-    b_value = float(smooth[j_floor] / FLICKER_FLOOR)
+    if not floor_resolved and plateau.size:
+        floor_resolved, i_floor = True, int(plateau[np.argmin(smooth[plateau])])
+    if floor_resolved:
+        j_floor = i_floor
+        b_value = float(smooth[j_floor] / FLICKER_FLOOR)
+    else:  # the largest flicker floor the curve allows (2 sigma)
+        j_floor = int(np.argmin(smooth * np.exp(2.0 * rel)))
+        b_value = float(smooth[j_floor] * math.exp(2.0 * rel[j_floor]) / FLICKER_FLOOR)
 
-    rrw = np.flatnonzero((np.abs(slope - 0.5) <= SLOPE_TOLERANCE) & (index > i_floor))
+    # A +1/2 region past the floor counts when it, too, rises clearly above the white line.
+    rrw = np.flatnonzero((np.abs(slope - 0.5) <= SLOPE_TOLERANCE) & (index >= i_floor))
+    if rrw.size < MIN_RUN:
+        rrw = rrw[:0]
+    rrw_resolved = bool(rrw.size and np.any(
+        adev[rrw] > white_line[rrw] * np.exp(2.0 * rel[rrw])))
     rrw_values = np.log(adev * np.sqrt(RRW_READ_TAU_S / tau_s))
-    if rrw.size and floor_resolved:
+    if rrw_resolved:
         k_value, k_rel = _line_fit(rrw_values[rrw], rel[rrw])
-    else:  # no +1/2 region: the largest rate random walk the curve allows
-        j = int(np.argmin(rrw_values))
-        k_value, k_rel = math.exp(rrw_values[j]), float(rel[j])
+    else:  # no +1/2 region: the largest rate random walk the curve allows (2 sigma)
+        k_value, k_rel = _bound(rrw_values, rel)
 
     d_sample = adev[0] * math.sqrt(tau_s[0])
     m_filter = round(filter_period_s * rate_hz)
@@ -281,7 +323,7 @@ def fit_axis(tau_s, adev, samples: int, rate_hz: float, filter_period_s: float =
         bias_instability_resolved=floor_resolved,
         bias_instability_tau_s=float(tau_s[j_floor]),
         rate_random_walk=k_value, rate_random_walk_sigma=k_value * k_rel,
-        rate_random_walk_resolved=bool(rrw.size and floor_resolved),
+        rate_random_walk_resolved=rrw_resolved,
         density_at_sample=float(d_sample), density_at_sample_sigma=float(d_sample * rel[0]),
         density_at_filter_period=float(d_filter),
         density_at_filter_period_sigma=float(d_filter * d_filter_rel),
