@@ -11,9 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""A typed, ranged option with its unit in its name: the one definition behind a CLI flag
-and a ROS parameter (used by :mod:`insalign_ros.sim_config` and
-:mod:`insalign_ros.align_config`). ROS-free and light to import.
+"""
+A typed, ranged option with its unit in its name.
+
+The one definition behind a CLI flag and a ROS parameter (used by :mod:`insalign_ros.options.sim`
+and :mod:`insalign_ros.options.align`). ROS-free and light to import.
 """
 
 import dataclasses
@@ -36,7 +38,7 @@ class Option:
     """Default value in the option's unit; None means 'taken from the grade'."""
     unit: str
     """Unit as people write it ('' if none)."""
-    help: str
+    help: str  # noqa: A003 (the argparse word)
     """One-line description, without the unit."""
     minimum: float | None = None
     maximum: float | None = None
@@ -52,37 +54,61 @@ class Option:
     """Default of the ROS parameter when it differs from ``default``."""
     unset_means: str = 'from --grade / grade'
     """What a ``None`` default stands for, in ``describe()`` ('' = say nothing)."""
+    flag_unset_is_none: bool = False
+    """What a CLI flag left out gives: ``default`` (False), or None for 'not given', so that
+    the caller resolves it later (from a grade, or from other options) (True)."""
 
     @property
     def flag(self) -> str:
-        """The CLI flag, e.g. ``--latitude-deg``."""
+        """Return the CLI flag, e.g. ``--latitude-deg``."""
         return '--' + self.name.replace('_', '-')
 
     @property
     def in_cli(self) -> bool:
-        """True if ``insalign sim`` has this option."""
+        """Return True if ``insalign sim`` has this option."""
         return self.where in ('both', 'cli')
 
     @property
     def in_node(self) -> bool:
-        """True if the ``imu_sim`` node has this parameter."""
+        """Return True if the ``imu_sim`` node has this parameter."""
         return self.where in ('both', 'node')
 
     def default_for(self, target: str):
-        """Default for 'cli' or 'node'."""
+        """Return the default for 'cli' or 'node'."""
         if target == 'node' and self.node_default is not _INHERIT:
             return self.node_default
         return self.default
 
     def describe(self) -> str:
-        """Description with the unit and the range, as shown in --help and descriptors."""
+        """Return the description with the unit and the range (--help and descriptors)."""
         text = self.help + (f' [{self.unit}]' if self.unit else '')
         if self.default is None and self.unset_means:
             text += f'; default: {self.unset_means}'
         return text
 
+    def add_argument(self, parser) -> None:
+        """
+        Add this option's flag to an argparse parser (dest = the option name).
+
+        Types are not range-checked here: :meth:`check` does it, with one clear message.
+        """
+        default = None if self.flag_unset_is_none else self.default
+        help_text = self.describe()
+        if self.default not in (None, ''):
+            help_text += (f' (default: {self.default:.10g})' if self.kind is float
+                          else f' (default: {self.default})')
+        kwargs = {'dest': self.name, 'default': default, 'help': help_text}
+        if self.kind is bool:
+            kwargs['action'] = 'store_true'
+        else:
+            kwargs['type'] = self.kind
+            kwargs['metavar'] = (self.unit.upper().replace('/', '_').replace('^', '')
+                                 .replace('(', '_').replace(')', '')
+                                 if self.unit else self.name.upper())
+        parser.add_argument(self.flag, *self.cli_aliases, **kwargs)
+
     def range_text(self) -> str:
-        """The accepted interval, e.g. '(0, 10000]'."""
+        """Return the accepted interval, e.g. '(0, 10000]'."""
         lo = '(' if self.exclusive_minimum else '['
         hi = ')' if self.exclusive_maximum else ']'
         return f'{lo}{_fmt(self.minimum)}, {_fmt(self.maximum)}{hi}'
