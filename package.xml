@@ -41,8 +41,11 @@
       lz4       (PyPI)  lz4 chunks, when reading bags written by other tools
       mcap      (PyPI)  the reference MCAP library, an independent reader for tests
       rosbags   (PyPI)  an independent rosbag2 reader for tests
+      allantools (PyPI) the Allan deviation of the noise identification
+                        (insalign_ros.core.allan, `insalign characterize`)
     Install them with pip, pinned in requirements/python.txt (`make setup` does). On a
-    ROS 2 Jazzy install: pip install zstandard lz4 mcap rosbags (without upgrading numpy).
+    ROS 2 Jazzy install: pip install zstandard lz4 mcap rosbags allantools (without upgrading
+    numpy).
     Declare them here once rosdep keys exist.
   -->
 

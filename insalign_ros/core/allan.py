@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Noise identification of an IMU at rest: Allan deviation and the IEEE-952-style fit.
+"""
+Noise identification of an IMU at rest: Allan deviation and the IEEE-952-style fit.
 
 Per axis, the overlapping Allan deviation (``allantools.oadev``) on log-spaced cluster times
 is read the way IEEE Std 952 Annex C, allan_variance_ros, imu_utils and kalibr_allan read it:
@@ -76,7 +77,8 @@ RRW_READ_TAU_S = 3.0
 
 @dataclasses.dataclass(frozen=True)
 class AxisNoise:
-    """Identified noise of one sensor axis; units for gyro [rad, s], accel [m, s].
+    """
+    Identified noise of one sensor axis; units for gyro [rad, s], accel [m, s].
 
     ``white_noise``: gyro ARW [rad/sqrt(s)], accel VRW [m/s/sqrt(s)]. ``bias_instability``:
     [rad/s] or [m/s^2]. ``rate_random_walk``: [rad/s/sqrt(s)] or [m/s^2/sqrt(s)]. The
@@ -110,6 +112,11 @@ class AxisNoise:
     slope: np.ndarray = dataclasses.field(repr=False)
     """Local log-log slope of ``adev`` at ``tau_s``, shape (k,)."""
 
+    def figures(self) -> dict:
+        """Return the scalar results, without the curves, as a plain dict (e.g. for JSON)."""
+        return {field.name: getattr(self, field.name) for field in dataclasses.fields(self)
+                if field.name not in ('tau_s', 'adev', 'adev_sigma', 'slope')}
+
 
 @dataclasses.dataclass(frozen=True)
 class ImuNoise:
@@ -139,7 +146,7 @@ class ImuNoise:
         return max(axis.white_noise for axis in self.accel)
 
     def noise_class(self):
-        """The :class:`~insalign_ros.core.noise_classes.NoiseClass` of the gyro ARW."""
+        """Return the :class:`~insalign_ros.core.noise_classes.NoiseClass` of the gyro ARW."""
         from insalign_ros.core import noise_classes
         return noise_classes.classify(self.gyro_arw, self.accel_vrw)
 
@@ -162,7 +169,8 @@ def cluster_sizes(samples: int, rate_hz: float, filter_period_s: float = 1.0) ->
 
 
 def allan_deviation(y, rate_hz: float, m) -> tuple:
-    """Overlapping Allan deviation of a uniformly sampled rate signal.
+    """
+    Overlapping Allan deviation of a uniformly sampled rate signal.
 
     Parameters
     ----------
@@ -178,6 +186,7 @@ def allan_deviation(y, rate_hz: float, m) -> tuple:
     tau_s, adev : numpy.ndarray
         Cluster times [s] and Allan deviation [unit of y] (allantools drops sizes that leave
         no cluster).
+
     """
     y = np.asarray(y, dtype=float)
     # The mean does not change the Allan deviation; removing it keeps the cumulative sum
@@ -219,7 +228,7 @@ def _bound(log_values, rel):
 
 
 def _longest_run(mask) -> np.ndarray:
-    """Indices of the longest run of consecutive True values of mask (empty if none)."""
+    """Return the indices of the longest run of True values of mask (empty if none)."""
     best, start = np.empty(0, dtype=int), None
     for i, value in enumerate(np.append(np.asarray(mask, dtype=bool), False)):
         if value and start is None:
@@ -232,13 +241,14 @@ def _longest_run(mask) -> np.ndarray:
 
 
 def _plateau(tau_s, slope) -> np.ndarray:
-    """Indices of the longest run of flat points if it spans a decade of tau, else empty."""
+    """Return the longest run of flat points if it spans a decade of tau, else none."""
     run = _longest_run(np.abs(slope) <= FLAT_TOLERANCE)
     return run if run.size and tau_s[run[-1]] >= 10.0 * tau_s[run[0]] else run[:0]
 
 
 def _first_minimum(slope, smooth, start) -> int:
-    """Index of the first local minimum of the smoothed curve from index ``start`` on.
+    """
+    Return the index of the first local minimum of the smoothed curve from ``start`` on.
 
     The search starts in the white-noise region, so that the ripple a sinusoid leaves at the
     shortest cluster times is not taken for a floor. The last index if the curve never turns
@@ -314,7 +324,7 @@ def fit_axis(tau_s, adev, samples: int, rate_hz: float, filter_period_s: float =
     if at_filter.size:
         k = int(at_filter[0])
         d_filter, d_filter_rel = adev[k] * math.sqrt(tau_s[k]), float(rel[k])
-    else:  # the record is too short for one: the sample-interval figure stands in
+    else:  # the record holds fewer than MIN_CLUSTERS filter periods
         d_filter, d_filter_rel = math.nan, math.nan
     return AxisNoise(
         white_noise=n_white, white_noise_sigma=n_white * n_rel,
@@ -331,7 +341,8 @@ def fit_axis(tau_s, adev, samples: int, rate_hz: float, filter_period_s: float =
 
 
 def sample_rate(t_s) -> tuple:
-    """Sample rate [Hz] from the median interval and the duration [s]; ValueError if unusable.
+    """
+    Sample rate [Hz] from the median interval and the duration [s]; ValueError if unusable.
 
     Allan deviation needs uniform sampling: times must increase, and gaps (intervals beyond
     1.5 median intervals) may lose at most :data:`MAX_GAP_FRACTION` of the record.
@@ -359,7 +370,8 @@ def sample_rate(t_s) -> tuple:
 
 def identify_noise(t_s, f_b, omega_b, filter_period_s: float = 1.0, progress=None) \
         -> ImuNoise:
-    """Identify the noise of an IMU at rest, per axis.
+    """
+    Identify the noise of an IMU at rest, per axis.
 
     Parameters
     ----------
@@ -383,6 +395,7 @@ def identify_noise(t_s, f_b, omega_b, filter_period_s: float = 1.0, progress=Non
     ------
     ValueError
         On a record too short, not uniformly sampled, of the wrong shape or non-finite.
+
     """
     rate_hz, duration_s = sample_rate(t_s)
     f_b, omega_b = np.asarray(f_b, dtype=float), np.asarray(omega_b, dtype=float)
@@ -392,14 +405,19 @@ def identify_noise(t_s, f_b, omega_b, filter_period_s: float = 1.0, progress=Non
             raise ValueError(f'`{name}` must have shape ({n}, 3), got {value.shape}')
         if not np.all(np.isfinite(value)):
             raise ValueError(f'`{name}` holds non-finite values')
-    if not (math.isfinite(filter_period_s) and filter_period_s > 0.0):
-        raise ValueError(f'`filter_period_s` must be positive seconds, got {filter_period_s}')
+    longest_s = duration_s / MIN_CLUSTERS
+    if not (math.isfinite(filter_period_s) and 0.0 < filter_period_s <= longest_s):
+        raise ValueError(f'`filter_period_s` must be positive seconds, at most 1/{MIN_CLUSTERS} '
+                         f'of the record ({duration_s:.1f} s), got {filter_period_s}')
     m = cluster_sizes(n, rate_hz, filter_period_s)
     axes = []
-    for signal in (f_b, omega_b):
+    for name, signal in (('f_b', f_b), ('omega_b', omega_b)):
         for axis in range(3):
             tau_s, adev = allan_deviation(signal[:, axis], rate_hz, m)
-            axes.append(fit_axis(tau_s, adev, n, rate_hz, filter_period_s))
+            try:
+                axes.append(fit_axis(tau_s, adev, n, rate_hz, filter_period_s))
+            except ValueError as err:
+                raise ValueError(f'`{name}` axis {axis}: {err}') from None
             if progress is not None:
                 progress(1)
     return ImuNoise(accel=tuple(axes[:3]), gyro=tuple(axes[3:]), rate_hz=rate_hz,

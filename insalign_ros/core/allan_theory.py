@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Closed-form Allan variances of the simulator's error processes (IEEE Std 952, Annex C).
+"""
+Closed-form Allan variances of the simulator's error processes (IEEE Std 952, Annex C).
 
 These say what :mod:`insalign_ros.core.allan` must find on simulated data, and define the
 reference "bias instability" of a simulated sensor. The simulator has no flicker noise: its
@@ -61,7 +62,8 @@ def gauss_markov_avar(sigma: float, correlation_time_s: float, tau_s) -> np.ndar
 
 
 def sinusoid_avar(amplitude: float, frequency_hz: float, rate_hz: float, m) -> np.ndarray:
-    """Allan variance of a sampled sinusoid A sin(2 pi f t) at cluster sizes m.
+    """
+    Allan variance of a sampled sinusoid A sin(2 pi f t) at cluster sizes m.
 
     Averages of m samples: ``A^2 sin^4(pi f tau) / (m sin(pi f dt))^2`` with tau = m dt
     (the continuous-time ``(sin^2(pi f tau) / (pi f tau))^2 A^2`` for dt -> 0); zero when tau
@@ -84,7 +86,8 @@ def simulated_adev(white: float, gm_sigma: float, correlation_time_s: float, tau
 
 def bias_instability_reference(white: float, gm_sigma: float, correlation_time_s: float,
                                tau_s) -> float:
-    """The B the fit should read: the first minimum over tau_s of the simulated adev / 0.664.
+    """
+    Return the B the fit should read: the first minimum over tau_s of the simulated adev / 0.664.
 
     The first local minimum (white noise meeting the Gauss-Markov rise), not the global one:
     far beyond the correlation time the Gauss-Markov bias looks white again and the curve

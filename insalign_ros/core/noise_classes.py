@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Noise classes of IMUs: what identified white noise says about the turn-on biases.
+"""
+Noise classes of IMUs: what identified white noise says about the turn-on biases.
 
 Static data identify the white noise (ARW, VRW) and the bias instability of an IMU, but never
 its turn-on bias: a constant bias is indistinguishable from the Earth-rate and gravity
@@ -80,7 +81,7 @@ class NoiseClass:
 
     @property
     def spec(self) -> ImuErrorSpec:
-        """The class's figures as an :class:`ImuErrorSpec` (the simulator grade)."""
+        """Return the class's figures as an :class:`ImuErrorSpec` (the simulator grade)."""
         return ImuErrorSpec(
             accel_bias_sd=self.accel_bias_sd, accel_vrw=self.accel_vrw,
             gyro_bias_sd=self.gyro_bias_sd, gyro_arw=self.gyro_arw,
@@ -107,7 +108,8 @@ _BY_GYRO_ARW = sorted(NOISE_CLASSES.values(), key=lambda c: c.gyro_arw)
 BOUNDARIES: tuple = tuple(
     (quiet.name, noisy.name, math.sqrt(quiet.gyro_arw * noisy.gyro_arw))
     for quiet, noisy in zip(_BY_GYRO_ARW[:-1], _BY_GYRO_ARW[1:]))
-"""Decision boundaries (quieter class, noisier class, gyro ARW [rad/sqrt(s)]), quietest first:
+"""
+Decision boundaries (quieter class, noisier class, gyro ARW [rad/sqrt(s)]), quietest first:
 the geometric mean of neighbouring classes' ARWs (nearest class in log ARW)."""
 
 
@@ -119,7 +121,8 @@ def _check_density(name: str, value: float) -> float:
 
 
 def classify(gyro_arw: float, accel_vrw: float | None = None) -> NoiseClass:
-    """Return the class whose figures best explain the identified noise.
+    """
+    Return the class whose figures best explain the identified noise.
 
     Parameters
     ----------
@@ -137,6 +140,7 @@ def classify(gyro_arw: float, accel_vrw: float | None = None) -> NoiseClass:
     NoiseClass
         Nearest class in log gyro ARW (boundaries in :data:`BOUNDARIES`); ``mems`` for a gyro
         noisier than any class.
+
     """
     gyro_arw = _check_density('gyro_arw', gyro_arw)
     if accel_vrw is not None:
@@ -149,7 +153,8 @@ def classify(gyro_arw: float, accel_vrw: float | None = None) -> NoiseClass:
 
 
 def priors(noise_class: NoiseClass | str) -> dict:
-    """Turn-on bias priors of a class, with the assumption stated.
+    """
+    Turn-on bias priors of a class, with the assumption stated.
 
     Returns ``gyro_bias_sigma`` [rad/s], ``accel_bias_sigma`` [m/s^2], the same in the
     datasheet units ``gyro_bias_sigma_dph`` [deg/h] and ``accel_bias_sigma_ug`` [micro-g], the
