@@ -29,6 +29,8 @@ COMMANDS = (
     ('sim', 'sim', 'simulate a static IMU and write a ROS 2 MCAP bag'),
     ('info', 'info', 'print the topics, types, counts and duration of a bag'),
     ('align', 'align', 'align a recorded bag offline'),
+    ('characterize', 'characterize', 'identify the noise of a bag recorded at rest (Allan '
+     'deviation, Kalibr imu.yaml, fine_alignment parameters)'),
     ('observability', 'observability', 'observability rank of the alignment model'),
     ('montecarlo', 'montecarlo', "reproduce the paper's Monte Carlo study"),
     ('replay', 'replay', 'publish a bag on its topics, like ros2 bag play'),

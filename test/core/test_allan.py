@@ -167,7 +167,9 @@ def test_white_noise_of_every_grade_within_5_percent(grade):
             assert axis.white_noise_resolved
             assert axis.white_noise == pytest.approx(density, rel=0.05)
             assert axis.density_at_sample == pytest.approx(density, rel=0.05)
-            assert axis.density_at_filter_period == pytest.approx(density, rel=0.05)
+            # 600 clusters at 1 s (2.9 % 1-sigma): the reported sigma must cover it.
+            assert abs(axis.density_at_filter_period - density) \
+                < 3.0 * axis.density_at_filter_period_sigma
     assert noise.rate_hz == pytest.approx(RATE_HZ)
     assert noise.duration_s == pytest.approx(600.0)
     assert noise.noise_class().name == grade
@@ -226,7 +228,8 @@ def test_random_vibration_is_counted_at_the_filter_time_scales():
         assert seen > 3.0 * density
         for axis in axes:
             assert axis.density_at_sample == pytest.approx(seen, rel=0.05)
-            assert axis.density_at_filter_period == pytest.approx(seen, rel=0.05)
+            assert abs(axis.density_at_filter_period - seen) \
+                < 3.0 * axis.density_at_filter_period_sigma
             assert axis.white_noise == pytest.approx(seen, rel=0.05)
 
 
@@ -243,7 +246,8 @@ def test_sinusoidal_vibration_is_counted_where_the_filter_sees_it(f_hz):
     assert at_sample > 10 * n
     for axis in noise.accel:
         assert axis.density_at_sample == pytest.approx(at_sample, rel=0.05)
-        assert axis.density_at_filter_period == pytest.approx(at_filter, rel=0.05)
+        assert abs(axis.density_at_filter_period - at_filter) \
+            < 3.0 * axis.density_at_filter_period_sigma
     for axis in noise.gyro:  # linear vibration leaves the gyros alone
         assert axis.density_at_sample == pytest.approx(spec.gyro_arw, rel=0.05)
 
