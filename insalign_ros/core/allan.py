@@ -46,7 +46,6 @@ about the fitted line. The inputs are axis-agnostic (FRD or FLU alike).
 import dataclasses
 import math
 
-import allantools
 import numpy as np
 
 FLICKER_FLOOR = math.sqrt(2.0 * math.log(2.0) / math.pi)
@@ -188,6 +187,9 @@ def allan_deviation(y, rate_hz: float, m) -> tuple:
         no cluster).
 
     """
+    # Imported here: allantools pulls in scipy.interpolate and more (0.3-0.5 s measured on
+    # the 2-core dev box), which importing the core for alignment alone should not pay.
+    import allantools
     y = np.asarray(y, dtype=float)
     # The mean does not change the Allan deviation; removing it keeps the cumulative sum
     # (phase) small, so 1e7-sample records lose no precision to gravity or Earth rate.
