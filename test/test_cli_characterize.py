@@ -202,3 +202,24 @@ def test_bad_options(mems_bag, tmp_path, capsys, argv, text):
     code = main(['characterize', str(mems_bag), *argv])
     assert code in (1, 2)
     assert text in _one_error_line(capsys)
+
+
+@pytest.mark.slow
+def test_three_hour_tactical_bag(tmp_path, capsys):
+    from insalign_ros.core import allan, allan_theory
+    bag = simulate(tmp_path / 'tactical3h.mcap', duration=10800, grade='tactical', seed=32)
+    result = _json(capsys, bag, tmp_path)
+    spec = imu_errors.GRADES['tactical']
+    tau_s = allan.cluster_sizes(result['samples'], 100.0) / 100.0
+    assert result['noise_class'] == 'tactical'
+    for sensor, white, gm in (('gyro', spec.gyro_arw, spec.gyro_bias_instability),
+                              ('accel', spec.accel_vrw, spec.accel_bias_instability)):
+        reference = allan_theory.bias_instability_reference(
+            white, gm, spec.bias_correlation_time_s, tau_s)
+        for axis in result[sensor].values():
+            assert axis['white_noise'] == pytest.approx(white, rel=0.05)
+            if sensor == 'accel':  # floor near 150 s: read within 30 %
+                assert axis['bias_instability_resolved']
+                assert axis['bias_instability'] == pytest.approx(reference, rel=0.3)
+            else:  # floor beyond 1800 s: a bound that does not claim less than is there
+                assert axis['bias_instability'] >= 0.7 * reference
