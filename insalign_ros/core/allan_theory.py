@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from insalign_ros.core.allan import FLICKER_FLOOR
+from insalign_ros.core.allan_fit import FLICKER_FLOOR
 
 
 def white_avar(density: float, tau_s) -> np.ndarray:

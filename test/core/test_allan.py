@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import allan, allan_theory, imu_errors
+from insalign_ros.core import allan, allan_fit, allan_theory, imu_errors
 from insalign_ros.core.imu_sim import Disturbances, simulate_static_imu, Site
 
 RATE_HZ = 100.0
@@ -90,7 +90,7 @@ def test_flicker_noise_is_flat_at_0664_b():
     h_minus1 = (b * allan.FLICKER_FLOOR) ** 2 / (2.0 * math.log(2.0))  # AVAR = 2 ln2 h
     axis = _axis(_flicker(200_000, h_minus1, 10.0, np.random.default_rng(13)), 10.0)
     middle = (axis.tau_s >= 1.0) & (axis.tau_s * 10.0 <= 200_000 / 50)  # >= 50 clusters
-    assert np.all(np.abs(axis.slope[middle]) < allan.FLAT_TOLERANCE)
+    assert np.all(np.abs(axis.slope[middle]) < allan_fit.FLAT_TOLERANCE)
     assert np.mean(axis.slope[middle]) == pytest.approx(0.0, abs=0.05)
     assert axis.bias_instability_resolved
     assert axis.bias_instability == pytest.approx(b, rel=0.1)
