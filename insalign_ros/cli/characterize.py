@@ -34,7 +34,7 @@ OUTPUT_FILES = {'figure': 'allan_deviation.png', 'kalibr': 'imu.yaml',
 def add_parser(subparsers, name, help_text):
     """Register ``insalign characterize``."""
     parser = subparsers.add_parser(
-        name, help=help_text, description=__doc__.split('\n\n')[0].strip().strip('`'),
+        name, help=help_text, description=__doc__.split('\n\n')[0].strip().replace('``', ''),
         epilog='Record the IMU at rest, undisturbed: an hour or more to see the bias '
                'instability (at least 60 s for the white noise). The figures are per axis of '
                'the bag (FLU).')
