@@ -33,6 +33,7 @@ The figures come from :func:`insalign_ros.core.allan.identify_noise`. Two files 
 """
 
 import math
+import textwrap
 
 from insalign_ros.core import noise_classes, units
 from insalign_ros.options.align import OPTIONS_BY_NAME
@@ -134,15 +135,16 @@ def params_yaml(noise, bag_name: str) -> str:
         '#   fine_alignment --ros-args --params-file THIS_FILE -p latitude_deg:=LAT',
         '# The white noise is what the filter sees at its period (worst axis). The turn-on bias',
         '# sigmas cannot be identified at rest: they are the assumed priors of the',
-        f'# "{noise_class.name}" noise class ({noise_class.source}). Override them if the',
-        '# datasheet says otherwise.',
+        f'# "{noise_class.name}" noise class ({noise_class.source}).',
+        '# Override them if the datasheet says otherwise.',
         'fine_alignment:',
         '  ros__parameters:',
     ]
     for name, value in params.items():
         option = OPTIONS_BY_NAME[name]
         unit = f' [{option.unit}]' if option.unit else ''
-        lines.append(f'    # {option.help}{unit}')
+        lines += textwrap.wrap(f'{option.help}{unit}', 95, initial_indent='    # ',
+                               subsequent_indent='    # ')
         text = f"'{value}'" if isinstance(value, str) else yaml_float(value)
         lines.append(f'    {name}: {text}')
     return '\n'.join(lines) + '\n'
