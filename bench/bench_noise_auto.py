@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""What noise identification and the NIS monitor cost ``insalign align``: prints figures only.
+"""
+What noise identification and the NIS monitor cost ``insalign align``: prints figures only.
 
 Three configurations over the same 600 s, 100 Hz bag (read once): ``noise: auto`` (the
 default: identification, refinement, monitor), ``grade: paper`` (figures given, monitor on) and

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Bias instability seen in the rest data, as the bias random walk the filter's Q needs.
+"""
+Bias instability seen in the rest data, as the bias random walk the filter's Q needs.
 
 The filter-period means of the sensor at rest are kept (a few kB per hour). At the longest cluster
 time ``tau = 2^j T`` with at least :data:`MIN_CLUSTERS` clusters (where a random walk stands out

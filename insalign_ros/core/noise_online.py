@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""``noise: auto``: the white noise of the IMU identified from the data while it aligns.
+"""
+``noise: auto``: the white noise of the IMU identified from the data while it aligns.
 
 The filter needs the noise densities at the two time scales it works on:
 
@@ -81,17 +82,18 @@ class NoiseEstimate:
 
     @property
     def accel_vrw(self) -> float:
-        """The filter's isotropic VRW: the noisiest axis [m/s/sqrt(s)]."""
+        """Return the filter's isotropic VRW: the noisiest axis [m/s/sqrt(s)]."""
         return float(np.max(self.accel_vrw_b))
 
     @property
     def gyro_arw(self) -> float:
-        """The filter's isotropic ARW: the noisiest axis [rad/sqrt(s)]."""
+        """Return the filter's isotropic ARW: the noisiest axis [rad/sqrt(s)]."""
         return float(np.max(self.gyro_arw_b))
 
 
 class _Scale:
-    """Running sum of squared differences per axis (pooled over runs) at one time scale.
+    """
+    Running sum of squared differences per axis (pooled over runs) at one time scale.
 
     Data may arrive ahead of the filter (a whole bag in one call): :meth:`add` then queues
     the sums per filter interval, and :meth:`commit` takes them in one interval at a time, so
@@ -179,7 +181,8 @@ class _Scale:
 
 
 class NoiseIdentifier:
-    """Running identification of accelerometer and gyro white noise at rest (runs pooled).
+    """
+    Running identification of accelerometer and gyro white noise at rest (runs pooled).
 
     Feed raw samples with :meth:`add_samples` and filter-period increments with
     :meth:`add_periods`; :meth:`estimate` gives the densities the filter should use.
@@ -234,7 +237,7 @@ class NoiseIdentifier:
 
     @property
     def samples(self) -> int:
-        """Samples per run seen so far."""
+        """Return the samples per run seen so far."""
         return self._accel_sample.count
 
     def estimate(self) -> NoiseEstimate | None:
@@ -326,13 +329,13 @@ class NoiseReport:
 
     @property
     def assumptions(self) -> dict:
-        """The figures static data cannot give, as stated with every heading sigma."""
+        """Return the figures static data cannot give, as stated with every heading sigma."""
         return {'gyro_bias_sigma_dph': self.gyro_bias_sigma_dph,
                 'accel_bias_sigma_ug': self.accel_bias_sigma_ug, 'source': self.source}
 
     @property
     def identified(self) -> dict:
-        """The figures identified from the data (empty when given)."""
+        """Return the figures identified from the data (empty when given)."""
         if self.mode != 'auto':
             return {}
         return {'noise_class': self.noise_class, 'gyro_arw_dpsh': self.gyro_arw_dpsh,

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The aligner's noise model over time: identified (``noise: auto``), monitored, adapted.
+"""
+The aligner's noise model over time: identified (``noise: auto``), monitored, adapted.
 
 :class:`NoiseSupervisor` is the one object :class:`~insalign_ros.core.aligner.StaticAligner`
 calls at three points:

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Warnings on rest data that look like a unit or frame mistake.
+"""
+Warnings on rest data that look like a unit or frame mistake.
 
 They are warnings, not refusals: the aligner still aligns (it refuses only data that cannot be
 aligned at all: a mean specific force that is not gravity, a rate that is turning,

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""noise: auto on data it was not configured for (issue 8): identification, honesty, cost.
+"""
+noise: auto on data it was not configured for (issue 8): identification, honesty, cost.
 
 Every test pins what it depends on: ``noise_auto`` on or off, the grade of the simulated IMU,
 the seed, and the coarse window (10 s) and filter period (1 s) of AlignmentConfig.

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""A MEMS imu_sim and a default fine_alignment (noise: auto) as two processes (issue 8).
+"""
+A MEMS imu_sim and a default fine_alignment (noise: auto) as two processes (issue 8).
 
 The node is told nothing about the IMU: it must end with the heading unknown (a MEMS gyro
 cannot resolve Earth rate) and say in /diagnostics which noise it identified and what it
