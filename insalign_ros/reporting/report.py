@@ -31,7 +31,14 @@ from insalign_ros.core.config import AlignmentConfig
 
 
 def floors(config: AlignmentConfig) -> dict:
-    """Theoretical 1-sigma floors of static alignment for this IMU and latitude [deg]."""
+    """
+    Theoretical 1-sigma floors of static alignment for this IMU and latitude [deg].
+
+    NaN with ``noise: auto`` (the bias priors are not known before the coarse window is
+    identified; :func:`summarize` then gives the floors of the assumed priors).
+    """
+    if config.noise_auto:
+        return {'heading_floor_deg': math.nan, 'tilt_floor_deg': math.nan}
     return {
         'heading_floor_deg': math.degrees(coarse.heading_floor(config.gyro_bias_sd,
                                                                config.latitude_rad)),
