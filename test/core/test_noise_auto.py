@@ -181,7 +181,8 @@ def test_mismatch_monte_carlo(case, request):
     4 sigma, no restart.
 
     Under sway the pitch ratio is 1.2-1.3 (seeds 1, 2), the same with the paper's own figures
-    given: a limit of the filter under sway, not of the noise model (issue 8 report).
+    given and from 0.05 deg of sway on: the inertial-frame coarse window starts the EKF 10 deg
+    off in heading (README, known limitations), not a limit of the noise model.
     """
     if 'sway' in case:
         request.applymarker(pytest.mark.xfail(reason='tilt 1.2-1.3x overconfident under sway '
