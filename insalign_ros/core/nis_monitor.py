@@ -105,9 +105,9 @@ class NisMonitor:
         One update's NIS (runs,) with ``dof`` each; returns the ratio of a window that
         failed high (adapt now, :meth:`matched_inflation`), 1.0 otherwise.
         """
-        if np.size(nis) == 1:  # one alignment (the node, insalign align): scalar path
-            value = float(np.reshape(nis, -1)[0])
-            if bool(np.reshape(accepted, -1)[0]) and math.isfinite(value):
+        if getattr(nis, 'shape', None) == (1,):  # one alignment (node, insalign align)
+            value = float(nis[0])
+            if accepted[0] and math.isfinite(value):
                 self._nis_sum += value
                 self._dof += int(dof)
         else:

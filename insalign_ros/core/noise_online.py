@@ -38,6 +38,7 @@ identified class, and :class:`NoiseReport` states them.
 """
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -263,12 +264,13 @@ class NoiseIdentifier:
 _Z = {p: float(stats.norm.ppf(p)) for p in (_SIGNIFICANCE, _UPPER_BOUND, 1.0 - _SIGNIFICANCE)}
 
 
+@functools.lru_cache(maxsize=1024)
 def _chi2_quantile_ratio(p, dof):
     """
     Return ``chi2.ppf(p, dof) / dof``, fast.
 
-    ``chi2.ppf(p, dof) / dof``; Wilson-Hilferty above 30 dof (within 0.5 %; scipy's ppf
-    costs ~100 us, called at every refinement).
+    Wilson-Hilferty above 30 dof (within 0.5 %), scipy below, cached (scipy's ppf costs
+    ~100 us, and this is called at every refinement).
     """
     if dof < 30:
         return float(stats.chi2.ppf(p, dof)) / dof
@@ -281,7 +283,7 @@ def _slow_motion(q_sample, period: _Scale) -> bool:
     q_period = period.density()
     if q_period is None:
         return False
-    dof = period.terms / 3.0
+    dof = period.terms // 3
     return bool(np.any(q_period > _chi2_quantile_ratio(1.0 - _SIGNIFICANCE, dof) * q_sample))
 
 
@@ -290,7 +292,7 @@ def _choose(q_sample, period: _Scale):
     q_period = period.density()
     if q_period is None:
         return q_sample, 'sample'
-    dof = period.terms / 3.0  # per axis, all runs
+    dof = period.terms // 3  # per axis, all runs
     smaller = q_period < _chi2_quantile_ratio(_SIGNIFICANCE, dof) * q_sample
     if not np.any(smaller):
         return q_sample, 'sample'

@@ -34,7 +34,7 @@ import numpy as np
 from insalign_ros.core import noise_online, plausibility, units
 from insalign_ros.core.nis_monitor import NisMonitor
 
-REFINE_STEPS = 30
+REFINE_STEPS = 60
 """Filter steps between refinements of the identified white noise."""
 
 
@@ -52,6 +52,7 @@ class NoiseSupervisor:
             config, 'given figures' if not config.noise_auto else
             'given figures (noise auto needs a coarse window)')
         self._summary = None
+        self._raw = []  # interval data not yet in the identifier (see add_interval_data)
         self._warnings = []
         self._steps = 0
         self._uncommitted = 0  # steps whose queued interval data are not yet taken in
@@ -80,6 +81,7 @@ class NoiseSupervisor:
         """Return the configuration for a finished coarse window (runs, n, 3 FRD; dt (n,))."""
         # Identified in both modes (1000 samples: cheap); only auto tunes the filter with it.
         self.identifier = noise_online.NoiseIdentifier()
+        self._raw = []  # kept interval data of a previous fine alignment belong to it
         self.identifier.add_samples(f_b, omega_ib_b, dt_s)
         block = max(1, int(round(self.config.filter_period_s / max(dt_s.mean(), 1e-9))))
         k = f_b.shape[1] // block
@@ -116,19 +118,35 @@ class NoiseSupervisor:
 
     def add_interval_data(self, f_b, omega_ib_b, dt_s, dv_b, rotvec_b, duration_s, starts):
         """
-        Queue the samples and increments of completed intervals.
+        Keep the samples and increments of completed intervals for the identification.
 
         Samples (runs, n, 3) and the increments (runs, k, 3) of ``k`` completed intervals
-        (``starts``: index of each interval's first sample). They are queued and taken in one
-        interval per filter step (:meth:`after_step`), so a bag in one call and the live
-        node's sample-by-sample feed give the same estimates.
+        (``starts``: index of each interval's first sample). They are kept raw and taken in at
+        the next refinement, one interval per filter step since the last (:meth:`after_step`),
+        so a bag in one call and the live node's sample-by-sample feed give the same
+        estimates, and the live node pays the numpy calls once per refinement.
         """
-        if not self.auto:
+        if self.auto:
+            self._raw.append((f_b, omega_ib_b, dt_s, dv_b, rotvec_b, duration_s, starts))
+
+    def _absorb(self):
+        """Queue the kept raw data in the identifier (in order, intervals labelled)."""
+        if not self._raw:
             return
-        interval = np.zeros(dt_s.size, dtype=np.int64)
-        interval[starts[1:]] = 1
-        self.identifier.add_samples(f_b, omega_ib_b, dt_s, np.cumsum(interval))
-        self.identifier.add_periods(dv_b, rotvec_b, duration_s, queued=True)
+        raw, self._raw = self._raw, []
+        labels, offset = [], 0
+        for _, _, dt_s, _, _, _, starts in raw:
+            label = np.zeros(dt_s.size, dtype=np.int64)
+            label[starts[1:]] = 1
+            labels.append(np.cumsum(label) + offset)
+            offset = int(labels[-1][-1]) + 1
+
+        def joined(i, axis):
+            return raw[0][i] if len(raw) == 1 else np.concatenate([r[i] for r in raw], axis)
+
+        self.identifier.add_samples(joined(0, 1), joined(1, 1), joined(2, 0),
+                                    np.concatenate(labels))
+        self.identifier.add_periods(joined(3, 1), joined(4, 1), joined(5, 0), queued=True)
 
     def unqueued_step(self):
         """Note that the next step's interval was not queued (a partial one at a gap)."""
@@ -136,6 +154,7 @@ class NoiseSupervisor:
 
     def restart_intervals(self):
         """Forget the last samples at a gap: the next ones do not follow them."""
+        self._absorb()
         self.identifier.restart()
 
     def after_step(self, fine_filter, result):
@@ -153,6 +172,7 @@ class NoiseSupervisor:
         if not self.auto or self._steps % REFINE_STEPS or self._filter_noise is None:
             return
         # The intervals of the steps since the last refinement (queued ahead in bulk).
+        self._absorb()
         self.identifier.commit(self._uncommitted)
         self._uncommitted = 0
         estimate = self.identifier.estimate()
