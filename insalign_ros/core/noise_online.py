@@ -281,18 +281,18 @@ def _chi2_quantile_ratio(p, dof):
 def _slow_motion(q_sample, period: _Scale) -> bool:
     """Tell whether the filter-period density is significantly above the per-sample one."""
     q_period = period.density()
-    if q_period is None:
+    dof = period.terms
+    if q_period is None or dof < 1:
         return False
-    dof = period.terms // 3
     return bool(np.any(q_period > _chi2_quantile_ratio(1.0 - _SIGNIFICANCE, dof) * q_sample))
 
 
 def _choose(q_sample, period: _Scale):
     """Per-sample density, or the filter-period one where that is significantly smaller."""
     q_period = period.density()
-    if q_period is None:
+    dof = period.terms  # differences per axis, all runs
+    if q_period is None or dof < 1:
         return q_sample, 'sample'
-    dof = period.terms // 3  # per axis, all runs
     smaller = q_period < _chi2_quantile_ratio(_SIGNIFICANCE, dof) * q_sample
     if not np.any(smaller):
         return q_sample, 'sample'

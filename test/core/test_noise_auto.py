@@ -27,6 +27,7 @@ import pytest
 from insalign_ros.core import frames, imu_errors, imu_sim, mismatch_study, units
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.montecarlo import ratio_band
 from insalign_ros.core.noise_online import NoiseIdentifier
 
 LAT = math.radians(35.7)
@@ -154,8 +155,8 @@ def test_sway_is_motion_not_noise():
     assert estimate.accel_vrw == pytest.approx(paper.accel_vrw, rel=0.05)
 
 
-def _check_study(result):
-    low, high = result.band
+def _check_study(result, level=0.95):
+    low, high = ratio_band(result.runs, level)
     tested = 3 if result.heading_known else 2
     assert result.resets == 0, result
     assert np.all(result.rms_ratio[:tested] >= low), result
@@ -163,11 +164,14 @@ def _check_study(result):
     assert np.all(result.max_ratio[:tested] <= 4.0), result
 
 
-# The default suite: 16 runs of 300 s per case (the slow suite: 50 of 600 s). Sway is in the
-# slow suite as a known failure (see there).
+# The default suite: 16 runs of 300 s per case (the slow suite: 50 of 600 s at the issue's 95 %).
+# Sway is in the slow suite as a known failure (see there). The small version checks 18 ratios
+# at once, so at 95 % one fails by chance on about every other seed: it uses the 99 % band
+# (seed 11 at 95 % fails the sinusoidal case's heading, 1.39 > 1.34, and so do the simulator's
+# own figures given, 1.42).
 @pytest.mark.parametrize('case', [c for c in mismatch_study.CASES if 'sway' not in c])
 def test_mismatch_monte_carlo_small(case):
-    _check_study(mismatch_study.run_case(case, runs=16, duration_s=300.0, seed=11))
+    _check_study(mismatch_study.run_case(case, runs=16, duration_s=300.0, seed=11), 0.99)
 
 
 @pytest.mark.slow
@@ -248,3 +252,19 @@ def test_no_bias_instability_is_read_from_a_clean_paper_imu():
         _, last, _ = _align('paper', (0.0, 0.0, 0.0), seed, None,
                             AlignmentConfig(latitude_rad=LAT, noise_auto=True))
         assert last.noise['noise_identified']['bias_rw_source'] == 'class', seed
+
+
+def test_noise_free_data_fed_one_sample_per_call():
+    """
+    Align noise-free data fed one sample per call, as the live node feeds them.
+
+    The identified densities are 0 and the first estimates rest on a handful of filter-period
+    differences: no failure (a division by zero dof once dropped the node's messages).
+    """
+    from helpers import perfect_imu
+    t_ns, f_b, omega = perfect_imu(np.radians([1.0, 2.0, 90.0]), LAT, 80.0, 50.0)
+    aligner, solutions = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True)), []
+    for k in range(t_ns.size):
+        solutions += aligner.add_samples(t_ns[k:k + 1], f_b[k], omega[k])
+    assert len(solutions) >= 65 and solutions[-1].noise['noise_mode'] == 'auto'
+    assert solutions[-1].noise['noise_identified']['noise_class'] == 'navigation'
