@@ -36,8 +36,9 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames
+from insalign_ros.core import earth, frames, strapdown
 from insalign_ros.core.imu_errors import ImuErrorSpec
+from insalign_ros.core.motion_profile import MotionProfile
 
 DRAW_COLUMNS = 18
 """Standard normals per sample: accel noise, gyro noise, accel and gyro Gauss-Markov driving
@@ -140,6 +141,8 @@ class StaticImuData:
     """Sample rate [Hz]."""
     first_index: int = 0
     """Index of the first sample since the start of the simulation."""
+    velocity_n: np.ndarray | None = None
+    """True velocity w.r.t. the Earth, NED [m/s], shape (n, 3); None at rest (no motion)."""
 
     @property
     def rph_mean(self) -> np.ndarray:
@@ -217,6 +220,9 @@ class StaticImuSimulator:
         Sway and vibration; none by default.
     runs : int, optional
         Number of independent runs sharing the true attitude (a leading axis on the arrays).
+    motion : MotionProfile, optional
+        A motion scenario (:mod:`insalign_ros.core.motion_profile`) on top of the rest
+        attitude and the sway; None (the default) keeps the static model unchanged.
 
     Notes
     -----
@@ -226,7 +232,8 @@ class StaticImuSimulator:
     """
 
     def __init__(self, site: Site, rph_rad, rate_hz: float, spec: ImuErrorSpec, rng,
-                 disturbances: Disturbances | None = None, runs: int | None = None):
+                 disturbances: Disturbances | None = None, runs: int | None = None,
+                 motion: MotionProfile | None = None):
         spec.validate()
         if runs is not None and (int(runs) != runs or runs < 1):
             raise ValueError(f'`runs` must be a positive integer, got {runs}')
@@ -237,6 +244,7 @@ class StaticImuSimulator:
         self._rph = _check_rph(rph_rad)
         self._disturbances = (disturbances or Disturbances()).validate()
         self._rate_hz = _check_rate(rate_hz)
+        self._motion = motion if motion is not None and motion.moves else None
         self._t_base_s = 0.0
         self._k_since_base = 0
         self._samples = 0
@@ -268,6 +276,11 @@ class StaticImuSimulator:
     def disturbances(self) -> Disturbances:
         """Current disturbances."""
         return self._disturbances
+
+    @property
+    def motion(self) -> MotionProfile | None:
+        """The motion scenario (None: at rest)."""
+        return self._motion
 
     @property
     def rate_hz(self) -> float:
@@ -346,7 +359,11 @@ class StaticImuSimulator:
         draws = self._rng.standard_normal((n,) + self._lead + (DRAW_COLUMNS,))
         draws = np.moveaxis(draws, 0, -2)  # ([runs,] n, DRAW_COLUMNS)
 
-        f_true_b, omega_true_b, rph = self._truth(t_s)
+        velocity_n = None
+        if self._motion is None:
+            f_true_b, omega_true_b, rph = self._truth(t_s)
+        else:
+            f_true_b, omega_true_b, rph, velocity_n = self._motion_truth(t_s, dt)
         accel_gm, self._accel_gm = _gauss_markov(
             self._accel_gm, draws[..., _ACCEL_GM], spec.accel_bias_instability,
             spec.bias_correlation_time_s, dt)
@@ -373,7 +390,8 @@ class StaticImuSimulator:
         return StaticImuData(
             t_s=t_s, f_b=f_b, omega_ib_b=omega_ib_b, rph_true=rph,
             accel_bias_b=accel_bias, gyro_bias_b=gyro_bias, accel_noise_sd=accel_noise_sd,
-            gyro_noise_sd=gyro_noise_sd, rate_hz=rate, first_index=first)
+            gyro_noise_sd=gyro_noise_sd, rate_hz=rate, first_index=first,
+            velocity_n=velocity_n)
 
     def _truth(self, t_s):
         """Error-free specific force and rate, FRD, shape (n, 3), and the true rph (n, 3)."""
@@ -390,6 +408,37 @@ class StaticImuSimulator:
         f_true_b = rot_bn.apply(-self._g_n)
         omega_true_b = rot_bn.apply(self._omega_ie_n) + _body_rate_from_euler_rates(rph, rph_dot)
         return f_true_b, omega_true_b, rph
+
+
+    def _motion_truth(self, t_s, dt):
+        """Error-free specific force and rate of the moving IMU, FRD, shape (n, 3), with the
+        true rph (n, 3) and NED velocity (n, 3).
+
+        Sample k is the mean over (t[k] - dt, t[k]] (an integrating IMU, as the strapdown
+        reads it): the rate is the rotation vector between the attitudes at both ends over
+        dt, the specific force the velocity change over dt plus Coriolis and minus gravity,
+        both turned into the body at mid-sample; Earth and transport rate are added there.
+        """
+        motion, heading0 = self._motion, self._rph[2]
+        rph_k, _ = _attitude_history(t_s, self._rph, self._disturbances)
+        rph_p, _ = _attitude_history(t_s - dt, self._rph, self._disturbances)
+        yaw_k, v_k = motion.evaluate(t_s, heading0)
+        yaw_p, v_p = motion.evaluate(t_s - dt, heading0)
+        rph_k[:, 2] += yaw_k
+        rph_p[:, 2] += yaw_p
+        if len(t_s) == 0:
+            return np.zeros((0, 3)), np.zeros((0, 3)), rph_k, np.zeros((0, 3))
+        rot_k = frames.rot_nb_from_rph(rph_k[:, 0], rph_k[:, 1], rph_k[:, 2])
+        rot_p = frames.rot_nb_from_rph(rph_p[:, 0], rph_p[:, 1], rph_p[:, 2])
+        rotvec_b = (rot_p.inv() * rot_k).as_rotvec()
+        rot_bn_mid = (rot_p * Rotation.from_rotvec(0.5 * rotvec_b)).inv()
+        v_mid = 0.5 * (v_k + v_p)
+        omega_en_n = strapdown.transport_rate_n(v_mid, self._site.latitude_rad,
+                                                self._site.height_m)
+        f_n = ((v_k - v_p) / dt + strapdown.cross(2.0 * self._omega_ie_n + omega_en_n, v_mid)
+               - self._g_n)
+        omega_ib_b = rotvec_b / dt + rot_bn_mid.apply(self._omega_ie_n + omega_en_n)
+        return rot_bn_mid.apply(f_n), omega_ib_b, rph_k, v_k
 
 
 def _gauss_markov(x_prev, w, sd, tau_s, dt_s):
@@ -409,7 +458,8 @@ def _gauss_markov(x_prev, w, sd, tau_s, dt_s):
 
 def simulate_static_imu(site: Site, rph_rad, duration_s: float, rate_hz: float,
                         spec: ImuErrorSpec, rng, disturbances: Disturbances | None = None,
-                        runs: int | None = None) -> StaticImuData:
+                        runs: int | None = None,
+                        motion: MotionProfile | None = None) -> StaticImuData:
     """Simulate a static IMU record in one go (deterministic for an integer seed).
 
     Parameters
@@ -428,6 +478,8 @@ def simulate_static_imu(site: Site, rph_rad, duration_s: float, rate_hz: float,
         Sway and vibration; none by default.
     runs : int, optional
         Number of independent runs sharing the true attitude (a leading axis on the arrays).
+    motion : MotionProfile, optional
+        A motion scenario; None keeps the IMU at rest (with its sway).
 
     Returns
     -------
@@ -438,5 +490,5 @@ def simulate_static_imu(site: Site, rph_rad, duration_s: float, rate_hz: float,
     if not (math.isfinite(duration_s) and duration_s > 0.0):
         raise ValueError(f'`duration_s` must be positive seconds, got {duration_s}')
     rate_hz = _check_rate(rate_hz)
-    simulator = StaticImuSimulator(site, rph_rad, rate_hz, spec, rng, disturbances, runs)
+    simulator = StaticImuSimulator(site, rph_rad, rate_hz, spec, rng, disturbances, runs, motion)
     return simulator.next_block(int(round(duration_s * rate_hz)))
