@@ -1,0 +1,212 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Stationarity detection on the raw IMU: a window-level GLRT after Skog et al. (2010).
+
+Skog, Handel, Nilsson and Rantakokko, "Zero-velocity detection - an algorithm evaluation",
+IEEE TBME 57(11), 2010: the SHOE detector tests, per window, the likelihood ratio of "at rest"
+(specific force = gravity in a fixed direction, rate = 0) against "moving", with white sensor
+noise; its statistic is chi-square under rest, so a threshold follows from a false-alarm rate.
+
+Three things differ here, because the aligner's "rest" is wider than a foot's stance phase:
+
+- **The window is the test unit, and its noise is the noise of a window mean.** Engine
+  vibration (tens of Hz) averages out over the window (the filter interval, 1 s), while a
+  per-sample test flags every vibrating vehicle. The noise of the mean specific force over
+  ``T`` is ``accel_vrw / sqrt(T)`` per axis, of the mean rate ``gyro_arw / sqrt(T)``: the
+  thresholds come from the configured noise figures and the false-alarm rate only.
+- **Rotation is compensated, not tested against zero.** Sway turns gravity in the body
+  frame; the gyro measures that turn. The previous window's mean specific force is rotated
+  into this window's frame with the measured rotation before the two are compared (chi-square,
+  3 dof), and the magnitude ``|f|`` (rotation invariant) is compared with its rest value
+  (chi-square, 1 dof): both see translation, not rotation. Earth rate and the gyro bias, left
+  in the rotation, are budgeted as variance (``g T |omega_ie|``, ``g T gyro_bias_sd``).
+- **A rotation counts as motion above ``rest_max_rate_radps``** (sub-window mean rate, 0.1 s,
+  so vibration still averages out). That floor is physical, not statistical: wave and wind
+  sway of a parked vehicle turns slower; a knock, a turn or a drive turns faster and moves a
+  lever arm. The rate noise is added to it at the same false-alarm rate.
+
+A fourth test looks inside the window: the velocity, off its straight line from the window's
+start to its end, must stay within the accelerometer noise and the ZUPT's own sigma (a knock
+shorter than the window leaves no trace in the window means).
+
+The false-alarm rate ``alpha`` is per window and per run, split equally (Bonferroni) between
+the four tests. A constant velocity with no rotation is invisible to any IMU; the ZUPT
+innovation gate is the second opinion for that (and for a constant acceleration too small for
+the magnitude test).
+"""
+
+import dataclasses
+
+import numpy as np
+from scipy import stats
+from scipy.spatial.transform import Rotation
+
+from insalign_ros.core import earth, strapdown
+
+SUB_WINDOWS = 10
+"""Sub-windows per window for the rotation test (0.1 s at a 1 s filter period)."""
+_MEMORY_S = 100.0
+"""Rest time after which the rest magnitude is a running average (follows slow bias drift)."""
+
+
+@dataclasses.dataclass
+class WindowDecision:
+    """The detector's verdict on one window, arrays over runs."""
+
+    at_rest: np.ndarray
+    """True where all three tests pass, bool (runs,)."""
+    change: np.ndarray
+    """Chi-square (3 dof) of the mean specific force against the previous window's."""
+    magnitude: np.ndarray
+    """Chi-square (1 dof) of ``|f|`` against its rest value."""
+    rate_radps: np.ndarray
+    """Largest sub-window mean rate [rad/s]."""
+    velocity: np.ndarray
+    """Largest chi-square (3 dof) of the within-window velocity excursion."""
+
+
+class StationarityDetector:
+    """Window-by-window rest / moving decisions for ``runs`` IMUs.
+
+    Parameters
+    ----------
+    accel_vrw, gyro_arw : float
+        White-noise densities [m/s/sqrt(s)], [rad/sqrt(s)] (the aligner's configured ones).
+    accel_bias_sd, gyro_bias_sd : float
+        Prior bias sigmas [m/s^2], [rad/s]: the rest magnitude is uncertain by the first
+        until rest windows have measured it; the second is budgeted in the rotation.
+    latitude_rad, height_m : float
+        Site, for normal gravity and Earth rate.
+    false_alarm : float
+        Probability that a window at rest is called moving, per run.
+    rest_max_rate_radps : float
+        Rotation rate below which the IMU counts as at rest [rad/s].
+    runs : int
+        Number of IMUs.
+    """
+
+    def __init__(self, accel_vrw, gyro_arw, accel_bias_sd, gyro_bias_sd, latitude_rad,
+                 height_m=0.0, false_alarm=1e-4, rest_max_rate_radps=0.03,
+                 zupt_sigma_mps=0.01, runs=1):
+        if not 0.0 < false_alarm < 1.0:
+            raise ValueError(f'`false_alarm` must be in (0, 1), got {false_alarm}')
+        self.runs = int(runs)
+        self.false_alarm = float(false_alarm)
+        self._vrw2 = float(accel_vrw) ** 2
+        self._arw2 = float(gyro_arw) ** 2
+        self._g = earth.normal_gravity(latitude_rad, height_m)
+        # Rotation left in the comparison: Earth rate and the gyro bias (per axis, conservative).
+        self._rate_budget2 = earth.OMEGA_IE ** 2 + 3.0 * float(gyro_bias_sd) ** 2
+        self._accel_bias2 = float(accel_bias_sd) ** 2
+        alpha = self.false_alarm / 4.0
+        self.change_threshold = float(stats.chi2.isf(alpha, 3))
+        self.magnitude_threshold = float(stats.chi2.isf(alpha, 1))
+        self.velocity_threshold = float(stats.chi2.isf(alpha / (SUB_WINDOWS - 1), 3))
+        self._rate_z = float(np.sqrt(stats.chi2.isf(alpha / SUB_WINDOWS, 3)))
+        self._zupt2 = float(zupt_sigma_mps) ** 2
+        self.rest_max_rate_radps = float(rest_max_rate_radps)
+        self._rate_floor = (self.rest_max_rate_radps + earth.OMEGA_IE
+                            + 3.0 * np.sqrt(3.0) * float(gyro_bias_sd))
+        self.reset()
+
+    def reset(self):
+        """Forget the previous window and the learnt rest magnitude."""
+        self._prev = None  # (mean f in the frame at the previous window's end, T)
+        self._g_ref = np.full(self.runs, self._g)
+        self._g_ref_var = np.full(self.runs, self._accel_bias2)
+        self._rest_time_s = np.zeros(self.runs)
+
+    def window(self, f_b, omega_ib_b, dt_s) -> WindowDecision:
+        """Decide on one window of samples.
+
+        Parameters
+        ----------
+        f_b, omega_ib_b : ndarray, shape (runs, n, 3)
+            Specific force [m/s^2] and rate [rad/s], FRD.
+        dt_s : ndarray, shape (n,)
+            Time each sample covers [s].
+        """
+        dt = np.asarray(dt_s, dtype=float)
+        T = float(dt.sum())
+        rotvec, dv, _ = strapdown.segment_increments(omega_ib_b, f_b, dt, np.array([0]))
+        f_mean = dv[:, 0] / T  # in the frame at the window start
+        f_end = Rotation.from_rotvec(rotvec[:, 0]).inv().apply(f_mean).reshape(-1, 3)
+
+        change = np.zeros(self.runs)
+        if self._prev is not None:
+            f_prev, T_prev = self._prev
+            # f_prev is in the frame at the previous window's end = this window's start.
+            var = (self._vrw2 * (1.0 / T + 1.0 / T_prev)
+                   + self._g ** 2 * (self._rate_budget2 * T_prev ** 2 + self._arw2 * T_prev))
+            change = np.sum((f_mean - f_prev) ** 2, axis=-1) / var
+        norm = np.linalg.norm(f_mean, axis=-1)
+        magnitude = (norm - self._g_ref) ** 2 / (self._vrw2 / T + self._g_ref_var)
+
+        rate = self._largest_sub_window_rate(omega_ib_b, dt)
+        velocity = self._velocity_excursion(f_b, omega_ib_b, dt)
+        at_rest = ((change <= self.change_threshold)
+                   & (magnitude <= self.magnitude_threshold) & (rate <= self._rate_limit(dt))
+                   & (velocity <= self.velocity_threshold))
+        self._prev = (f_end, T)
+        self._learn(norm, T, at_rest)
+        return WindowDecision(at_rest=at_rest, change=change, magnitude=magnitude,
+                              rate_radps=rate, velocity=velocity)
+
+    def _velocity_excursion(self, f_b, omega_ib_b, dt):
+        """Chi-square of the velocity within the window, off its straight line.
+
+        The specific force is turned into the window-start frame with the gyro, integrated,
+        and the line from the start to the end velocity removed (a constant acceleration is
+        the other tests' job); at rest what remains is a Brownian bridge of the accelerometer
+        noise (variance ``vrw^2 t (T - t) / T``) plus the velocity jitter the ZUPT itself
+        allows (its sigma): the test asks whether the ZUPT's assumption held inside the
+        window, not only at its end, which catches a knock shorter than the window.
+        """
+        n = dt.size
+        if n < 2:
+            return np.zeros(self.runs)
+        theta = np.cumsum(omega_ib_b * dt[:, None], axis=-2) - omega_ib_b * dt[:, None]
+        f_start = Rotation.from_rotvec(theta.reshape(-1, 3)).apply(
+            f_b.reshape(-1, 3)).reshape(f_b.shape)
+        v = np.cumsum(f_start * dt[:, None], axis=-2)
+        t = np.cumsum(dt)
+        T = t[-1]
+        edges = np.unique(np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)[1:-1] - 1)
+        t_e = t[edges]
+        excursion = v[:, edges] - (t_e / T)[:, None] * v[:, -1:]
+        var = self._vrw2 * t_e * (T - t_e) / T + self._zupt2
+        return np.max(np.sum(excursion ** 2, axis=-1) / var, axis=-1)
+
+    def _largest_sub_window_rate(self, omega_ib_b, dt):
+        n = dt.size
+        edges = np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)
+        starts = edges[:-1][np.diff(edges) > 0]
+        weighted = np.add.reduceat(omega_ib_b * dt[:, None], starts, axis=-2)
+        durations = np.add.reduceat(dt, starts)
+        self._sub_min_s = float(durations.min())
+        return np.max(np.linalg.norm(weighted / durations[:, None], axis=-1), axis=-1)
+
+    def _rate_limit(self, dt):
+        return self._rate_floor + self._rate_z * np.sqrt(self._arw2 / self._sub_min_s)
+
+    def _learn(self, norm, T, at_rest):
+        """Rest windows refine the rest magnitude |f| (gravity plus the bias along it)."""
+        if not np.any(at_rest):
+            return
+        total = np.minimum(self._rest_time_s + T, _MEMORY_S)
+        weight = np.where(at_rest, T / total, 0.0)
+        first = at_rest & (self._rest_time_s == 0.0)
+        self._g_ref = np.where(first, norm, self._g_ref + weight * (norm - self._g_ref))
+        self._g_ref_var = np.where(at_rest, self._vrw2 / total, self._g_ref_var)
+        self._rest_time_s = np.where(at_rest, self._rest_time_s + T, self._rest_time_s)
