@@ -34,8 +34,10 @@ from insalign_ros.core import coarse, earth, frames, strapdown
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.fine_filter import FineAlignmentFilter
 from insalign_ros.core.input_gate import InputGate
+from insalign_ros.core.motion_monitor import MotionMonitor
 from insalign_ros.core.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
                                         PHASE_WAITING_FOR_DATA, Solution)
+from insalign_ros.core.stationarity import StationarityDetector
 
 _GRAVITY_TOLERANCE = 0.05  # relative: |mean f| must be within 5 % of normal gravity
 _MAX_REST_RATE = 0.05  # rad/s: mean rate above this is motion (or not rad/s)
@@ -63,6 +65,13 @@ class StaticAligner:
         self.resets = 0
         self.last_error = ''
         self.samples_processed = 0
+        self.motion = MotionMonitor(config.max_motion_s, config.motion_reset_count)
+        self.detector = None
+        if config.stationarity_detector:
+            self.detector = StationarityDetector(
+                config.accel_vrw, config.gyro_arw, config.accel_bias_sd, config.gyro_bias_sd,
+                config.latitude_rad, config.height_m, config.stationarity_false_alarm,
+                config.rest_max_rate_radps, config.zupt_sigma_mps, self.runs)
         self._restart()
 
     # -- public API -----------------------------------------------------------------------
@@ -82,6 +91,11 @@ class StaticAligner:
         return self._solution
 
     @property
+    def moving(self) -> bool:
+        """True while the IMU moves (stationarity detector or ZUPT gate)."""
+        return self.motion.moving
+
+    @property
     def heading_aided(self) -> bool:
         """Whether a heading reference is in use (or waiting for fine alignment)."""
         return self._heading_request is not None
@@ -91,6 +105,7 @@ class StaticAligner:
         self.resets += 1
         self.last_error = reason
         self.gate.restart()
+        self.motion.restart()
         self._restart()
 
     def set_heading(self, heading_rad, sigma_rad, model=None) -> str:
@@ -165,6 +180,8 @@ class StaticAligner:
         solutions = []
         for segment in self.gate.split(t_ns, f_b, omega_ib_b):
             if segment.kind == 'reset':
+                if self.detector is not None:
+                    self.detector.reset()
                 self.reset('time jumped backwards: alignment restarted')
             elif segment.kind == 'gap':
                 self._on_gap(segment.gap_ns)
@@ -215,10 +232,13 @@ class StaticAligner:
             self._coarse_data = []
             self._coarse_t0_ns = int(t_ns[0])
             self._coarse_end_ns = self._coarse_t0_ns + int(round(cfg.coarse_duration_s * 1e9))
+            self._coarse_check_ns = self._coarse_t0_ns
         n_in = min(int(np.searchsorted(t_ns, self._coarse_end_ns, side='left')) + 1,
                    t_ns.size)
         self._coarse_data.append((t_ns[:n_in], f_b[:, :n_in], omega_ib_b[:, :n_in]))
         rest = (t_ns[n_in:], f_b[:, n_in:], omega_ib_b[:, n_in:])
+        if self.detector is not None and self._coarse_motion_check():
+            return self._coarse(*rest) if rest[0].size else []
         if t_ns[n_in - 1] < self._coarse_end_ns:
             return []
         t_all = np.concatenate([c[0] for c in self._coarse_data])
@@ -241,6 +261,47 @@ class StaticAligner:
         self.coarse_window = window
         self._start_fine(t_all[-1], window)
         return self._fine(*rest)
+
+    def _coarse_motion_check(self) -> bool:
+        """Run the detector over the coarse window's newly complete periods; if one moves,
+        drop the window up to its end (coarse alignment needs rest) and return True."""
+        data = self._coarse_data
+        t_all = np.concatenate([c[0] for c in data])
+        f_all = np.concatenate([c[1] for c in data], axis=1)
+        w_all = np.concatenate([c[2] for c in data], axis=1)
+        self._coarse_data = [(t_all, f_all, w_all)]
+        moved_until = None
+        while self._coarse_check_ns + self._period_ns <= int(t_all[-1]):
+            lo = int(np.searchsorted(t_all, self._coarse_check_ns, side='right'))
+            end_ns = self._coarse_check_ns + self._period_ns
+            hi = int(np.searchsorted(t_all, end_ns, side='right'))
+            self._coarse_check_ns = end_ns
+            if hi - lo < 2:
+                continue
+            dt = np.diff(t_all[lo - 1:hi]) * 1e-9
+            if self._rest_check(f_all[:, lo:hi].mean(axis=1), np.zeros((self.runs, 3))):
+                continue  # not gravity at all (units): the rest check below says so
+            decision = self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt)
+            moving = not decision.at_rest.all()
+            self.motion.coarse_window(t_all[lo - 1], t_all[hi - 1], moving)
+            if moving:
+                moved_until = end_ns
+                rate = float(np.max(decision.rate_radps))
+        if moved_until is None:
+            return False
+        self.last_error = (f'moving (stationarity detector; rate up to {rate:.3g} rad/s): '
+                           'coarse alignment waits for rest')
+        keep = t_all > moved_until
+        if not keep.any():
+            self._coarse_data = None
+            self._phase = PHASE_WAITING_FOR_DATA
+            return True
+        self._coarse_data = [(t_all[keep], f_all[:, keep], w_all[:, keep])]
+        self._coarse_t0_ns = int(t_all[keep][0])
+        self._coarse_end_ns = self._coarse_t0_ns + int(round(self.config.coarse_duration_s
+                                                              * 1e9))
+        self._coarse_check_ns = self._coarse_t0_ns
+        return True
 
     def _rest_check(self, f_mean, omega_mean) -> str:
         g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)
@@ -311,8 +372,9 @@ class StaticAligner:
             rotvec.shape + (3,))
         solutions = []
         for k in range(starts.size):
+            at_rest = self._detect(f_all, w_all, dt_all, starts[k], ends[k] + 1)
             solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]],
-                                        C_bb[:, k]))
+                                        C_bb[:, k], at_rest))
             if self._filter is None:
                 # A motion reset inside the batch: what follows starts coarse alignment again,
                 # exactly as if it had arrived in later calls.
@@ -320,14 +382,28 @@ class StaticAligner:
                 return solutions + self._route(t_all[rest], f_all[:, rest], w_all[:, rest])
         return solutions
 
-    def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None):
+    def _detect(self, f_all, w_all, dt_all, lo, hi):
+        """The detector's rest decision (runs,) on samples lo:hi, or None without it."""
+        if self.detector is None:
+            return None
+        return self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt_all[lo:hi]).at_rest
+
+    def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None, at_rest=None):
         f = self._filter
-        result = f.step(rotvec_b, dv_b, duration_s, C_bb)
+        result = f.step(rotvec_b, dv_b, duration_s, C_bb, at_rest=at_rest)
         stationary = bool(result.accepted.all())
-        self._motion_count = 0 if stationary else self._motion_count + 1
+        if self.detector is None:
+            self._motion_count = 0 if stationary else self._motion_count + 1
+            solution = self._make_solution(t_ns, result, stationary)
+            if self._motion_count >= self.config.motion_reset_count:
+                self.reset('not at rest: ZUPTs rejected repeatedly, alignment restarted')
+            return solution
+        rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
+        reason = self.motion.interval(int(t_ns) - int(round(duration_s * 1e9)), t_ns, rest,
+                                      result.accepted, result.velocity_n)
         solution = self._make_solution(t_ns, result, stationary)
-        if self._motion_count >= self.config.motion_reset_count:
-            self.reset('not at rest: ZUPTs rejected repeatedly, alignment restarted')
+        if reason:
+            self.reset(reason)
         return solution
 
     def _make_solution(self, t_ns, result, stationary):
@@ -339,7 +415,8 @@ class StaticAligner:
             stationary=stationary, heading_known=f.heading_known,
             heading_aided=f.heading_ref_rad is not None,
             elapsed_s=(t_ns - self._fine_start_ns) * 1e-9, samples=self.samples_processed,
-            rejected=self.samples_rejected)
+            rejected=self.samples_rejected, moving=self.motion.moving,
+            motion_events=self.motion.events, motion_s=self.motion.current_s)
         self._phase = PHASE_ALIGNED if self._is_aligned(solution) else PHASE_FINE
         solution.phase = self._phase
         self._solution = solution
@@ -385,7 +462,8 @@ class StaticAligner:
         self._pending = []
         rotvec, dv, duration = strapdown.segment_increments(w_all, f_all, dt_all,
                                                             np.array([0]))
-        self._step(rotvec[:, 0], dv[:, 0], duration[0], t_all[-1])
+        at_rest = self._detect(f_all, w_all, dt_all, 0, t_all.size)
+        self._step(rotvec[:, 0], dv[:, 0], duration[0], t_all[-1], at_rest=at_rest)
 
 
 def _rot_from_rph(rph_rad, runs):

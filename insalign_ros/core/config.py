@@ -77,7 +77,18 @@ class AlignmentConfig:
     zupt_gate_nis: float = 30.0
     """ZUPTs whose NIS exceeds this are rejected as motion (chi-square, 3 dof; 0 = never)."""
     motion_reset_count: int = 10
-    """After this many consecutive rejected ZUPTs the aligner restarts at coarse."""
+    """After this many consecutive rejected ZUPTs the aligner restarts at coarse (with the
+    stationarity detector: rejected while the detector calls the IMU at rest)."""
+    stationarity_detector: bool = True
+    """Decide rest / moving per interval on the raw IMU (:mod:`insalign_ros.core.stationarity`):
+    moving intervals get no ZUPT, the INS coasts and moves up to ``max_motion_s`` keep the
+    alignment. False: the ZUPT gate alone, restarting after ``motion_reset_count`` rejections."""
+    stationarity_false_alarm: float = 1e-4
+    """Probability that the detector calls a window at rest moving (per window and run)."""
+    rest_max_rate_radps: float = 0.03
+    """Rotation slower than this counts as rest (wave and wind sway) [rad/s]."""
+    max_motion_s: float = 30.0
+    """Longest motion the alignment coasts through [s]; a longer one restarts it."""
     aligned_tilt_sd_rad: float = 0.5 * units.DEG
     """Roll and pitch sigmas below which the attitude counts as aligned [rad]."""
     aligned_heading_sd_rad: float = 1.0 * units.DEG
@@ -96,10 +107,11 @@ class AlignmentConfig:
         positive = ('filter_period_s', 'zupt_sigma_mps', 'coarse_max_duration_s',
                     'initial_velocity_sd',
                     'heading_white_fraction', 'max_gap_s', 'time_jump_back_s',
-                    'heading_resolvable_sd_rad', 'aligned_tilt_sd_rad', 'aligned_heading_sd_rad')
+                    'heading_resolvable_sd_rad', 'aligned_tilt_sd_rad', 'aligned_heading_sd_rad',
+                    'rest_max_rate_radps')
         non_negative = ('accel_vrw', 'gyro_arw', 'accel_bias_sd', 'gyro_bias_sd',
                         'accel_bias_rw', 'gyro_bias_rw', 'coarse_duration_s', 'zupt_gate_nis',
-                        'height_m', 'longitude_rad')
+                        'height_m', 'longitude_rad', 'max_motion_s')
         for name in positive:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -120,6 +132,9 @@ class AlignmentConfig:
             raise ValueError('`initial_rph_rad` must be three finite angles [rad]')
         if self.motion_reset_count < 1:
             raise ValueError('`motion_reset_count` must be at least 1')
+        if not 0.0 < self.stationarity_false_alarm < 1.0:
+            raise ValueError('`stationarity_false_alarm` must be in (0, 1), got '
+                             f'{self.stationarity_false_alarm}')
         return self
 
     def with_sensor(self, spec: ImuErrorSpec) -> 'AlignmentConfig':

@@ -37,9 +37,11 @@ N_STATES = error_model.N_STATES + 1
 HEADING_REF = error_model.N_STATES
 """Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
-# Discretization is reused while F moves less than this. F changes only through C_nb (the
-# body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
-# which the bias states act: a relative covariance error of order 1e-3.
+# Discretization is reused while F moves less than this. At rest F changes only through C_nb
+# (the body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
+# which the bias states act: a relative covariance error of order 1e-3. While moving F also
+# holds the interval's specific force; it is reused while that moves less than the same
+# fraction of g.
 _F_REUSE_TOL = 1e-3
 
 
@@ -54,7 +56,9 @@ class StepResult:
     nis_dof: int
     """Degrees of freedom of ``nis`` (3 or 4)."""
     accepted: np.ndarray
-    """Runs whose update passed the motion gate, shape (runs,)."""
+    """Runs whose ZUPT was applied (at rest and through the motion gate), shape (runs,)."""
+    at_rest: np.ndarray | None = None
+    """The caller's rest decision, bool (runs,); None: all at rest."""
 
 
 class FineAlignmentFilter:
@@ -94,7 +98,7 @@ class FineAlignmentFilter:
         self._Qc = np.zeros((N_STATES, N_STATES))
         self._Qc[:12, :12] = error_model.process_noise_density(
             config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
-        self._cache = None  # (C_nb, T, Phi, Qd)
+        self._cache = None  # (C_nb, T, f_n or None, Phi, Qd)
         self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
@@ -198,26 +202,44 @@ class FineAlignmentFilter:
         return np.einsum('ri,rij,rj->r', h, P_phi, h)
 
     # -- the filter step ----------------------------------------------------------------
-    def _discretize(self, C_nb, T):
-        """Phi and Qd over ``T`` [s]; F depends on the attitude only, so they are reused
-        while no DCM element moved by more than ``_F_REUSE_TOL``."""
+    def _discretize(self, C_nb, T, f_n=None):
+        """Phi and Qd over ``T`` [s]; at rest (``f_n`` None) F depends on the attitude only,
+        so they are reused while no DCM element moved by more than ``_F_REUSE_TOL``; a
+        moving interval's specific force ``f_n`` (runs, 3) [m/s^2] must match too."""
         cache = self._cache
         if (cache is not None and cache[1] == T
-                and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL):
-            return cache[2], cache[3]
-        Phi, Qd = kalman.van_loan(self._system_matrix(C_nb), self._Qc, T)
-        self._cache = (C_nb, T, Phi, Qd)
+                and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL
+                and ((f_n is None and cache[2] is None)
+                     or (f_n is not None and cache[2] is not None and np.max(
+                         np.abs(cache[2] - f_n)) < _F_REUSE_TOL * np.abs(self._g_n[2])))):
+            return cache[3], cache[4]
+        Phi, Qd = kalman.van_loan(self._system_matrix(C_nb, f_n), self._Qc, T)
+        self._cache = (C_nb, T, f_n, Phi, Qd)
         return Phi, Qd
 
-    def step(self, rotvec_b, dv_b, duration_s, C_bb=None) -> StepResult:
+    def step(self, rotvec_b, dv_b, duration_s, C_bb=None, at_rest=None) -> StepResult:
         """One filter interval: mechanize, predict, update (ZUPT [+ heading]), feed back.
 
         ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
         (shape (runs, 3)), ``duration_s`` the time it covers [s]; ``C_bb`` (runs, 3, 3), the
-        DCM of ``rotvec_b``, if the caller computed it already.
+        DCM of ``rotvec_b``, if the caller computed it already. ``at_rest`` (bool (runs,),
+        None = all at rest) says which runs were at rest over the interval: the others get
+        no ZUPT (a heading reference update still applies), and their error model uses the
+        interval's own specific force instead of the rest one, so the covariance grows by
+        what the motion does to the attitude errors.
         """
         cfg = self.config
         T = float(duration_s)
+        if at_rest is not None:
+            at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
+            if at_rest.all():
+                at_rest = None
+        f_n = None
+        if at_rest is not None:
+            # The interval's mean specific force in NED (dv_b is in the start-of-interval
+            # frame); runs at rest keep the rest value -g_n.
+            f_n = np.where(at_rest[:, None], -self._g_n,
+                           (self.C_nb @ dv_b[..., None])[..., 0] / T)
         if cfg.bias_feedback:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
@@ -233,7 +255,7 @@ class FineAlignmentFilter:
             self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
         C_nb = self.C_nb
-        Phi, Qd = self._discretize(C_nb, T)
+        Phi, Qd = self._discretize(C_nb, T, f_n)
         self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         if not self.heading_known:
             self._freeze_heading()
@@ -241,7 +263,7 @@ class FineAlignmentFilter:
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
         x, P, nis = kalman.update(self.x, self.P, innovation, H, R)
-        accepted = np.ones(self.runs, dtype=bool)
+        accepted = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest.copy()
         if cfg.zupt_gate_nis > 0.0:
             # The motion gate looks at the ZUPT part alone; without heading aiding that is
             # the update's own NIS. Gated runs keep their prior (zero gain).
@@ -250,13 +272,17 @@ class FineAlignmentFilter:
                 zupt_S_inv = np.linalg.inv(self.P[:, :3, :3] + self._R_zupt)
                 zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
                                      innovation[:, :3])
-            accepted = zupt_nis <= cfg.zupt_gate_nis
-            if not accepted.all():
-                x, P, nis = kalman.update(self.x, self.P, innovation, H, R, accepted)
+            accepted &= zupt_nis <= cfg.zupt_gate_nis
+        if not accepted.all():
+            x, P, nis = kalman.update(self.x, self.P, innovation, H, R, accepted)
+            if at_rest is not None and H.shape[-2] > 3:
+                # Moving runs: the heading reference alone.
+                x, P, _ = kalman.update(x, P, innovation[:, 3:], H[:, 3:], R[3:, 3:],
+                                        ~at_rest)
         self.x, self.P = x, P
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
-                          accepted=accepted)
+                          accepted=accepted, at_rest=at_rest)
 
     def _nav_rotation(self, omega_en_n, T):
         """DCM of ``-(omega_ie + omega_en) T``: the Earth-rate part is cached per ``T``, the
@@ -321,10 +347,12 @@ class FineAlignmentFilter:
         """Estimated gyro drift, FRD [rad/s], shape (runs, 3)."""
         return self.gyro_bias_feedback_b + self.x[:, error_model.BG]
 
-    def _system_matrix(self, C_nb):
-        """F of eq. 22 with the rest specific force ``-g_n`` (the mean of any vibration)."""
+    def _system_matrix(self, C_nb, f_n=None):
+        """F of eq. 22 with the specific force ``f_n`` (runs, 3) [m/s^2] NED, by default the
+        rest one ``-g_n`` (the mean of any vibration)."""
         F = np.zeros((self.runs, N_STATES, N_STATES))
-        F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n, self.config.latitude_rad,
+        F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n if f_n is None else f_n,
+                                                   self.config.latitude_rad,
                                                    self.config.height_m)
         return F
 

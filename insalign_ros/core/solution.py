@@ -38,7 +38,8 @@ class Solution:
 
     def __init__(self, *, t_ns, phase, C_nb, P, accel_bias_b, gyro_bias_b, velocity_n,
                  nis, nis_dof, stationary, heading_known, heading_aided, elapsed_s,
-                 samples, rejected, message=''):
+                 samples, rejected, message='', moving=False, motion_events=0,
+                 motion_s=0.0):
         self.t_ns = int(t_ns)
         self.phase = int(phase)
         self.C_nb = C_nb
@@ -60,6 +61,12 @@ class Solution:
         self.samples = int(samples)
         self.rejected = int(rejected)
         self.message = message
+        self.moving = bool(moving)
+        """True while a motion event runs (detector or ZUPT gate): the filter coasts."""
+        self.motion_events = int(motion_events)
+        """Motion events since start-up."""
+        self.motion_s = float(motion_s)
+        """Duration of the running motion event [s] (0 at rest)."""
 
     @functools.cached_property
     def rot_nb(self) -> Rotation:

@@ -20,6 +20,9 @@ noise; its statistic is chi-square under rest, so a threshold follows from a fal
 
 Three things differ here, because the aligner's "rest" is wider than a foot's stance phase:
 
+- **Rest is the filter's rest**: the ZUPT says the velocity is zero to ``zupt_sigma_mps``
+  (the paper's rest motion), so velocities of that size at the window ends are budgeted in
+  every test; what the detector calls moving is what the ZUPT cannot absorb.
 - **The window is the test unit, and its noise is the noise of a window mean.** Engine
   vibration (tens of Hz) averages out over the window (the filter interval, 1 s), while a
   per-sample test flags every vibrating vehicle. The noise of the mean specific force over
@@ -147,11 +150,17 @@ class StationarityDetector:
         if self._prev is not None:
             f_prev, T_prev = self._prev
             # f_prev is in the frame at the previous window's end = this window's start.
-            var = (self._vrw2 * (1.0 / T + 1.0 / T_prev)
+            # Noise of both means, the rotation left in the comparison, and the rest motion
+            # the ZUPT allows: independent velocities of sigma_zupt at the window ends give a
+            # second difference of variance (1/T^2 + (1/T + 1/T_prev)^2 + 1/T_prev^2) s^2.
+            zupt = self._zupt2 * (1.0 / T ** 2 + (1.0 / T + 1.0 / T_prev) ** 2
+                                  + 1.0 / T_prev ** 2)
+            var = (self._vrw2 * (1.0 / T + 1.0 / T_prev) + zupt
                    + self._g ** 2 * (self._rate_budget2 * T_prev ** 2 + self._arw2 * T_prev))
             change = np.sum((f_mean - f_prev) ** 2, axis=-1) / var
         norm = np.linalg.norm(f_mean, axis=-1)
-        magnitude = (norm - self._g_ref) ** 2 / (self._vrw2 / T + self._g_ref_var)
+        magnitude = (norm - self._g_ref) ** 2 / (self._vrw2 / T + 2.0 * self._zupt2 / T ** 2
+                                                 + self._g_ref_var)
 
         rate = self._largest_sub_window_rate(omega_ib_b, dt)
         velocity = self._velocity_excursion(f_b, omega_ib_b, dt)

@@ -370,9 +370,14 @@ def motion_record():
     return t_ns, f_b, w_b
 
 
+# The ZUPT gate alone (no stationarity detector, the behaviour before it existed) is pinned
+# here; test/core/test_motion.py covers the same record with the detector.
+GATE_ONLY = AlignmentConfig(latitude_rad=L, stationarity_detector=False)
+
+
 def test_motion_resets_to_coarse(motion_record):
     t_ns, f_b, w_b = motion_record
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=L))
+    aligner = StaticAligner(GATE_ONLY)
     k = int(np.searchsorted(t_ns, T0_NS + 31 * 10 ** 9))
     sols = feed(aligner, t_ns[:k], f_b[:k], w_b[:k], 1)
     assert sum(not s.stationary for s in sols) == 10  # motion_reset_count
@@ -389,14 +394,14 @@ def test_motion_reset_inside_a_batch_keeps_the_rest_of_the_batch(motion_record):
     # The samples after the interval that triggered the reset start the new coarse
     # alignment, as when they arrive one by one; nothing of the batch is dropped.
     t_ns, f_b, w_b = motion_record
-    one_by_one = feed(StaticAligner(AlignmentConfig(latitude_rad=L)), t_ns, f_b, w_b, 1)
-    batch_aligner = StaticAligner(AlignmentConfig(latitude_rad=L))
+    one_by_one = feed(StaticAligner(GATE_ONLY), t_ns, f_b, w_b, 1)
+    batch_aligner = StaticAligner(GATE_ONLY)
     batch = feed(batch_aligner, t_ns, f_b, w_b)
     assert batch_aligner.resets == 1
     assert batch_aligner.samples_processed == t_ns.size
     assert len(one_by_one) == 39
     assert_same_solutions(batch, one_by_one)
-    chunked = feed(StaticAligner(AlignmentConfig(latitude_rad=L)), t_ns, f_b, w_b, 7)
+    chunked = feed(StaticAligner(GATE_ONLY), t_ns, f_b, w_b, 7)
     assert_same_solutions(chunked, one_by_one)
 
 
