@@ -64,6 +64,8 @@ class StaticAligner:
         self._heading_request = None
         self.resets = 0
         self.last_error = ''
+        self.last_reset_reason = ''
+        """Why the alignment last restarted ('' never)."""
         self.samples_processed = 0
         self.motion = MotionMonitor(config.max_motion_s, config.motion_reset_count)
         self.detector = None
@@ -104,6 +106,7 @@ class StaticAligner:
         """Start over at coarse alignment; a heading request stays and is re-applied."""
         self.resets += 1
         self.last_error = reason
+        self.last_reset_reason = reason
         self.gate.restart()
         self.motion.restart()
         self._restart()

@@ -230,16 +230,21 @@ class FineAlignmentFilter:
         """
         cfg = self.config
         T = float(duration_s)
-        if at_rest is not None:
-            at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
-            if at_rest.all():
-                at_rest = None
         f_n = None
         if at_rest is not None:
+            at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
             # The interval's mean specific force in NED (dv_b is in the start-of-interval
-            # frame); runs at rest keep the rest value -g_n.
-            f_n = np.where(at_rest[:, None], -self._g_n,
-                           (self.C_nb @ dv_b[..., None])[..., 0] / T)
+            # frame). It replaces the rest value -g_n in F where the body moved: the runs not
+            # at rest, and those whose mean acceleration is beyond the rest motion a ZUPT
+            # allows (a constant acceleration the detector may not see; the gate rejects it).
+            f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
+            rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2)
+            accelerating = np.linalg.norm(f_meas + self._g_n, axis=-1) > 5.0 * rest_sd
+            moved = ~at_rest | accelerating
+            if moved.any():
+                f_n = np.where(moved[:, None], f_meas, -self._g_n)
+            if at_rest.all():
+                at_rest = None
         if cfg.bias_feedback:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
