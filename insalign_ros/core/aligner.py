@@ -396,12 +396,14 @@ class StaticAligner:
         result = f.step(rotvec_b, dv_b, duration_s, C_bb, at_rest=at_rest)
         stationary = bool(result.accepted.all())
         if self.detector is None:
+            self._last_at_rest = None
             self._motion_count = 0 if stationary else self._motion_count + 1
             solution = self._make_solution(t_ns, result, stationary)
             if self._motion_count >= self.config.motion_reset_count:
                 self.reset('not at rest: ZUPTs rejected repeatedly, alignment restarted')
             return solution
         rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
+        self._last_at_rest = rest
         reason = self.motion.interval(int(t_ns) - int(round(duration_s * 1e9)), t_ns, rest,
                                       result.accepted, result.velocity_n)
         solution = self._make_solution(t_ns, result, stationary)
@@ -419,7 +421,8 @@ class StaticAligner:
             heading_aided=f.heading_ref_rad is not None,
             elapsed_s=(t_ns - self._fine_start_ns) * 1e-9, samples=self.samples_processed,
             rejected=self.samples_rejected, moving=self.motion.moving,
-            motion_events=self.motion.events, motion_s=self.motion.current_s)
+            motion_events=self.motion.events, motion_s=self.motion.current_s,
+            at_rest=self._last_at_rest, zupt_applied=result.accepted)
         self._phase = PHASE_ALIGNED if self._is_aligned(solution) else PHASE_FINE
         solution.phase = self._phase
         self._solution = solution

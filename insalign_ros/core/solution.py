@@ -39,7 +39,7 @@ class Solution:
     def __init__(self, *, t_ns, phase, C_nb, P, accel_bias_b, gyro_bias_b, velocity_n,
                  nis, nis_dof, stationary, heading_known, heading_aided, elapsed_s,
                  samples, rejected, message='', moving=False, motion_events=0,
-                 motion_s=0.0):
+                 motion_s=0.0, at_rest=None, zupt_applied=None):
         self.t_ns = int(t_ns)
         self.phase = int(phase)
         self.C_nb = C_nb
@@ -67,6 +67,11 @@ class Solution:
         """Motion events since start-up."""
         self.motion_s = float(motion_s)
         """Duration of the running motion event [s] (0 at rest)."""
+        self.at_rest = at_rest
+        """The stationarity detector's decision on the interval, bool (runs,); None when the
+        detector is off."""
+        self.zupt_applied = zupt_applied
+        """Runs whose ZUPT was applied in the interval, bool (runs,)."""
 
     @functools.cached_property
     def rot_nb(self) -> Rotation:

@@ -1,0 +1,167 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The alignment kept through knocks, turns and short drives; moving at start-up.
+
+Paper grade, latitude 35.7 deg, random attitude per run, motion at t = 300 s of 600 s (the
+issue's checks). Every test pins the settings it depends on (grade figures, detector on,
+``max_motion_s``), so a changed default elsewhere does not move its numbers.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import motion_study as ms
+from helpers import mean_nees_band, rms_ratio_band, T0_NS
+from insalign_ros.core import fine_filter, frames
+from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.config import AlignmentConfig
+
+CONFIG = dataclasses.replace(AlignmentConfig(latitude_rad=ms.L).with_sensor(ms.PAPER),
+                             stationarity_detector=True, stationarity_false_alarm=1e-4,
+                             rest_max_rate_radps=0.03, max_motion_s=30.0,
+                             motion_reset_count=10, zupt_gate_nis=30.0)
+
+
+def check_kept(name, runs, rate_hz, seed):
+    """The issue's check for one scenario at t = 300 s of 600 s."""
+    undisturbed = ms.run('rest', runs, seed, 600.0, rate_hz, config=CONFIG)
+    study = ms.run(name, runs, seed, 600.0, rate_hz, config=CONFIG)
+    assert study.aligner.resets == 0 and undisturbed.aligner.resets == 0
+    assert study.aligner.motion.events >= 1
+    end = study.solutions[-1]
+    ratio = end.rph_sd[:, 2] / undisturbed.solutions[-1].rph_sd[:, 2]
+    assert np.all(ratio <= 1.1), ratio.max()
+    # Against the truth after the motion: at the end in the 95 % band, a minute after the
+    # motion in the 99 % one (two looks at correlated errors).
+    for t_s, level in ((360.0, 0.99), (599.0, 0.95)):
+        low, high = rms_ratio_band(runs, level)
+        index = next(i for i, s in enumerate(study.solutions)
+                     if (s.t_ns - T0_NS) * 1e-9 >= t_s - 1e-6)
+        rms = np.sqrt(np.mean(ms.z_scores(study, index) ** 2, axis=0))
+        assert np.all((low <= rms) & (rms <= high)), (t_s, rms)
+    check_honest_while_moving(study, runs)
+    return study
+
+
+def check_honest_while_moving(study, runs):
+    """No ZUPT on data the detector calls moving; attitude NEES consistent while moving."""
+    moving = [i for i, s in enumerate(study.solutions) if s.moving]
+    for s in study.solutions:
+        assert not np.any(s.zupt_applied & ~s.at_rest)
+    nees = np.array([ms.attitude_nees(study, i) for i in moving])  # (intervals, runs)
+    low, high = mean_nees_band(runs, 3, 0.99)
+    assert low <= nees.mean() <= high
+    assert np.all(np.abs(ms.z_scores(study, moving[-1])) < 4.0)
+
+
+def test_short_drive_keeps_the_alignment():
+    study = check_kept('drive', 25, 20.0, 1)
+    assert 18.0 <= study.aligner.motion.durations_s[0] <= 22.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('name', ['knock', 'turn', 'drive'])
+def test_motion_keeps_the_alignment_many_runs(name):
+    check_kept(name, 25, 50.0, 11)
+
+
+def test_long_drive_restarts_with_the_reason():
+    study = ms.run('drive60', 5, 3, 100.0, 20.0, config=CONFIG, at_s=20.0)
+    assert study.aligner.resets == 1
+    assert 'more than max_motion_s = 30 s' in study.aligner.last_reset_reason
+    during = [s for s in study.solutions if (s.t_ns - T0_NS) * 1e-9 < 52.0]
+    assert any(s.moving for s in during)
+    check_honest_while_moving(study, 5)
+    assert study.solutions[-1].phase >= 2 and not study.solutions[-1].moving  # aligned again
+
+
+@pytest.mark.slow
+def test_long_drive_restarts_many_runs():
+    study = ms.run('drive60', 25, 13, 600.0, 50.0, config=CONFIG)
+    assert study.aligner.resets == 1
+    assert 'more than max_motion_s' in study.aligner.last_reset_reason
+    check_honest_while_moving(study, 25)
+
+
+def check_startup(name, runs, rate_hz, seed, duration_s):
+    study = ms.run(name, runs, seed, duration_s, rate_hz, config=CONFIG)
+    a = study.aligner
+    assert a.resets == 0
+    assert a.motion.events >= 1 and a.motion.durations_s[0] >= 10.0
+    first = study.solutions[0]
+    assert (first.t_ns - T0_NS) * 1e-9 > 30.0  # coarse alignment waited for rest
+    for i in range(len(study.solutions)):  # never a confident wrong attitude
+        assert np.all(np.abs(ms.z_scores(study, i)) < 3.5), i
+    low, high = rms_ratio_band(runs)
+    rms = np.sqrt(np.mean(ms.z_scores(study, -1) ** 2, axis=0))
+    assert np.all((low <= rms) & (rms <= high))
+    assert study.solutions[-1].phase == 3  # aligned
+    return study
+
+
+def test_moving_at_startup_waits_and_then_aligns():
+    check_startup('startup', 10, 20.0, 5, 200.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('name', ['startup', 'startup_drive'])
+def test_moving_at_startup_many_runs(name):
+    check_startup(name, 25, 50.0, 17, 600.0)
+
+
+def test_status_says_moving_at_startup():
+    profile = ms.mp.MotionProfile(ms.segments('startup'))
+    data = ms.imu_sim.simulate_static_imu(ms.imu_sim.Site(ms.L), np.radians([3.0, -2.0, 137.0]),
+                                          45.0, 50.0, ms.PAPER, 2, motion=profile)
+    t_ns = ms.stamps_ns(data.t_s.size, 50.0)
+    aligner = StaticAligner(CONFIG)
+    k = 20 * 50
+    assert aligner.add_samples(t_ns[:k], data.f_b[:k], data.omega_ib_b[:k]) == []
+    assert aligner.moving and 'moving' in aligner.last_error
+    aligner.add_samples(t_ns[k:], data.f_b[k:], data.omega_ib_b[k:])
+    assert not aligner.moving and aligner.motion.events == 1
+
+
+def test_moving_runs_get_no_zupt_but_the_heading_update():
+    rot = frames.rot_nb_from_rph(np.radians([1.0, 1.0]), np.zeros(2), np.radians([30.0, 30.0]))
+    filt = fine_filter.FineAlignmentFilter(CONFIG, rot)
+    filt.set_heading(np.radians(30.0), np.radians(0.1), 'white')
+    P0 = filt.P.copy()
+    dv = np.tile(rot.inv().apply(-filt._g_n), 1).reshape(2, 3) + np.array([[0, 0, 0],
+                                                                           [0.5, 0, 0]])
+    result = filt.step(np.zeros((2, 3)), dv, 1.0, at_rest=np.array([True, False]))
+    assert result.accepted.tolist() == [True, False]
+    # run 0 had its ZUPT (velocity variance down), run 1 not (up), both the heading update
+    assert filt.P[0, 0, 0] < P0[0, 0, 0] and filt.P[1, 0, 0] > P0[1, 0, 0]
+    h = filt.heading_variance()
+    assert np.all(h < np.radians(0.1) ** 2)
+
+
+def test_a_velocity_that_never_returns_restarts_with_the_reason():
+    # test_aligner's record: pushed at 0.5 m/s^2 from 20 to 25 s with no braking, so the INS
+    # keeps 2.5 m/s while the IMU is still again: beyond the filter's linear range.
+    data = ms.imu_sim.simulate_static_imu(ms.imu_sim.Site(ms.L), np.radians([2.0, -1.5, 137.0]),
+                                          60.0, 100.0, ms.PAPER, 69)
+    t_ns = ms.stamps_ns(data.t_s.size, 100.0)
+    f_b = data.f_b.copy()
+    f_b[(t_ns >= T0_NS + 20 * 10 ** 9) & (t_ns < T0_NS + 25 * 10 ** 9), 0] += 0.5
+    aligner = StaticAligner(CONFIG)
+    solutions = aligner.add_samples(t_ns, f_b, data.omega_ib_b)
+    assert aligner.resets == 1
+    assert "beyond the filter's linear range" in aligner.last_reset_reason
+    moving = [s for s in solutions if s.moving]
+    assert 15 <= len(moving) <= 16  # 5 s detected + 10 rejected ZUPTs at rest (+1 rounding)
+    assert solutions[-1].phase >= 2 and not solutions[-1].moving
