@@ -32,6 +32,12 @@ bool heading_aided
 bool heading_observable
 # True while the IMU data look stationary (ZUPT applied).
 bool stationary
+# True while the IMU moves (stationarity detector, or ZUPTs rejected): no ZUPT, the INS
+# coasts, the sigmas grow; a move longer than max_motion_s restarts the alignment.
+bool moving
+# Motion events since start-up, and how long the current one has lasted [s] (0 at rest).
+uint32 motion_events
+float64 motion_duration_s
 
 # Attitude [deg], conventions above.
 float64 roll_deg

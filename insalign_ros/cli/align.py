@@ -131,6 +131,9 @@ def align_arrays(data: dict, config, heading_deg=None, heading_sigma_deg=0.1, mo
     summary['rejected_samples'] = aligner.samples_rejected
     summary['duration_s'] = duration_s
     summary['resets'] = aligner.resets
+    summary['last_reset_reason'] = aligner.last_reset_reason
+    summary['motion_events'] = aligner.motion.events
+    summary['motion_durations_s'] = [round(d, 3) for d in aligner.motion.durations_s]
     summary['input_counters'] = dict(vars(aligner.gate.counters))
     result['summary'] = summary
     return result

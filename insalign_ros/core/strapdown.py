@@ -160,3 +160,16 @@ def update_position(latitude_rad, longitude_rad, height_m, v_n, duration_s, radi
     latitude = latitude_rad + v_n[..., 0] / (r_n + height_m) * T
     longitude = longitude_rad + v_n[..., 1] / ((r_e + height_m) * np.cos(latitude_rad)) * T
     return latitude, longitude, height_m - v_n[..., 2] * T
+
+
+def propagate_attitude(C_nb, omega_ib_b, dt_s, omega_ie_n):
+    """Carry an attitude over one sample with the gyro alone: ``C_nb exp([omega_nb dt x])``.
+
+    ``omega_ib_b`` is the (bias-corrected) rate w.r.t. inertial space, FRD [rad/s]; the Earth
+    rate ``omega_ie_n`` (NED [rad/s]) is taken out, the transport rate and the turn of the
+    navigation frame are left out (< 1e-6 rad over the second between two filter steps at a
+    few m/s). Shapes: ``C_nb`` (3, 3), ``omega_ib_b`` (3,). Returns the new (3, 3) DCM.
+    """
+    C_nb = np.asarray(C_nb, dtype=float)
+    omega_nb_b = np.asarray(omega_ib_b, dtype=float) - C_nb.T @ np.asarray(omega_ie_n)
+    return C_nb @ Rotation.from_rotvec(omega_nb_b * float(dt_s)).as_matrix()

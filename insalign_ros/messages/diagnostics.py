@@ -140,6 +140,7 @@ def alignment_status(name, summary, frame_id, last_error):
             'heading_aided', 'heading_observable', 'stationary', 'last_nis', 'last_nis_dof',
             'elapsed_s')
     values = [(k, summary[k]) for k in keys]
+    values += [(k, summary.get(k, '')) for k in ('moving', 'motion_events', 'motion_s')]
     values += [('gyro_bias_flu_radps', ' '.join(_text(v) for v in summary['gyro_bias_radps'])),
                ('accel_bias_flu_mps2', ' '.join(_text(v) for v in summary['accel_bias_mps2'])),
                ('last_restart_reason', last_error)]

@@ -51,5 +51,9 @@ def status_msg(summary: dict, stamp_ns: int, frame_id: str) -> AlignmentStatus:
     msg.samples_processed = int(summary['samples'])
     msg.samples_rejected = int(summary['rejected_samples'])
     msg.message = summary['message']
+    if hasattr(msg, 'moving'):  # interfaces built from this tree (make rebuilds them)
+        msg.moving = bool(summary.get('moving', False))
+        msg.motion_events = int(summary.get('motion_events', 0))
+        msg.motion_duration_s = float(summary.get('motion_s', 0.0))
     return msg
 

@@ -27,7 +27,7 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.reporting import report
 from insalign_ros.options.align import check_heading_request
-from insalign_ros.core import frames
+from insalign_ros.core import earth, frames, strapdown
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
 
@@ -76,6 +76,8 @@ class LiveAlignment:
         event = None
         if solutions:
             self._use(solutions[-1])
+        elif al.moving and self._out is not None and al.samples_processed != processed:
+            self._propagate(int(t_ns), gyro_flu)
         if al.resets != resets:
             event = ('reset', al.last_error)
             self.solution = self.summary = self._out = None
@@ -174,6 +176,8 @@ class LiveAlignment:
         waiting = al.phase == PHASE_WAITING_FOR_DATA
         text = (f'{PHASE_NAMES[al.phase]}: '
                 + ('waiting for IMU data' if waiting and not al.samples_processed else
+                   f'MOVING for {al.motion.current_s:.0f} s: coarse alignment waits for '
+                   'rest' if al.moving else
                    f'keep the IMU at rest ({self.config.coarse_duration_s:g} s of coarse '
                    'alignment)'))
         if al.last_error:
@@ -186,7 +190,8 @@ class LiveAlignment:
             'samples': counts['processed'], 'rejected_samples': counts['rejected'],
             'accel_bias_mps2': _NAN3, 'accel_bias_sigma_mps2': _NAN3,
             'gyro_bias_radps': _NAN3, 'gyro_bias_sigma_radps': _NAN3,
-            'velocity_error_enu_mps': _NAN3, 'message': text}
+            'velocity_error_enu_mps': _NAN3, 'message': text, 'moving': al.moving,
+            'motion_events': al.motion.events, 'motion_s': al.motion.current_s}
         for name in ('roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg',
                      'pitch_sigma_deg', 'heading_sigma_deg'):
             summary[name] = math.nan  # not estimated yet
@@ -198,6 +203,7 @@ class LiveAlignment:
         self.config = config
         self.aligner = StaticAligner(config)
         self._floors = report.floors(config)
+        self._omega_ie_n = earth.omega_ie_n(config.latitude_rad)
         self._seen = {}
         self.solution = self.summary = self._out = None
 
@@ -206,8 +212,25 @@ class LiveAlignment:
         self._heading = (method, heading_rad, sigma_rad)
         return text
 
+    def _propagate(self, t_ns, gyro_flu):
+        """While moving, imu/data follows the gyro between filter steps (the held attitude
+        would lag a turn by up to a filter period); the next step replaces it."""
+        dt_s = (t_ns - self._live[1]) * 1e-9
+        if not 0.0 < dt_s <= self.config.max_gap_s:
+            return
+        omega_ib_b = frames.frd_from_flu(gyro_flu) - self.solution.gyro_bias_b[0]
+        C_nb = strapdown.propagate_attitude(self._live[0], omega_ib_b, dt_s, self._omega_ie_n)
+        self._live = (C_nb, t_ns)
+        rot_nb = Rotation.from_matrix(C_nb)
+        q = (frames.rot_enu_flu_from_rot_nb(rot_nb) if self.world_frame == 'enu'
+             else rot_nb).as_quat()
+        if q[3] < 0.0:
+            q = -q
+        self._out = (tuple(q.tolist()) + self._out[0][4:],) + self._out[1:]
+
     def _use(self, solution):
         self.solution = solution
+        self._live = (solution.C_nb[0], solution.t_ns)
         self.summary = report.summarize(solution, self.config)
         arrays = report.output_arrays([solution], self.world_frame)
         head = tuple(arrays['orientation_xyzw'][0].tolist()

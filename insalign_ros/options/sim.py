@@ -27,7 +27,7 @@ import re
 
 import numpy as np
 
-from insalign_ros.core import frames, imu_errors, units
+from insalign_ros.core import frames, imu_errors, motion_profile, units
 from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
 from insalign_ros.options import ConfigError, Option  # noqa: F401 (re-exported)
 
@@ -94,6 +94,12 @@ OPTIONS = (
            'random engine vibration of specific force, 1-sigma per sample', 0.0, 1e3, live=True),
     Option('vibration_gyro_random_dps', float, 0.0, 'deg/s',
            'random engine vibration of angular rate, 1-sigma per sample', 0.0, 1e3, live=True),
+    # Motion (off by default).
+    Option('motion', str, '', '',
+           'motion scenario: a YAML file (*.yaml, a list of segments), or segments '
+           '"kind,at=S,duration_s=S,name=value;..." with kinds rest, knock (accel_mps2, '
+           'yaw_deg, axis), turn (angle_deg), drive (accel_mps2, turn_deg), shake (accel_mps2, '
+           'accel_hz, axis, yaw_deg, yaw_hz); empty = at rest'),
     # Output.
     Option('frame_id', str, 'imu_link', '', 'header.frame_id of the IMU messages (FLU)',
            live=True),
@@ -191,7 +197,7 @@ class SimConfig:
 
     def validate(self) -> 'SimConfig':
         """Check the combination by building the core objects; return self."""
-        for build in (self.site, self.spec, self.disturbances):
+        for build in (self.site, self.spec, self.disturbances, self.motion_profile):
             try:
                 build()
             except ConfigError:
@@ -237,11 +243,29 @@ class SimConfig:
             vibration_gyro_random_sd_radps=self.vibration_gyro_random_dps * units.DEG,
         ).validate()
 
+    def motion_profile(self) -> motion_profile.MotionProfile | None:
+        """The motion scenario of ``motion`` (None when empty)."""
+        text = (self.motion or '').strip()
+        if not text:
+            return None
+        try:
+            if text.endswith(('.yaml', '.yml')):
+                segments = motion_profile.load_scenario(text)
+            else:
+                segments = [motion_profile.parse_segment(part)
+                            for part in text.split(';') if part.strip()]
+            return motion_profile.MotionProfile(segments)
+        except OSError as err:
+            raise ConfigError(OPTIONS_BY_NAME['motion'], f'cannot read {text}: {err}') from None
+        except ValueError as err:
+            raise ConfigError(OPTIONS_BY_NAME['motion'], str(err)) from None
+
     def simulator(self, runs: int | None = None) -> StaticImuSimulator:
         """A streaming simulator seeded with ``seed``."""
         self.validate()
         return StaticImuSimulator(self.site(), self.rph_rad(), self.rate_hz, self.spec(),
-                                  np.random.default_rng(self.seed), self.disturbances(), runs)
+                                  np.random.default_rng(self.seed), self.disturbances(), runs,
+                                  self.motion_profile())
 
     @property
     def start_time_ns(self) -> int:
@@ -283,6 +307,8 @@ class SimConfig:
             'noise_per_sample': {'accel_sd_mps2': spec.accel_noise_sd(self.rate_hz),
                                  'gyro_sd_radps': spec.gyro_noise_sd(self.rate_hz)},
             'disturbances': {name: self._values[name] for name in DISTURBANCE_OPTIONS},
+            'motion_intervals_s': ([] if self.motion_profile() is None
+                                   else self.motion_profile().motion_intervals()),
             'seed': self.seed,
             'rate_hz': self.rate_hz,
             'duration_s': self.duration_s,

@@ -78,6 +78,9 @@ def summarize(solution, config: AlignmentConfig, run=0) -> dict:
         'samples': solution.samples,
         'rejected_samples': solution.rejected,
         'stamp_ns': solution.t_ns,
+        'moving': solution.moving,
+        'motion_events': solution.motion_events,
+        'motion_s': solution.motion_s,
     }
     summary.update(floors(config))
     summary['message'] = describe(summary)
@@ -95,7 +98,10 @@ def describe(summary: dict) -> str:
     text = (f'{phase}: heading {summary["heading_deg"]:.3f} +- '
             f'{summary["heading_sigma_deg"]:.3g} deg ({source}), roll/pitch sigma '
             f'{summary["roll_sigma_deg"]:.3g}/{summary["pitch_sigma_deg"]:.3g} deg')
-    if not summary['stationary']:
+    if summary.get('moving'):
+        text += (f'; MOVING for {summary["motion_s"]:.0f} s: no ZUPT, the INS coasts and the '
+                 'sigmas grow')
+    elif not summary['stationary']:
         text += '; NOT STATIONARY: ZUPT rejected'
     return text
 
