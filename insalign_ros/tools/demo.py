@@ -115,6 +115,10 @@ class Monitor:
         self.executor.add_node(self.node)
         self.status = None
         self.status_count = 0
+        self.motion_events = 0
+        self.restarts = 0
+        self._moving = False
+        self._fine_seen = False
         self.clock_ns = None
         latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -129,6 +133,14 @@ class Monitor:
     def _on_status(self, msg):
         self.status = msg
         self.status_count += 1
+        moving = 'MOVING' in msg.message
+        self.motion_events += moving and not self._moving
+        self._moving = moving
+        if msg.phase >= PHASE_FINE:
+            self._fine_seen = True
+        elif self._fine_seen:  # back to coarse after fine alignment: a restart
+            self.restarts += 1
+            self._fine_seen = False
 
     def _on_clock(self, msg):
         self.clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
@@ -145,6 +157,26 @@ class Monitor:
         self.executor.shutdown()
         self.node.destroy_node()
         self.context.try_shutdown()
+
+
+def motion_scenario(heading_at_s):
+    """The moves of case 1, as the sim's ``motion`` option, and their description.
+
+    A knock at a third of case 1, then a 20 s drive (5 s at 0.5 m/s^2, 10 s at 2.5 m/s turning
+    90 deg left, 5 s braking) and a turn in place back to the start heading, so that the
+    truth in the table is the same for both cases. Too short a case 1 gets the knock only.
+    """
+    knock_s, drive_s = heading_at_s / 3.0, heading_at_s / 2.0
+    segments = [f'knock,at={knock_s:g},accel_mps2=1.5,yaw_deg=10']
+    text = f'knock at {knock_s:.0f} s'
+    if drive_s + 27.0 < heading_at_s - 2.0 and knock_s + 3.0 < drive_s:
+        segments += [f'drive,at={drive_s:g},duration_s=5,accel_mps2=0.5',
+                     'drive,duration_s=10,turn_deg=-90',
+                     'drive,duration_s=5,accel_mps2=-0.5',
+                     f'turn,at={drive_s + 22.0:g},duration_s=5,angle_deg=90']
+        text += (f', drive {drive_s:.0f}-{drive_s + 20.0:.0f} s (90 deg left), turn back '
+                 f'{drive_s + 22.0:.0f}-{drive_s + 27.0:.0f} s')
+    return ';'.join(segments), text
 
 
 def status_line(t_s, status, note=''):
@@ -240,8 +272,9 @@ class Demo:
         print(f'  started {ALIGN_NODE} (pid {self.processes["node"].pid}): latitude '
               f'{SITE["latitude_deg"]} deg, use_sim_time, recording to {a.record}')
         self.wait_for_node()
+        motion, self.motion_text = motion_scenario(a.heading_at_s)
         sim_params = dict(SIM, **SITE, **TRUTH, time_scale=HOLD_TIME_SCALE,
-                          duration_s=a.duration_s)
+                          duration_s=a.duration_s, motion=motion)
         self.start('sim', SIM_MODULE, SIM_NODE, sim_params)
         print(f'  started {SIM_NODE} (pid {self.processes["sim"].pid}): {SIM["grade"]}-grade '
               f'IMU at {SIM["rate_hz"]:g} Hz, true roll {TRUTH["roll_deg"]:g}, pitch '
@@ -249,7 +282,7 @@ class Demo:
         self.wait_for_first_sample()
         self.set_time_scale(a.time_scale)
         print('\ncase 1: zero-velocity updates only; the heading comes from gyrocompassing '
-              '(Earth rate).')
+              f'(Earth rate); the IMU is moved: {self.motion_text}.')
         case1, case2, t1, t2 = self.watch()
         codes = self.stop_all()
         bad = {label: code for label, code in codes.items() if code != 0}
@@ -261,6 +294,8 @@ class Demo:
               f'reference heading {TRUTH["heading_deg"] + HEADING_OFFSET_DEG:g} +- '
               f'{HEADING_SIGMA_DEG:g} deg given at t = {a.heading_at_s:.0f} s):')
         print(result_table(case1, case2, t1, t2))
+        print(f'motion in case 1 ({self.motion_text}): {self.monitor.motion_events} motion '
+              f'events seen, {self.monitor.restarts} restarts; imu/data kept flowing')
         last = self.monitor.status
         published = int(round(a.duration_s * SIM['rate_hz']))
         print(f'theoretical floors: heading {last.heading_floor_deg:.4f} deg, tilt '
