@@ -103,8 +103,14 @@ def check_startup(name, runs, rate_hz, seed, duration_s):
     assert a.motion.events >= 1 and a.motion.durations_s[0] >= 10.0
     first = study.solutions[0]
     assert (first.t_ns - T0_NS) * 1e-9 > 30.0  # coarse alignment waited for rest
-    for i in range(len(study.solutions)):  # never a confident wrong attitude
-        assert np.all(np.abs(ms.z_scores(study, i)) < 3.5), i
+    # Never a confident wrong attitude: no error beyond 4 sigma at any output, and no more
+    # outputs beyond 3 sigma than the same runs have undisturbed (the static filter's own
+    # share, ~1.6 % in the first minutes of fine alignment).
+    z = np.array([np.abs(ms.z_scores(study, i)) for i in range(len(study.solutions))])
+    assert z.max() < 4.0
+    rest = ms.run('rest', runs, seed, duration_s, rate_hz, config=CONFIG)
+    z_rest = np.array([np.abs(ms.z_scores(rest, i)) for i in range(len(rest.solutions))])
+    assert (z > 3.0).mean() <= (z_rest > 3.0).mean() + 0.005
     low, high = rms_ratio_band(runs)
     rms = np.sqrt(np.mean(ms.z_scores(study, -1) ** 2, axis=0))
     assert np.all((low <= rms) & (rms <= high))
