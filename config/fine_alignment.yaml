@@ -56,6 +56,15 @@ fine_alignment:
     # ZUPTs with a larger NIS are rejected as motion (chi-square, 3 dof; 0 = never) [0,
     # 1000000000]
     zupt_gate_nis: 30.0
+    # decide rest / moving on the raw IMU: moving intervals get no ZUPT and moves up to
+    # max_motion_s keep the alignment (false: the ZUPT gate alone restarts after 10 rejections)
+    stationarity_detector: true
+    # probability that the detector calls a filter interval at rest moving (0, 1)
+    stationarity_false_alarm: 0.0001
+    # rotation slower than this counts as rest (wave and wind sway) [deg/s] (0, 1000]
+    rest_max_rate_dps: 1.7
+    # longest move the alignment coasts through; a longer one restarts it [s] [0, 1000000]
+    max_motion_s: 30.0
     # roll/pitch 1-sigma below which the attitude counts as aligned [deg] (0, 90]
     aligned_tilt_sigma_deg: 0.5
     # heading 1-sigma below which the heading counts as aligned [deg] (0, 180]

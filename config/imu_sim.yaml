@@ -63,6 +63,11 @@ imu_sim:
     vibration_accel_random_mps2: 0.0
     # random engine vibration of angular rate, 1-sigma per sample [deg/s]
     vibration_gyro_random_dps: 0.0
+    # motion scenario: a YAML file (*.yaml, a list of segments), or segments
+    # "kind,at=S,duration_s=S,name=value;..." with kinds rest, knock (accel_mps2, yaw_deg,
+    # axis), turn (angle_deg), drive (accel_mps2, turn_deg), shake (accel_mps2, accel_hz, axis,
+    # yaw_deg, yaw_hz); empty = at rest
+    motion: ''
     # header.frame_id of the IMU messages (FLU)
     frame_id: imu_link
     # simulated seconds per wall-clock second (1 = real time)

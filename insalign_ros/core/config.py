@@ -85,7 +85,7 @@ class AlignmentConfig:
     alignment. False: the ZUPT gate alone, restarting after ``motion_reset_count`` rejections."""
     stationarity_false_alarm: float = 1e-4
     """Probability that the detector calls a window at rest moving (per window and run)."""
-    rest_max_rate_radps: float = 0.03
+    rest_max_rate_radps: float = 1.7 * units.DEG
     """Rotation slower than this counts as rest (wave and wind sway) [rad/s]."""
     max_motion_s: float = 30.0
     """Longest motion the alignment coasts through [s]; a longer one restarts it."""

@@ -77,6 +77,16 @@ _TABLE = (
            'north (initial_attitude: given, coarse_with_heading)', -360.0, 360.0),
     Option('zupt_gate_nis', float, 30.0, '', 'ZUPTs with a larger NIS are rejected as motion '
            '(chi-square, 3 dof; 0 = never)', 0.0, _BIG),
+    Option('stationarity_detector', bool, True, '', 'decide rest / moving on the raw IMU: '
+           'moving intervals get no ZUPT and moves up to max_motion_s keep the alignment '
+           '(false: the ZUPT gate alone restarts after 10 rejections)'),
+    Option('stationarity_false_alarm', float, 1e-4, '', 'probability that the detector calls '
+           'a filter interval at rest moving', 0.0, 1.0, exclusive_minimum=True,
+           exclusive_maximum=True),
+    Option('rest_max_rate_dps', float, 1.7, 'deg/s', 'rotation slower than this '
+           'counts as rest (wave and wind sway)', 0.0, 1e3, exclusive_minimum=True),
+    Option('max_motion_s', float, 30.0, 's', 'longest move the alignment coasts through; a '
+           'longer one restarts it', 0.0, 1e6),
     Option('aligned_tilt_sigma_deg', float, 0.5, 'deg', 'roll/pitch 1-sigma below which the '
            'attitude counts as aligned', 0.0, 90.0, exclusive_minimum=True),
     Option('aligned_heading_sigma_deg', float, 1.0, 'deg', 'heading 1-sigma below which the '
@@ -146,6 +156,10 @@ def alignment_config(values: dict) -> AlignmentConfig:
         coarse_duration_s=0.0 if v['initial_attitude'] == 'given' else v['coarse_duration_s'],
         coarse_max_duration_s=max(v['coarse_max_duration_s'], v['coarse_duration_s']),
         initial_rph_rad=initial_rph, zupt_gate_nis=v['zupt_gate_nis'],
+        stationarity_detector=v['stationarity_detector'],
+        stationarity_false_alarm=v['stationarity_false_alarm'],
+        rest_max_rate_radps=math.radians(v['rest_max_rate_dps']),
+        max_motion_s=v['max_motion_s'],
         aligned_tilt_sd_rad=math.radians(v['aligned_tilt_sigma_deg']),
         aligned_heading_sd_rad=math.radians(v['aligned_heading_sigma_deg']),
         max_gap_s=v['max_gap_s'], time_jump_back_s=v['time_jump_back_s'])
