@@ -100,7 +100,7 @@ class StaticAligner:
 
     @property
     def moving(self) -> bool:
-        """True while the IMU moves (stationarity detector or ZUPT gate)."""
+        """Whether the IMU moves now (stationarity detector or ZUPT gate)."""
         return self.motion.moving
 
     @property
@@ -277,8 +277,12 @@ class StaticAligner:
         return self._fine(*rest)
 
     def _coarse_motion_check(self) -> bool:
-        """Run the detector over the coarse window's newly complete periods; if one moves,
-        drop the window up to its end (coarse alignment needs rest) and return True."""
+        """
+        Run the detector over the coarse window's newly complete periods.
+
+        If one moves, drop the window up to its end (coarse alignment needs rest) and return
+        True.
+        """
         data = self._coarse_data
         t_all = np.concatenate([c[0] for c in data])
         f_all = np.concatenate([c[1] for c in data], axis=1)
@@ -312,8 +316,8 @@ class StaticAligner:
             return True
         self._coarse_data = [(t_all[keep], f_all[:, keep], w_all[:, keep])]
         self._coarse_t0_ns = int(t_all[keep][0])
-        self._coarse_end_ns = self._coarse_t0_ns + int(round(self.config.coarse_duration_s
-                                                              * 1e9))
+        duration_ns = int(round(self.config.coarse_duration_s * 1e9))
+        self._coarse_end_ns = self._coarse_t0_ns + duration_ns
         self._coarse_check_ns = self._coarse_t0_ns
         return True
 
@@ -397,7 +401,7 @@ class StaticAligner:
         return solutions
 
     def _detect(self, f_all, w_all, dt_all, lo, hi):
-        """The detector's rest decision (runs,) on samples lo:hi, or None without it."""
+        """Return the detector's rest decision (runs,) on samples lo:hi (None without it)."""
         if self.detector is None:
             return None
         return self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt_all[lo:hi]).at_rest

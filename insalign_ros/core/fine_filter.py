@@ -369,8 +369,11 @@ class FineAlignmentFilter:
         return self.gyro_bias_feedback_b + self.x[:, error_model.BG]
 
     def _system_matrix(self, C_nb, f_n=None):
-        """F of eq. 22 with the specific force ``f_n`` (runs, 3) [m/s^2] NED, by default the
-        rest one ``-g_n`` (the mean of any vibration)."""
+        """
+        Return F of eq. 22 with the specific force ``f_n`` (runs, 3) [m/s^2] NED.
+
+        By default ``f_n`` is the rest one, ``-g_n`` (the mean of any vibration).
+        """
         F = np.zeros((self.runs, N_STATES, N_STATES))
         F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n if f_n is None else f_n,
                                                    self.config.latitude_rad,

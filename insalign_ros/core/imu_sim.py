@@ -283,7 +283,7 @@ class StaticImuSimulator:
 
     @property
     def motion(self) -> MotionProfile | None:
-        """The motion scenario (None: at rest)."""
+        """Return the motion scenario (None: at rest)."""
         return self._motion
 
     @property
@@ -416,10 +416,12 @@ class StaticImuSimulator:
         omega_true_b = rot_bn.apply(self._omega_ie_n) + _body_rate_from_euler_rates(rph, rph_dot)
         return f_true_b, omega_true_b, rph
 
-
     def _motion_truth(self, t_s, dt):
-        """Error-free specific force and rate of the moving IMU, FRD, shape (n, 3), with the
-        true rph (n, 3) and NED velocity (n, 3).
+        """
+        Return the error-free specific force and rate of the moving IMU, with the truth.
+
+        Specific force and rate are FRD, shape (n, 3); the true rph (n, 3) and NED velocity
+        (n, 3) come with them.
 
         Sample k is the mean over (t[k] - dt, t[k]] (an integrating IMU, as the strapdown
         reads it): the rate is the rotation vector between the attitudes at both ends over

@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Motion events of the aligner: when the IMU moves, for how long, and when that is too long.
+"""
+Motion events of the aligner: when the IMU moves, for how long, and when that is too long.
 
 An interval is *moving* when the stationarity detector says so or, as a second opinion, when
 the ZUPT innovation gate rejects it (a constant velocity is invisible to the detector). A
@@ -55,15 +56,16 @@ class MotionMonitor:
         return float(sum(self.durations_s)) + self.current_s
 
     def restart(self):
-        """A new alignment: the gate history goes; a running event goes on."""
+        """Start a new alignment: the gate history goes; a running event goes on."""
         self._gate_only = None
 
     def coarse_window(self, t_start_ns, t_end_ns, moving: bool):
-        """A detector window during coarse alignment (no filter yet, nothing to restart)."""
+        """Record a detector window of coarse alignment (no filter yet, nothing to restart)."""
         self._track(t_start_ns, t_end_ns, bool(moving))
 
     def interval(self, t_start_ns, t_end_ns, at_rest, accepted, velocity_n) -> str:
-        """A filter interval; returns why the alignment must restart, or ''.
+        """
+        Record a filter interval; return why the alignment must restart, or ''.
 
         ``at_rest``: the detector's decision, ``accepted``: whether the ZUPT was applied, bool
         (runs,); ``velocity_n``: the INS velocity before the update, NED [m/s], (runs, 3).

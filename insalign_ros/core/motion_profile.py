@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Motion scenarios for the simulator: a vehicle that rests, is knocked, turns and drives.
+"""
+Motion scenarios for the simulator: a vehicle that rests, is knocked, turns and drives.
 
 A scenario is a list of segments, in the manner of gnss-ins-sim's motion definitions (each
 row a duration and a command), but with closed-form commands so that the truth is a smooth
@@ -68,7 +69,7 @@ class Segment:
     """Start time [s]; None: right after the previous segment."""
 
     def param(self, name):
-        """A parameter's value (the kind's default when not given)."""
+        """Return a parameter's value (the kind's default when not given)."""
         return dict(self.params).get(name, _FIELDS[self.kind][name])
 
     @classmethod
@@ -114,7 +115,8 @@ class Segment:
 
 
 def parse_segment(text: str) -> Segment:
-    """A segment from a flag: ``kind[,at=S][,duration_s=S][,name=value...]``.
+    """
+    Parse a segment from a flag: ``kind[,at=S][,duration_s=S][,name=value...]``.
 
     Example: ``knock,at=300,accel_mps2=1.5,yaw_deg=10``.
     """
@@ -131,8 +133,11 @@ def parse_segment(text: str) -> Segment:
 
 
 def segment_from_mapping(mapping) -> Segment:
-    """A segment from a mapping (a YAML list entry): ``type``, optional ``at``,
-    ``duration_s`` and the kind's fields."""
+    """
+    Build a segment from a mapping (a YAML list entry).
+
+    Keys: ``type``, optional ``at`` and ``duration_s``, and the kind's fields.
+    """
     fields = dict(mapping)
     kind = fields.pop('type', None)
     start = fields.pop('at', None)
@@ -154,13 +159,15 @@ def load_scenario(path) -> list:
 
 
 class MotionProfile:
-    """The closed-form trajectory of a scenario: yaw and NED velocity at any time.
+    """
+    The closed-form trajectory of a scenario: yaw and NED velocity at any time.
 
     Parameters
     ----------
     segments : list of Segment
         In order; a segment with ``start_s`` starts then (the gap before it is rest), one
         without starts where the previous one ends. Overlaps raise ValueError.
+
     """
 
     def __init__(self, segments):
@@ -186,7 +193,7 @@ class MotionProfile:
 
     @property
     def moves(self) -> bool:
-        """True unless every segment is rest."""
+        """Whether any segment is not rest."""
         return any(s.kind != 'rest' for s in self.segments)
 
     def motion_intervals(self) -> list:
@@ -229,7 +236,8 @@ class MotionProfile:
         return self.evaluate(t_s, 0.0)[0]
 
     def evaluate(self, t_s, heading0_rad):
-        """Yaw change [rad], shape (n,), and NED velocity [m/s], shape (n, 3), at ``t_s`` [s].
+        """
+        Yaw change [rad], shape (n,), and NED velocity [m/s], shape (n, 3), at ``t_s`` [s].
 
         ``heading0_rad`` is the heading of the vehicle's forward axis at rest (the IMU's).
         """

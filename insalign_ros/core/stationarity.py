@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Stationarity detection on the raw IMU: a window-level GLRT after Skog et al. (2010).
+"""
+Stationarity detection on the raw IMU: a window-level GLRT after Skog et al. (2010).
 
 Skog, Handel, Nilsson and Rantakokko, "Zero-velocity detection - an algorithm evaluation",
 IEEE TBME 57(11), 2010: the SHOE detector tests, per window, the likelihood ratio of "at rest"
@@ -80,7 +81,8 @@ class WindowDecision:
 
 
 class StationarityDetector:
-    """Window-by-window rest / moving decisions for ``runs`` IMUs.
+    """
+    Window-by-window rest / moving decisions for ``runs`` IMUs.
 
     Parameters
     ----------
@@ -97,6 +99,7 @@ class StationarityDetector:
         Rotation rate below which the IMU counts as at rest [rad/s].
     runs : int
         Number of IMUs.
+
     """
 
     def __init__(self, accel_vrw, gyro_arw, accel_bias_sd, gyro_bias_sd, latitude_rad,
@@ -131,7 +134,8 @@ class StationarityDetector:
         self._rest_time_s = np.zeros(self.runs)
 
     def window(self, f_b, omega_ib_b, dt_s) -> WindowDecision:
-        """Decide on one window of samples.
+        """
+        Decide on one window of samples.
 
         Parameters
         ----------
@@ -139,6 +143,7 @@ class StationarityDetector:
             Specific force [m/s^2] and rate [rad/s], FRD.
         dt_s : ndarray, shape (n,)
             Time each sample covers [s].
+
         """
         dt = np.asarray(dt_s, dtype=float)
         T = float(dt.sum())
@@ -173,7 +178,8 @@ class StationarityDetector:
                               rate_radps=rate, velocity=velocity)
 
     def _velocity_excursion(self, f_b, omega_ib_b, dt):
-        """Chi-square of the velocity within the window, off its straight line.
+        """
+        Chi-square of the velocity within the window, off its straight line.
 
         The specific force is turned into the window-start frame with the gyro, integrated,
         and the line from the start to the end velocity removed (a constant acceleration is

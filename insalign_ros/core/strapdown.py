@@ -172,7 +172,8 @@ def update_position(latitude_rad, longitude_rad, height_m, v_n, duration_s, radi
 
 
 def propagate_attitude(C_nb, omega_ib_b, dt_s, omega_ie_n):
-    """Carry an attitude over one sample with the gyro alone: ``C_nb exp([omega_nb dt x])``.
+    """
+    Carry an attitude over one sample with the gyro alone: ``C_nb exp([omega_nb dt x])``.
 
     ``omega_ib_b`` is the (bias-corrected) rate w.r.t. inertial space, FRD [rad/s]; the Earth
     rate ``omega_ie_n`` (NED [rad/s]) is taken out, the transport rate and the turn of the

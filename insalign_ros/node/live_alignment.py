@@ -217,8 +217,11 @@ class LiveAlignment:
         return text
 
     def _propagate(self, t_ns, gyro_flu):
-        """While moving, imu/data follows the gyro between filter steps (the held attitude
-        would lag a turn by up to a filter period); the next step replaces it."""
+        """
+        Carry the published attitude with the gyro between filter steps while moving.
+
+        The held attitude would lag a turn by up to a filter period; the next step replaces it.
+        """
         dt_s = (t_ns - self._live[1]) * 1e-9
         if not 0.0 < dt_s <= self.config.max_gap_s:
             return

@@ -246,7 +246,7 @@ class SimConfig:
         ).validate()
 
     def motion_profile(self) -> motion_profile.MotionProfile | None:
-        """The motion scenario of ``motion`` (None when empty)."""
+        """Return the motion scenario of ``motion`` (None when empty)."""
         text = (self.motion or '').strip()
         if not text:
             return None

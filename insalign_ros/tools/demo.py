@@ -161,7 +161,8 @@ class Monitor:
 
 
 def motion_scenario(heading_at_s):
-    """The moves of case 1, as the sim's ``motion`` option, and their description.
+    """
+    Return the moves of case 1, as the sim's ``motion`` option, and their description.
 
     A knock at a third of case 1, then a 20 s drive (5 s at 0.5 m/s^2, 10 s at 2.5 m/s turning
     90 deg left, 5 s braking) and a turn in place back to the start heading, so that the

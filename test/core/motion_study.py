@@ -28,7 +28,7 @@ PAPER = imu_errors.GRADES['paper']
 
 
 def segments(name, at_s=300.0):
-    """The issue's scenarios, starting at ``at_s``."""
+    """Return the issue's scenarios, starting at ``at_s``."""
     if name == 'rest':
         return []
     if name == 'knock':

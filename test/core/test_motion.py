@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The alignment kept through knocks, turns and short drives; moving at start-up.
+"""
+The alignment kept through knocks, turns and short drives; moving at start-up.
 
 Paper grade, latitude 35.7 deg, random attitude per run, motion at t = 300 s of 600 s (the
 issue's checks). Every test pins the settings it depends on (grade figures, detector on,
@@ -20,10 +21,10 @@ issue's checks). Every test pins the settings it depends on (grade figures, dete
 
 import dataclasses
 
+import motion_study as ms
 import numpy as np
 import pytest
 
-import motion_study as ms
 from helpers import mean_nees_band, rms_ratio_band, T0_NS
 from insalign_ros.core import fine_filter, frames
 from insalign_ros.core.aligner import StaticAligner
@@ -36,7 +37,7 @@ CONFIG = dataclasses.replace(AlignmentConfig(latitude_rad=ms.L).with_sensor(ms.P
 
 
 def check_kept(name, runs, rate_hz, seed):
-    """The issue's check for one scenario at t = 300 s of 600 s."""
+    """Check one scenario at t = 300 s of 600 s as the issue says."""
     undisturbed = ms.run('rest', runs, seed, 600.0, rate_hz, config=CONFIG)
     study = ms.run(name, runs, seed, 600.0, rate_hz, config=CONFIG)
     assert study.aligner.resets == 0 and undisturbed.aligner.resets == 0

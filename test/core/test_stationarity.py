@@ -35,8 +35,11 @@ RANDOM_VIBRATION = imu_sim.Disturbances(vibration_accel_random_sd_mps2=0.05,
 
 
 def detector_for(spec, runs, disturbances=None):
-    """The detector as the aligner builds it from a config ``with_sensor(spec)``; random
-    vibration is white noise, so a user configures it into the noise figures."""
+    """
+    Build the detector as the aligner does from a config ``with_sensor(spec)``.
+
+    Random vibration is white noise, so a user configures it into the noise figures.
+    """
     vrw, arw = spec.accel_vrw, spec.gyro_arw
     if disturbances is not None:
         vrw = math.hypot(vrw, disturbances.vibration_accel_random_sd_mps2 / math.sqrt(RATE))
@@ -87,9 +90,10 @@ def test_false_alarms_at_rest_many_runs(grade, disturbances):
     assert moving.sum() <= false_alarm_limit(moving.size)
 
 
-KNOCKS = [dict(accel_mps2=0.3), dict(accel_mps2=0.3, axis='y'), dict(accel_mps2=0.3, axis='z'),
+KNOCKS = [{'accel_mps2': 0.3}, {'accel_mps2': 0.3, 'axis': 'y'},
+          {'accel_mps2': 0.3, 'axis': 'z'},
           # a pure yaw knock of peak rate 0.05 rad/s: Y pi / T = 0.05
-          dict(accel_mps2=0.0, yaw_deg=math.degrees(0.05 * 2.0 / math.pi))]
+          {'accel_mps2': 0.0, 'yaw_deg': math.degrees(0.05 * 2.0 / math.pi)}]
 
 
 @pytest.mark.parametrize('grade', ['paper', 'navigation', 'mems'])
