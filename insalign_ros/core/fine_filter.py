@@ -249,8 +249,11 @@ class FineAlignmentFilter:
             # frame). It replaces the rest value -g_n in F where the body moved: the runs not
             # at rest, and those whose mean acceleration is beyond the rest motion a ZUPT
             # allows (a constant acceleration the detector may not see; the gate rejects it).
+            # The INS's own tilt error shows up as g phi in f_meas: it is budgeted too.
             f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
-            rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2)
+            tilt_var = self.P[:, 3, 3] + self.P[:, 4, 4]
+            rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2
+                              + self._g_n[2] ** 2 * tilt_var)
             accelerating = np.linalg.norm(f_meas + self._g_n, axis=-1) > 5.0 * rest_sd
             moved = ~at_rest | accelerating
             if moved.any():

@@ -311,8 +311,6 @@ class SimConfig:
             'noise_per_sample': {'accel_sd_mps2': spec.accel_noise_sd(self.rate_hz),
                                  'gyro_sd_radps': spec.gyro_noise_sd(self.rate_hz)},
             'disturbances': {name: self._values[name] for name in DISTURBANCE_OPTIONS},
-            'motion_intervals_s': ([] if self.motion_profile() is None
-                                   else self.motion_profile().motion_intervals()),
             'seed': self.seed,
             'rate_hz': self.rate_hz,
             'duration_s': self.duration_s,
@@ -320,6 +318,10 @@ class SimConfig:
             'frame_id': self.frame_id,
             'options': self.as_dict(),
         }
+        if self.motion_profile() is not None:
+            truth['motion_intervals_s'] = self.motion_profile().motion_intervals()
+        else:  # the static truth record stays as it was before motion existed
+            del truth['options']['motion']
         if simulator is not None:
             truth['turn_on_bias_flu'] = {
                 'accel_mps2': frames.flu_from_frd(simulator.accel_turn_on_bias_b).tolist(),
