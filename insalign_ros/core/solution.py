@@ -39,7 +39,8 @@ class Solution:
 
     def __init__(self, *, t_ns, phase, C_nb, P, accel_bias_b, gyro_bias_b, velocity_n,
                  nis, nis_dof, stationary, heading_known, heading_aided, elapsed_s,
-                 samples, rejected, message='', noise=None):
+                 samples, rejected, message='', moving=False, motion_events=0,
+                 motion_s=0.0, at_rest=None, zupt_applied=None, noise=None):
         self.t_ns = int(t_ns)
         self.phase = int(phase)
         self.C_nb = C_nb
@@ -61,6 +62,17 @@ class Solution:
         self.samples = int(samples)
         self.rejected = int(rejected)
         self.message = message
+        self.moving = bool(moving)
+        """True while a motion event runs (detector or ZUPT gate): the filter coasts."""
+        self.motion_events = int(motion_events)
+        """Motion events since start-up."""
+        self.motion_s = float(motion_s)
+        """Duration of the running motion event [s] (0 at rest)."""
+        self.at_rest = at_rest
+        """The stationarity detector's decision on the interval, bool (runs,); None when the
+        detector is off."""
+        self.zupt_applied = zupt_applied
+        """Runs whose ZUPT was applied in the interval, bool (runs,)."""
         self.noise = noise
         """What the noise model is (identified or given), its assumptions, the consistency
         monitor and warnings: a dict of NoiseSupervisor.summary(), or None."""
