@@ -18,6 +18,7 @@ import math
 
 from insalign_ros.core import earth, units
 from insalign_ros.core.imu_errors import ImuErrorSpec
+from insalign_ros.core.zero_rate import ZERO_RATE_MODES
 
 HEADING_MODELS = ('constant', 'white')
 """How the error of a heading reference behaves.
@@ -87,6 +88,13 @@ class AlignmentConfig:
     time_jump_back_s: float = 1.0
     """A stamp this far behind the last one is a time jump (looping bag): full reset."""
 
+    zero_rate: str = 'auto'
+    """The zero-angular-rate aid (:mod:`insalign_ros.core.zero_rate`): ``auto`` (noise
+    identified from the data), ``on`` (noise ``zero_rate_sigma_rad``) or ``off``."""
+    zero_rate_sigma_rad: float = 1e-7
+    """Angular disturbance of the body per filter interval [rad]: the aid's measurement noise
+    with ``zero_rate: on``, its floor with ``auto`` (1e-7: a still body on a floor)."""
+
     def validate(self) -> 'AlignmentConfig':
         """Raise ``ValueError`` on any out-of-range value, naming it."""
         earth.check_latitude(self.latitude_rad)
@@ -118,6 +126,12 @@ class AlignmentConfig:
         if self.initial_rph_rad is not None and (len(self.initial_rph_rad) != 3 or not all(
                 math.isfinite(v) for v in self.initial_rph_rad)):
             raise ValueError('`initial_rph_rad` must be three finite angles [rad]')
+        if self.zero_rate not in ZERO_RATE_MODES:
+            raise ValueError(f'`zero_rate` must be one of {ZERO_RATE_MODES}, got '
+                             f'{self.zero_rate!r}')
+        if not (math.isfinite(self.zero_rate_sigma_rad) and self.zero_rate_sigma_rad > 0.0):
+            raise ValueError('`zero_rate_sigma_rad` must be a positive finite angle, got '
+                             f'{self.zero_rate_sigma_rad}')
         if self.motion_reset_count < 1:
             raise ValueError('`motion_reset_count` must be at least 1')
         return self

@@ -29,7 +29,7 @@ import dataclasses
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, error_model, frames, kalman, strapdown
+from insalign_ros.core import earth, error_model, frames, kalman, strapdown, zero_rate
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 
 N_STATES = error_model.N_STATES + 1
@@ -55,6 +55,8 @@ class StepResult:
     """Degrees of freedom of ``nis`` (3 or 4)."""
     accepted: np.ndarray
     """Runs whose update passed the motion gate, shape (runs,)."""
+    zero_rate_active: np.ndarray = None
+    """Runs that got the zero-angular-rate update, shape (runs,)."""
 
 
 class FineAlignmentFilter:
@@ -101,6 +103,12 @@ class FineAlignmentFilter:
         self._H_zupt = np.zeros((3, N_STATES))
         self._H_zupt[:, error_model.DV] = np.eye(3)
         self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
+        T = config.filter_period_s
+        self.zero_rate_estimator = zero_rate.DisturbanceEstimator(
+            runs, config.zero_rate_sigma_rad, config.gyro_arw ** 2 * T)
+        self.zero_rate_active = np.zeros(runs, dtype=bool)
+        """Runs whose last step had the zero-rate update, shape (runs,)."""
+        self._zero_rate_ready = True  # False after a gap: no interval to difference over
 
     # -- heading reference -------------------------------------------------------------
     def set_heading(self, heading_rad, sigma_rad, model=None):
@@ -209,15 +217,30 @@ class FineAlignmentFilter:
         self._cache = (C_nb, T, Phi, Qd)
         return Phi, Qd
 
-    def step(self, rotvec_b, dv_b, duration_s, C_bb=None) -> StepResult:
-        """One filter interval: mechanize, predict, update (ZUPT [+ heading]), feed back.
+    def zero_rate_variance(self):
+        """Measurement variance of the zero-rate aid per run and NED axis [rad^2], shape
+        (runs, 3): inf when off or not yet identified."""
+        mode = self.config.zero_rate
+        if mode == 'off' or not self.heading_known:
+            return np.full((self.runs, 3), np.inf)
+        if mode == 'on':
+            return np.full((self.runs, 3), self.config.zero_rate_sigma_rad ** 2)
+        return self.zero_rate_estimator.variance()
+
+    def step(self, rotvec_b, dv_b, duration_s, C_bb=None, at_rest=None) -> StepResult:
+        """One filter interval: mechanize, predict, update (ZUPT [+ zero rate] [+ heading]),
+        feed back.
 
         ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
         (shape (runs, 3)), ``duration_s`` the time it covers [s]; ``C_bb`` (runs, 3, 3), the
-        DCM of ``rotvec_b``, if the caller computed it already.
+        DCM of ``rotvec_b``, if the caller computed it already. ``at_rest`` (bool, (runs,);
+        None = all) selects the runs that get ZUPT and zero-rate updates; the others get only
+        a heading reference update, if any.
         """
         cfg = self.config
         T = float(duration_s)
+        C_start = self.C_nb
+        zr_variance = self._zero_rate_prior_variance()
         if cfg.bias_feedback:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
@@ -234,16 +257,27 @@ class FineAlignmentFilter:
 
         C_nb = self.C_nb
         Phi, Qd = self._discretize(C_nb, T)
-        self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
+        clone = None
+        if zr_variance is None:
+            self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
+        else:
+            self.x, self.P, *clone = zero_rate.predict_with_clone(self.x, self.P, Phi, Qd)
         if not self.heading_known:
             self._freeze_heading()
 
+        rest = (np.ones(self.runs, dtype=bool) if at_rest is None
+                else np.asarray(at_rest, dtype=bool).reshape(self.runs))
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
-        x, P, nis = kalman.update(self.x, self.P, innovation, H, R)
+        x, P = self.x, self.P
+        zr_active = np.zeros(self.runs, dtype=bool)
+        if clone is not None:
+            H, R, innovation, x, P, zr_active = self._add_zero_rate(
+                H, R, innovation, clone, C_start, C_nb, zr_variance, rest)
+        new_x, new_P, nis = kalman.update(x, P, innovation, H, R)
         accepted = np.ones(self.runs, dtype=bool)
         if cfg.zupt_gate_nis > 0.0:
-            # The motion gate looks at the ZUPT part alone; without heading aiding that is
+            # The motion gate looks at the ZUPT part alone; without other aiding that is
             # the update's own NIS. Gated runs keep their prior (zero gain).
             zupt_nis = nis
             if H.shape[-2] > 3:
@@ -251,12 +285,57 @@ class FineAlignmentFilter:
                 zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
                                      innovation[:, :3])
             accepted = zupt_nis <= cfg.zupt_gate_nis
-            if not accepted.all():
-                x, P, nis = kalman.update(self.x, self.P, innovation, H, R, accepted)
-        self.x, self.P = x, P
+        gain = accepted & rest
+        if not gain.all():
+            new_x, new_P, nis = kalman.update(x, P, innovation, H, R, gain)
+        n = N_STATES
+        self.x, self.P = new_x[:, :n], new_P[:, :n, :n]  # the clone is dropped
+        if self.heading_ref_rad is not None and not rest.all():
+            self._heading_only_update(C_nb, ~rest)
+        self.zero_rate_active = zr_active & gain
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
-                          accepted=accepted)
+                          accepted=accepted, zero_rate_active=self.zero_rate_active)
+
+    def _zero_rate_prior_variance(self):
+        """The aid's variance for this step (runs, 3), or None when no run can use it."""
+        if self.config.zero_rate == 'off' or not self.heading_known:
+            return None
+        if not self._zero_rate_ready:
+            self._zero_rate_ready = True
+            return None
+        return self.zero_rate_variance()
+
+    def _add_zero_rate(self, H, R, innovation, clone, C_start, C_end, variance, rest):
+        """Append the delayed-state rows ``phi(k+1) - phi(k)`` to the update, on the state
+        augmented with the clone. ``auto`` learns from every innovation at rest first."""
+        x_c, P_xc, P_cc = clone
+        z = zero_rate.attitude_increment_n(C_start, C_end)
+        nu, S0 = zero_rate.innovation_and_prior(z, self.x, self.P, x_c, P_xc, P_cc)
+        estimator = self.zero_rate_estimator
+        if self.config.zero_rate == 'auto':
+            active = estimator.active(variance) & rest
+            estimator.add(nu, S0, rest)
+        else:
+            active = rest.copy()
+        if not active.any():
+            return H, R, innovation, self.x, self.P, active
+        x_a, P_a = zero_rate.augment(self.x, self.P, x_c, P_xc, P_cc)
+        m = H.shape[-2]
+        H_a = np.zeros(H.shape[:-2] + (m + 3, N_STATES + 3))
+        H_a[..., :m, :N_STATES] = H
+        H_a[..., m:, :] = zero_rate.measurement_rows(N_STATES)
+        var = np.where(active[:, None], variance, zero_rate.INACTIVE_VARIANCE)
+        R_a = np.zeros((self.runs, m + 3, m + 3))
+        R_a[:, :m, :m] = R
+        R_a[:, np.arange(m, m + 3), np.arange(m, m + 3)] = var
+        return H_a, R_a, np.concatenate([innovation, nu], axis=1), x_a, P_a, active
+
+    def _heading_only_update(self, C_nb, runs):
+        """The heading reference alone for ``runs`` (not at rest: no ZUPT, no zero rate)."""
+        H, R, innovation = self._measurements(C_nb, self.v_n)
+        self.x, self.P, _ = kalman.update(self.x, self.P, innovation[:, 3:], H[:, 3:],
+                                          R[3:, 3:], runs)
 
     def _nav_rotation(self, omega_en_n, T):
         """DCM of ``-(omega_ie + omega_en) T``: the Earth-rate part is cached per ``T``, the
@@ -335,3 +414,5 @@ class FineAlignmentFilter:
         self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         if not self.heading_known:
             self._freeze_heading()
+        # The INS did not mechanize over the gap: no attitude change to compare next step.
+        self._zero_rate_ready = False
