@@ -30,7 +30,7 @@ import dataclasses
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import coarse, earth, frames, strapdown
+from insalign_ros.core import coarse, earth, frames, strapdown, zero_rate
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.fine_filter import FineAlignmentFilter
 from insalign_ros.core.input_gate import InputGate
@@ -264,12 +264,21 @@ class StaticAligner:
             rot_nb = window.level(cfg.initial_rph_rad[2])
         elif window.heading_sd <= cfg.heading_resolvable_sd_rad:
             rot_nb = window.attitude()
-            sd[2] = max(sd[2], window.heading_sd)
+            # The window's own honest sigma (its data are not filtered again); ``paper``
+            # keeps at least eq. 35's prior, as before the zero-rate work.
+            sd[2] = (window.heading_sd if cfg.coarse_prior == 'window'
+                     else max(sd[2], window.heading_sd))
         else:
             rot_nb = window.level(0.0)
             heading_known = False
         filter_config = dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd))
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
+        if window is not None and cfg.zero_rate == 'auto' and not window.angular_motion:
+            # The coarse window's gyro scatter is the first evidence of the body's stillness.
+            dt_s = window.duration_s / max(window.t_ns.size - 1, 1)
+            self._filter.zero_rate_estimator.prime(zero_rate.window_increments_n(
+                rot_nb.as_matrix().reshape(-1, 3, 3), window.omega_ib_b[:, 1:], dt_s,
+                cfg.filter_period_s))
         self._phase = PHASE_FINE
         self._t_start_ns = int(t_ns)
         self._t_prev_ns = int(t_ns)

@@ -88,6 +88,9 @@ class AlignmentConfig:
     time_jump_back_s: float = 1.0
     """A stamp this far behind the last one is a time jump (looping bag): full reset."""
 
+    coarse_prior: str = 'window'
+    """Heading prior of fine alignment after coarse alignment: ``window`` (the coarse window's
+    own predicted sigma) or ``paper`` (at least ``initial_attitude_sd_rad``, eq. 35)."""
     zero_rate: str = 'auto'
     """The zero-angular-rate aid (:mod:`insalign_ros.core.zero_rate`): ``auto`` (noise
     identified from the data), ``on`` (noise ``zero_rate_sigma_rad``) or ``off``."""
@@ -126,6 +129,9 @@ class AlignmentConfig:
         if self.initial_rph_rad is not None and (len(self.initial_rph_rad) != 3 or not all(
                 math.isfinite(v) for v in self.initial_rph_rad)):
             raise ValueError('`initial_rph_rad` must be three finite angles [rad]')
+        if self.coarse_prior not in ('window', 'paper'):
+            raise ValueError(f"`coarse_prior` must be 'window' or 'paper', got "
+                             f'{self.coarse_prior!r}')
         if self.zero_rate not in ZERO_RATE_MODES:
             raise ValueError(f'`zero_rate` must be one of {ZERO_RATE_MODES}, got '
                              f'{self.zero_rate!r}')

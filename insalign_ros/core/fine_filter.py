@@ -37,6 +37,7 @@ N_STATES = error_model.N_STATES + 1
 HEADING_REF = error_model.N_STATES
 """Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
+_DIAG3 = np.arange(3)
 # Discretization is reused while F moves less than this. F changes only through C_nb (the
 # body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
 # which the bias states act: a relative covariance error of order 1e-3.
@@ -96,7 +97,9 @@ class FineAlignmentFilter:
         self._Qc = np.zeros((N_STATES, N_STATES))
         self._Qc[:12, :12] = error_model.process_noise_density(
             config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
-        self._cache = None  # (C_nb, T, Phi, Qd)
+        self._cache = None  # (C_nb, T, Phi, Qd[, Phi and Qd with the zero-rate clone])
+        self._all_runs = np.ones(runs, dtype=bool)
+        self._augmented_rows = {}  # constant H with the zero-rate rows, by row count
         self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
@@ -257,23 +260,24 @@ class FineAlignmentFilter:
 
         C_nb = self.C_nb
         Phi, Qd = self._discretize(C_nb, T)
-        clone = None
+        augmented = None
         if zr_variance is None:
             self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         else:
-            self.x, self.P, *clone = zero_rate.predict_with_clone(self.x, self.P, Phi, Qd)
+            augmented = zero_rate.predict_with_clone(self.x, self.P, *self._clone_transition())
+            self.x, self.P = augmented[0][:, :N_STATES], augmented[1][:, :N_STATES, :N_STATES]
         if not self.heading_known:
             self._freeze_heading()
 
-        rest = (np.ones(self.runs, dtype=bool) if at_rest is None
+        rest = (self._all_runs if at_rest is None
                 else np.asarray(at_rest, dtype=bool).reshape(self.runs))
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
         x, P = self.x, self.P
         zr_active = np.zeros(self.runs, dtype=bool)
-        if clone is not None:
+        if augmented is not None:
             H, R, innovation, x, P, zr_active = self._add_zero_rate(
-                H, R, innovation, clone, C_start, C_nb, zr_variance, rest)
+                H, R, innovation, augmented, C_start, C_nb, zr_variance, rest)
         new_x, new_P, nis = kalman.update(x, P, innovation, H, R)
         accepted = np.ones(self.runs, dtype=bool)
         if cfg.zupt_gate_nis > 0.0:
@@ -292,7 +296,7 @@ class FineAlignmentFilter:
         self.x, self.P = new_x[:, :n], new_P[:, :n, :n]  # the clone is dropped
         if self.heading_ref_rad is not None and not rest.all():
             self._heading_only_update(C_nb, ~rest)
-        self.zero_rate_active = zr_active & gain
+        self.zero_rate_active = zr_active & gain if zr_active.any() else zr_active
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
                           accepted=accepted, zero_rate_active=self.zero_rate_active)
@@ -306,29 +310,39 @@ class FineAlignmentFilter:
             return None
         return self.zero_rate_variance()
 
-    def _add_zero_rate(self, H, R, innovation, clone, C_start, C_end, variance, rest):
+    def _clone_transition(self):
+        """Phi and Qd of the state with the clone appended, cached with the discretization."""
+        cache = self._cache
+        if len(cache) == 4:
+            self._cache = cache = cache + zero_rate.clone_transition(cache[2], cache[3])
+        return cache[4], cache[5]
+
+    def _add_zero_rate(self, H, R, innovation, augmented, C_start, C_end, variance, rest):
         """Append the delayed-state rows ``phi(k+1) - phi(k)`` to the update, on the state
         augmented with the clone. ``auto`` learns from every innovation at rest first."""
-        x_c, P_xc, P_cc = clone
+        x_a, P_a = augmented
         z = zero_rate.attitude_increment_n(C_start, C_end)
-        nu, S0 = zero_rate.innovation_and_prior(z, self.x, self.P, x_c, P_xc, P_cc)
-        estimator = self.zero_rate_estimator
+        nu, s0 = zero_rate.innovation_and_prior(z, x_a, P_a)
         if self.config.zero_rate == 'auto':
-            active = estimator.active(variance) & rest
-            estimator.add(nu, S0, rest)
+            active = self.zero_rate_estimator.active(variance) & rest
+            self.zero_rate_estimator.add(nu, s0, rest)
         else:
-            active = rest.copy()
+            active = rest
         if not active.any():
             return H, R, innovation, self.x, self.P, active
-        x_a, P_a = zero_rate.augment(self.x, self.P, x_c, P_xc, P_cc)
         m = H.shape[-2]
-        H_a = np.zeros(H.shape[:-2] + (m + 3, N_STATES + 3))
-        H_a[..., :m, :N_STATES] = H
-        H_a[..., m:, :] = zero_rate.measurement_rows(N_STATES)
-        var = np.where(active[:, None], variance, zero_rate.INACTIVE_VARIANCE)
+        H_a = self._augmented_rows.get(m) if H.ndim == 2 else None
+        if H_a is None:
+            H_a = np.zeros(H.shape[:-2] + (m + 3, N_STATES + 3))
+            H_a[..., :m, :N_STATES] = H
+            H_a[..., m:, :] = zero_rate.measurement_rows(N_STATES)
+            if H.ndim == 2:
+                self._augmented_rows[m] = H_a
+        var = variance if active.all() else np.where(active[:, None], variance,
+                                                      zero_rate.INACTIVE_VARIANCE)
         R_a = np.zeros((self.runs, m + 3, m + 3))
         R_a[:, :m, :m] = R
-        R_a[:, np.arange(m, m + 3), np.arange(m, m + 3)] = var
+        R_a[:, m + _DIAG3, m + _DIAG3] = var
         return H_a, R_a, np.concatenate([innovation, nu], axis=1), x_a, P_a, active
 
     def _heading_only_update(self, C_nb, runs):

@@ -16,6 +16,8 @@
 Shapes: ``x`` (..., n), ``P`` (..., n, n), ``H`` (..., m, n), ``R`` (..., m, m).
 """
 
+import functools
+
 import numpy as np
 from scipy import linalg
 
@@ -55,6 +57,13 @@ def predict(x, P, Phi, Qd):
     return x, 0.5 * (P + np.swapaxes(P, -1, -2))
 
 
+@functools.lru_cache(maxsize=8)
+def _identity(n):
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
 def update(x, P, innovation, H, R, accept=None):
     """Measurement update in Joseph form.
 
@@ -81,8 +90,7 @@ def update(x, P, innovation, H, R, accept=None):
     K = PHt @ S_inv
     if accept is not None:
         K = K * np.asarray(accept, dtype=float)[..., None, None]
-    n = P.shape[-1]
-    I_KH = np.eye(n) - K @ H
+    I_KH = _identity(P.shape[-1]) - K @ H
     P = I_KH @ P @ np.swapaxes(I_KH, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)
     x = x + np.einsum('...ij,...j->...i', K, innovation)
     return x, 0.5 * (P + np.swapaxes(P, -1, -2)), nis

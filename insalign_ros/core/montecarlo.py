@@ -51,7 +51,7 @@ from insalign_ros.core import error_model, frames
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.imu_errors import GRADES, ImuErrorSpec
-from insalign_ros.core.imu_sim import Site, StaticImuSimulator
+from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
 from insalign_ros.core.solution import PHASE_FINE, Solution
 
 CASES = {1: 'zupt', 2: 'zupt_heading'}
@@ -65,6 +65,21 @@ DEFAULT_SEED = 4
 (4 ratios and the NEES at 6 times, 2 cases) all pass; 8 of those 30 seeds pass them all, as
 expected of 60 correlated 95 % tests of a consistent filter (pooled over 400 runs every ratio
 is within 0.92-1.07)."""
+DISTURBANCE_PRESETS = {
+    'sway': Disturbances(sway_amplitude_rad=tuple(np.radians([0.5, 0.3, 0.1])),
+                         sway_frequency_hz=0.1),
+    'vibration_sine': Disturbances(vibration_frequency_hz=23.3,
+                                   vibration_accel_amplitude_mps2=0.05,
+                                   vibration_angular_amplitude_rad=math.radians(0.0005)),
+    'vibration_random': Disturbances(vibration_accel_random_sd_mps2=0.002,
+                                     vibration_gyro_random_sd_radps=math.radians(2e-4)),
+}
+"""Body disturbances of the consistency studies of the zero-rate aid: wave/wind sway (0.5,
+0.3, 0.1 deg at 0.1 Hz, the coarse-motion tests' sway), sinusoidal engine vibration (23.3 Hz,
+not a divisor of the 1 s filter period, 0.05 m/s^2 and 0.0005 deg = 8.7 urad of attitude:
+the aid backs off part way) and random
+vibration (per 100 Hz sample 2 mg and 2e-4 deg/s, i.e. 0.02 m/s/sqrt(h) and 0.0012
+deg/sqrt(h): a fifth of Table 1's VRW, an eighth of its ARW, which the filter is not told)."""
 CHUNK_S = 60.0
 """Simulated seconds per chunk (bounds memory)."""
 _EPOCH_NS = 1_000_000_000  # the input gate rejects stamp 0: time origin of the record
@@ -247,7 +262,9 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
               rate_hz: float = 100.0, latitude_deg: float = 35.7,
               spec: ImuErrorSpec = GRADES['paper'], heading_sigma_deg: float = 0.1,
               heading_model: str = 'white', rph_true_deg=(0.0, 0.0, 0.0),
-              rest_motion: bool = True, progress=None) -> StudyResult:
+              rest_motion: bool = True, zero_rate: str = 'off',
+              disturbances: Disturbances | str | None = None,
+              progress=None) -> StudyResult:
     """Run ``runs`` static alignments of one case and collect their histories.
 
     Parameters
@@ -278,11 +295,23 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
         is exactly zero and the filter's sigmas are pessimistic early on (over 400 runs,
         RMS error / sigma is about 0.7 for roll and pitch at 10 s and for the down accel
         bias at 10-30 s; with it every ratio is 0.95-1.07).
+    zero_rate : str
+        The filter's zero-angular-rate aid, ``off`` (the paper's filter, the committed
+        study), ``on`` or ``auto`` (:mod:`insalign_ros.core.zero_rate`).
+    disturbances : Disturbances or str, optional
+        Sway or vibration of the body (a name of :data:`DISTURBANCE_PRESETS` or the
+        simulator's :class:`~insalign_ros.core.imu_sim.Disturbances`); errors are then taken
+        against the true attitude at each step's end.
     progress : callable, optional
         Called as ``progress(done_s, duration_s)`` after each chunk.
     """
+    if isinstance(disturbances, str):
+        if disturbances not in DISTURBANCE_PRESETS:
+            raise ValueError(f'`disturbances` must be one of {tuple(DISTURBANCE_PRESETS)}, '
+                             f'got {disturbances!r}')
+        disturbances = DISTURBANCE_PRESETS[disturbances]
     config = AlignmentConfig(latitude_rad=math.radians(latitude_deg), coarse_duration_s=0.0,
-                             heading_model=heading_model)
+                             heading_model=heading_model, zero_rate=zero_rate)
     if spec != GRADES['paper']:
         config = config.with_sensor(spec)
     config.validate()
@@ -293,7 +322,8 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
     sim_seed, init_seed, heading_seed, motion_seed = np.random.SeedSequence(seed).spawn(4)
     rph_true = np.radians(np.asarray(rph_true_deg, dtype=float))
     simulator = StaticImuSimulator(Site(config.latitude_rad), rph_true, rate_hz, spec,
-                                   np.random.default_rng(sim_seed), runs=runs)
+                                   np.random.default_rng(sim_seed), disturbances, runs=runs)
+    moving = disturbances is not None and disturbances.moves_attitude
     rot_true = frames.rot_nb_from_rph(*rph_true)
     init_rng = np.random.default_rng(init_seed)
     phi0 = init_rng.standard_normal((runs, 3)) * np.asarray(config.initial_attitude_sd_rad)
@@ -321,11 +351,13 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
         block.f_b = block.f_b + motion.next_specific_force(block.t_s.size)
         k = done + 1 + np.arange(block.t_s.size)
         t_ns = _EPOCH_NS + np.round(k * (1e9 / rate_hz)).astype(np.int64)
+        truth = block.rph_true if moving else None
         if done == 0:  # the first stamp is the time origin of fine alignment
             if case == 2:
                 aligner.heading_measurement(reading(), heading_sigma, heading_model)
             aligner.add_samples([_EPOCH_NS], block.f_b[:, :1], block.omega_ib_b[:, :1])
-            chunks.append(collector.collect([_initial_solution(aligner.filter)]))
+            chunks.append(collector.collect([_initial_solution(aligner.filter)],
+                                            None if truth is None else truth[:1]))
         if case == 1:
             solutions = aligner.add_samples(t_ns, block.f_b, block.omega_ib_b)
         else:
@@ -338,7 +370,11 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
                                                  block.omega_ib_b[:, start:stop])
         if aligner.resets:
             raise RuntimeError(f'the aligner restarted during the study: {aligner.last_error}')
-        chunks.append(collector.collect(solutions))
+        if truth is not None:  # the true attitude at each step's last sample
+            index = np.round((np.array([sol.t_ns for sol in solutions]) - _EPOCH_NS)
+                             * rate_hz * 1e-9).astype(int) - 1 - done
+            truth = truth[index]
+        chunks.append(collector.collect(solutions, truth))
         done += block.t_s.size
         if progress is not None:
             progress(done / rate_hz, n_total / rate_hz)
@@ -398,7 +434,8 @@ class _Collector:
         self.accel_bias_n_true = simulator.accel_turn_on_bias_b @ C_true.T
         self.gyro_drift_n_true = simulator.gyro_turn_on_bias_b @ C_true.T
 
-    def collect(self, solutions) -> dict:
+    def collect(self, solutions, rph_true=None) -> dict:
+        """Arrays of the chunk; ``rph_true`` (steps, 3) [rad] when the truth moves (sway)."""
         if not all(s.heading_known for s in solutions):
             raise RuntimeError('heading unknown during the study: its sigma is undefined')
         runs = solutions[0].C_nb.shape[0]
@@ -418,9 +455,14 @@ class _Collector:
         C = flat.C_nb
         rph = flat.rph.copy()
         rph[:, 2] = frames.wrap_to_pi(rph[:, 2])
-        rph_true = np.stack(frames.rph_from_rot_nb(self.rot_true))
+        if rph_true is None:
+            rot_true = self.rot_true
+            rph_true = np.stack(frames.rph_from_rot_nb(self.rot_true))
+        else:  # flat index = run * steps + step
+            rph_true = np.tile(np.asarray(rph_true), (runs, 1))
+            rot_true = frames.rot_nb_from_rph(*rph_true.T)
         error = frames.wrap_to_pi(rph - rph_true)
-        phi = (self.rot_true * flat.rot_nb.inv()).as_rotvec()
+        phi = (rot_true * flat.rot_nb.inv()).as_rotvec()
         nees = np.einsum('ri,rij,rj->r', phi, np.linalg.inv(flat.phi_cov_n), phi)
         P_ba = flat.P[:, error_model.BA, error_model.BA]
         P_bg = flat.P[:, error_model.BG, error_model.BG]

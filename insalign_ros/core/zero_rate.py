@@ -46,8 +46,10 @@ ZERO_RATE_MODES = ('auto', 'on', 'off')
 (at least ``zero_rate_sigma_rad``); ``off``: the paper's filter (ZUPT only)."""
 MIN_SAMPLES = 5
 """Intervals per axis before ``auto`` trusts its identified noise."""
-BOUND_SIGMAS = 1.0
-"""The identified excess variance is used at its mean plus this many standard errors."""
+BOUND_SIGMAS = 0.0
+"""The identified excess variance is used at its mean plus this many standard errors (0: the
+mean itself; measured: a bound of 1 keeps a still paper-grade body at 0.53 deg after 35 s
+instead of 0.49, with the same consistency)."""
 INACTIVE_RATIO = 100.0
 """``auto`` switches the aid off for a run whose identified noise variance exceeds this many
 times the gyro noise of one interval (it would add nothing)."""
@@ -55,6 +57,8 @@ INACTIVE_VARIANCE = 1e6
 """Measurement variance [rad^2] given to inactive runs inside a batched update (zero gain)."""
 
 _PHI = error_model.PHI
+_PHI_IDX = np.arange(3, 6)
+_VEE_ROW, _VEE_COL = np.array([2, 0, 1]), np.array([1, 2, 0])  # vee of [a x]: a_i = M[r, c]
 
 
 def attitude_increment_n(C_nb_start, C_nb_end):
@@ -64,36 +68,44 @@ def attitude_increment_n(C_nb_start, C_nb_end):
     part of the DCM product is exact to third order.
     """
     M = C_nb_start @ np.swapaxes(C_nb_end, -1, -2)
-    return 0.5 * np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0],
-                           M[..., 1, 0] - M[..., 0, 1]], axis=-1)
+    return 0.5 * (M[..., _VEE_ROW, _VEE_COL] - M[..., _VEE_COL, _VEE_ROW])
 
 
-def predict_with_clone(x, P, Phi, Qd):
-    """Propagate the state and a clone of its attitude error taken at the interval's start.
+def window_increments_n(C_nb, omega_ib_b, dt_s, period_s):
+    """Attitude increments (up to a constant) of a static window, per whole filter period.
 
-    Returns ``x``, ``P`` (as :func:`kalman.predict`), the clone mean ``x_c`` (runs, 3), its
-    cross-covariance with the propagated state ``P_xc = Phi P[:, :, phi]`` (runs, n, 3) and
-    its own covariance ``P_cc`` (runs, 3, 3). The clone does not move (no dynamics, no noise).
+    ``C_nb`` (runs, 3, 3) is the window's attitude, ``omega_ib_b`` (runs, N, 3) FRD [rad/s],
+    ``dt_s`` the sample spacing [s]. Returns ``-C_nb theta_b`` per period [rad], shape
+    (runs, k, 3): what :func:`attitude_increment_n` gives at rest, less ``omega_in_n T``.
     """
-    x_c = x[:, _PHI].copy()
-    P_cc = P[:, _PHI, _PHI].copy()
-    PhiP = Phi @ P
-    P_xc = PhiP[..., _PHI]
-    x = np.einsum('...ij,...j->...i', Phi, x)
-    P = PhiP @ np.swapaxes(Phi, -1, -2) + Qd
-    return x, 0.5 * (P + np.swapaxes(P, -1, -2)), x_c, P_xc, P_cc
+    per_block = max(1, int(round(period_s / dt_s)))
+    blocks = omega_ib_b.shape[1] // per_block
+    theta_b = omega_ib_b[:, :blocks * per_block].reshape(
+        omega_ib_b.shape[0], blocks, per_block, 3).sum(axis=2) * dt_s
+    return -np.einsum('rij,rkj->rki', C_nb, theta_b)
 
 
-def augment(x, P, x_c, P_xc, P_cc):
-    """The state with the clone appended: (runs, n + 3) and (runs, n + 3, n + 3)."""
-    runs, n = x.shape
-    x_a = np.concatenate([x, x_c], axis=1)
-    P_a = np.empty((runs, n + 3, n + 3))
-    P_a[:, :n, :n] = P
-    P_a[:, :n, n:] = P_xc
-    P_a[:, n:, :n] = np.swapaxes(P_xc, -1, -2)
-    P_a[:, n:, n:] = P_cc
-    return x_a, P_a
+def clone_transition(Phi, Qd):
+    """Transition and noise of the state with the clone appended, from the state alone.
+
+    The clone is ``phi(k)``: ``x_a(k+1) = [Phi; E_phi] x(k)`` (``E_phi`` picks phi), and it
+    gets no noise. Shapes (runs, n + 3, n) and (runs, n + 3, n + 3).
+    """
+    runs, n = Phi.shape[0], Phi.shape[-1]
+    Phi_a = np.zeros((runs, n + 3, n))
+    Phi_a[:, :n] = Phi
+    Phi_a[:, n + np.arange(3), np.arange(3, 6)] = 1.0
+    Qd_a = np.zeros((runs, n + 3, n + 3))
+    Qd_a[:, :n, :n] = Qd
+    return Phi_a, Qd_a
+
+
+def predict_with_clone(x, P, Phi_a, Qd_a):
+    """Propagate the state and clone its attitude error taken at the interval's start:
+    ``x_a`` (runs, n + 3) and ``P_a`` (runs, n + 3, n + 3), see :func:`clone_transition`."""
+    x_a = np.einsum('...ij,...j->...i', Phi_a, x)
+    P_a = Phi_a @ P @ np.swapaxes(Phi_a, -1, -2) + Qd_a
+    return x_a, 0.5 * (P_a + np.swapaxes(P_a, -1, -2))
 
 
 def measurement_rows(n_states):
@@ -104,12 +116,16 @@ def measurement_rows(n_states):
     return H
 
 
-def innovation_and_prior(z, x, P, x_c, P_xc, P_cc):
-    """Innovation ``z - (phi - clone)`` (runs, 3) and its covariance without R (runs, 3, 3)."""
-    nu = z - (x[:, _PHI] - x_c)
-    P_pc = P_xc[:, _PHI, :]
-    S0 = P[:, _PHI, _PHI] - P_pc - np.swapaxes(P_pc, -1, -2) + P_cc
-    return nu, S0
+def innovation_and_prior(z, x_a, P_a):
+    """Innovation ``z - (phi - clone)`` (runs, 3) and the diagonal of its covariance without
+    R (runs, 3), on the augmented state of :func:`predict_with_clone`."""
+    n_a = x_a.shape[-1]
+    clone = n_a - 3 + np.arange(3)
+    nu = z - (x_a[:, _PHI] - x_a[:, n_a - 3:])
+    # P_phi_phi + P_cc - 2 P_phi_c, diagonals only, in one gather.
+    flat = np.concatenate([_PHI_IDX * (n_a + 1), clone * (n_a + 1), _PHI_IDX * n_a + clone])
+    p = P_a.reshape(P_a.shape[0], -1)[:, flat]
+    return nu, p[:, :3] + p[:, 3:6] - 2.0 * p[:, 6:]
 
 
 class DisturbanceEstimator:
@@ -128,6 +144,7 @@ class DisturbanceEstimator:
         self.sum_excess = np.zeros((runs, 3))
         self.sum_model = np.zeros((runs, 3))
         self.count = np.zeros((runs, 3))
+        self.inactive_above = INACTIVE_RATIO * max(self.interval_gyro_var, self.floor_var)
 
     def prime(self, z_n):
         """Scatter of a window's increments ``z_n`` (runs, k, 3) [rad] about their mean.
@@ -144,27 +161,31 @@ class DisturbanceEstimator:
         self.sum_model += dof * self.interval_gyro_var
         self.count += dof
 
-    def add(self, nu, S0, mask=None):
-        """One interval's innovations ``nu`` (runs, 3) and their model covariance ``S0``."""
-        s0 = np.diagonal(S0, axis1=-2, axis2=-1)
-        use = np.ones(nu.shape[0], dtype=bool) if mask is None else np.asarray(mask)
-        w = use[:, None].astype(float)
-        self.sum_excess += w * (nu ** 2 - s0)
-        self.sum_model += w * s0
-        self.count += w
+    def add(self, nu, s0, mask=None):
+        """One interval's innovations ``nu`` (runs, 3) and their model variances ``s0``."""
+        if mask is None or mask.all():
+            self.sum_excess += nu * nu - s0
+            self.sum_model += s0
+            self.count += 1.0
+        else:
+            w = mask[:, None].astype(float)
+            self.sum_excess += w * (nu * nu - s0)
+            self.sum_model += w * s0
+            self.count += w
 
     def variance(self):
         """Measurement variance per run and axis [rad^2], shape (runs, 3); inf until
         ``MIN_SAMPLES`` intervals are in."""
         n = np.maximum(self.count, 1.0)
-        excess = self.sum_excess / n
-        total = self.sum_model / n + np.maximum(excess, 0.0)
-        bound = excess + BOUND_SIGMAS * math.sqrt(2.0) * total / np.sqrt(n)
+        bound = self.sum_excess / n
+        if BOUND_SIGMAS:
+            total = self.sum_model / n + np.maximum(bound, 0.0)
+            bound = bound + BOUND_SIGMAS * math.sqrt(2.0) * total / np.sqrt(n)
         var = np.maximum(bound, self.floor_var)
-        return np.where(self.count >= MIN_SAMPLES, var, np.inf)
+        var[self.count < MIN_SAMPLES] = np.inf
+        return var
 
     def active(self, variance=None):
         """Runs for which the aid is worth applying, shape (runs,)."""
         var = self.variance() if variance is None else variance
-        return np.all(var <= INACTIVE_RATIO * max(self.interval_gyro_var, self.floor_var),
-                      axis=-1)
+        return (var <= self.inactive_above).all(axis=-1)

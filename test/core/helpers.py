@@ -74,9 +74,10 @@ def perfect_imu(rph_rad, latitude_rad, duration_s, rate_hz, accel_bias_b=None,
 
 
 def paper_config(latitude_rad=PAPER_LATITUDE_RAD, **overrides):
-    """Return the paper's defaults for a fine alignment from a given attitude, no motion gate."""
+    """Return the paper's defaults for a fine alignment from a given attitude, no motion gate,
+    no zero-rate aid (the paper's filter: the figures pinned against it need it off)."""
     kwargs = {'latitude_rad': latitude_rad, 'coarse_duration_s': 0.0,
-              'initial_rph_rad': (0.0, 0.0, 0.0), 'zupt_gate_nis': 0.0}
+              'initial_rph_rad': (0.0, 0.0, 0.0), 'zupt_gate_nis': 0.0, 'zero_rate': 'off'}
     kwargs.update(overrides)
     return AlignmentConfig(**kwargs)
 

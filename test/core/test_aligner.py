@@ -119,7 +119,7 @@ def test_phases_in_order_with_paper_grade(record_25s):
 def test_coarse_alignment_accuracy_paper_grade():
     runs = 10
     t_ns, f_b, w_b = simulate(10.02, 63, runs=runs)
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=L), runs=runs)
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, coarse_prior='paper'), runs=runs)
     assert aligner.add_samples(t_ns, f_b, w_b) == []
     assert aligner.phase == solution.PHASE_FINE
     rph = np.stack(frames.rph_from_rot_nb(aligner.filter.rot_nb), axis=-1)
@@ -220,7 +220,7 @@ def test_set_heading_reset_keeps_tilt_sigma_paper_grade():
 
 def test_set_heading_validation_leaves_the_filter_untouched(record_25s):
     t_ns, f_b, w_b = record_25s
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=L))
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, zero_rate='off'))
     feed(aligner, t_ns[:1501], f_b[:1501], w_b[:1501])
     P, C = aligner.filter.P.copy(), aligner.filter.C_nb.copy()
     bad = [((math.nan, DEG), '`heading`'), ((0.0, 0.0), '`sigma`'), ((0.0, -DEG), '`sigma`'),
@@ -239,7 +239,7 @@ def test_set_heading_validation_leaves_the_filter_untouched(record_25s):
 
 def test_set_heading_before_fine_is_stored(record_25s):
     t_ns, f_b, w_b = record_25s
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=L))
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, zero_rate='off'))
     assert 'stored' in aligner.set_heading(RPH[2], 0.1 * DEG, 'white')
     assert aligner.heading_aided
     sols = feed(aligner, t_ns, f_b, w_b)
@@ -248,7 +248,7 @@ def test_set_heading_before_fine_is_stored(record_25s):
 
 def test_clear_heading(record_25s):
     t_ns, f_b, w_b = record_25s
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=L))
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, zero_rate='off'))
     aligner.set_heading(RPH[2], 0.1 * DEG)
     first = feed(aligner, t_ns[:1501], f_b[:1501], w_b[:1501])
     assert first[-1].heading_aided and first[-1].nis_dof == 4
