@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Speed of the fine_alignment node across processes (prints figures only).
+"""
+Speed of the fine_alignment node across processes (prints figures only).
 
 Three processes over Fast DDS: a publisher of ``imu/data_raw`` (reliable, KEEP_LAST 1000,
 header.stamp = wall clock at publish), the node (``qos_overrides`` make its input reliable with
@@ -65,7 +66,7 @@ def publisher_main(rate_hz: float, count: int) -> None:
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import Imu
 
-    from insalign_ros import imu_wire
+    from insalign_ros.messages import imu_wire
     rclpy.init()
     node = rclpy.create_node(f'bench_pub_{uuid.uuid4().hex[:6]}')
     pub = node.create_publisher(Imu, '/imu/data_raw', QoSProfile(depth=1000))
@@ -138,7 +139,7 @@ class Receiver:
 
 def start_node(executor: str):
     """Start the fine_alignment node subprocess, input reliable depth 1000."""
-    cmd = [sys.executable, '-m', 'insalign_ros.fine_alignment_node', '--ros-args',
+    cmd = [sys.executable, '-m', 'insalign_ros.node.fine_alignment', '--ros-args',
            '-r', f'__node:=bench_fa_{uuid.uuid4().hex[:6]}',
            '-p', f'latitude_deg:={LATITUDE_DEG}', '-p', 'initial_attitude:=given',
            '-p', 'initial_heading_deg:=90.0', '-p', f'executor:={executor}',
@@ -197,8 +198,9 @@ def callback_costs(n=20000):
     """Per-message cost [us] of the callback's steps, in-process (no DDS)."""
     import math
 
-    from insalign_ros import align_config, imu_wire
-    from insalign_ros.live_alignment import LiveAlignment
+    from insalign_ros.options import align as align_config
+    from insalign_ros.messages import imu_wire
+    from insalign_ros.node.live_alignment import LiveAlignment
     config = align_config.alignment_config({'latitude_deg': LATITUDE_DEG})
     live = LiveAlignment(config)
     encoder, doubles = imu_wire.Encoder('imu_link'), level_imu_doubles()

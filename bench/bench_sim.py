@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Throughput of the IMU simulator: core samples/s, and seconds to write a 600 s 100 Hz bag.
+"""
+Throughput of the IMU simulator: core samples/s, and seconds to write a 600 s 100 Hz bag.
 
 Also the per-message cost of the live node's path (core block -> sensor_msgs/Imu objects).
 Run::
@@ -27,9 +28,9 @@ import time
 
 import numpy as np
 
-from insalign_ros import sim_config
 from insalign_ros.core import imu_errors
 from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
+from insalign_ros.options import sim as sim_config
 
 
 def _best(func, repeat):
@@ -76,7 +77,7 @@ def bench_bag(repeat):
 
 def bench_node_messages(repeat, n=10_000):
     """Print how fast a simulated block becomes sensor_msgs/Imu objects (the node's path)."""
-    from insalign_ros import messages
+    from insalign_ros.messages import imu as messages
     block = StaticImuSimulator(Site(0.7), [0.0, 0.0, 0.0], 100.0, imu_errors.grade('paper'),
                                0).next_block(n)
     stamps = list(range(n))

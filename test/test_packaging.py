@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Packaging: package.xml files, setup.py/setup.cfg, pinned requirements, installed files.
+"""
+Packaging: package.xml files, setup.py/setup.cfg, pinned requirements, installed files.
 
 ROS-free: reads files with catkin_pkg and the standard library; rclpy is never imported.
 """
@@ -30,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONSOLE_SCRIPTS = {
     'insalign': 'insalign_ros.cli.main:main',
     'imu_sim': 'sim_node.imu_sim_node:main',
-    'fine_alignment': 'insalign_ros.fine_alignment_node:main',
+    'fine_alignment': 'insalign_ros.node.fine_alignment:main',
 }
 EXEC_DEPENDS = {
     'rclpy', 'sensor_msgs', 'geometry_msgs', 'std_msgs', 'std_srvs', 'diagnostic_msgs',

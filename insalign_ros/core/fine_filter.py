@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs.
+"""
+The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs.
 
 One :class:`FineAlignmentFilter` holds the INS solution (attitude, velocity, position) and
 the error-state mean and covariance of ``runs`` independent alignments; a single run is the
@@ -115,7 +116,8 @@ class FineAlignmentFilter:
 
     # -- heading reference -------------------------------------------------------------
     def set_heading(self, heading_rad, sigma_rad, model=None):
-        """Start (or replace) heading aiding with a reference heading [rad] and its sigma.
+        """
+        Start (or replace) heading aiding with a reference heading [rad] and its sigma.
 
         Returns the runs whose INS heading was re-initialized to the reference because it
         was unknown or outside the linear range (more than 3 sigma off or over 5 deg).
@@ -143,8 +145,12 @@ class FineAlignmentFilter:
         return reset
 
     def update_reference(self, heading_rad, sigma_rad=None):
-        """A new reading of the same heading source [rad]: only the measured value (and
-        optionally its sigma) changes; a ``constant``-model reference error state is kept."""
+        """
+        Apply a new reading of the same heading source [rad].
+
+        Only the measured value (and optionally its sigma) changes; a ``constant``-model reference
+        error state is kept.
+        """
         if self.heading_ref_rad is None:
             raise ValueError('no heading reference is set: call set_heading first')
         self.heading_ref_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float),
@@ -171,7 +177,8 @@ class FineAlignmentFilter:
         self.P[:, :, _PHI_D] = 0.0
 
     def _reset_heading(self, runs, innovation, sigma, model):
-        """Rotate the INS about down so its heading equals the reference (selected runs).
+        """
+        Rotate the INS about down so its heading equals the reference (selected runs).
 
         The velocity and attitude errors live on the INS's own NED axes, which turn with it:
         they and their covariance rotate too (``T P T^T``), so the learnt tilt/accelerometer-
@@ -210,8 +217,12 @@ class FineAlignmentFilter:
 
     # -- the filter step ----------------------------------------------------------------
     def _discretize(self, C_nb, T):
-        """Phi and Qd over ``T`` [s]; F depends on the attitude only, so they are reused
-        while no DCM element moved by more than ``_F_REUSE_TOL``."""
+        """
+        Return Phi and Qd over ``T`` [s].
+
+        F depends on the attitude only, so they are reused while no DCM element moved by more than
+        ``_F_REUSE_TOL``.
+        """
         cache = self._cache
         if (cache is not None and cache[1] == T
                 and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL):
@@ -221,8 +232,11 @@ class FineAlignmentFilter:
         return Phi, Qd
 
     def zero_rate_variance(self):
-        """Measurement variance of the zero-rate aid per run and NED axis [rad^2], shape
-        (runs, 3): inf when off or not yet identified."""
+        """
+        Return the zero-rate aid's measurement variance per run and NED axis [rad^2].
+
+        Shape (runs, 3): inf when off or not yet identified.
+        """
         mode = self.config.zero_rate
         if mode == 'off' or not self.heading_known:
             return np.full((self.runs, 3), np.inf)
@@ -231,8 +245,10 @@ class FineAlignmentFilter:
         return self.zero_rate_estimator.variance()
 
     def step(self, rotvec_b, dv_b, duration_s, C_bb=None, at_rest=None) -> StepResult:
-        """One filter interval: mechanize, predict, update (ZUPT [+ zero rate] [+ heading]),
-        feed back.
+        """
+        One filter interval: mechanize, predict, update (ZUPT [+ zero rate] [+ heading]).
+
+        Velocity and attitude are fed back after the update.
 
         ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
         (shape (runs, 3)), ``duration_s`` the time it covers [s]; ``C_bb`` (runs, 3, 3), the
@@ -302,7 +318,7 @@ class FineAlignmentFilter:
                           accepted=accepted, zero_rate_active=self.zero_rate_active)
 
     def _zero_rate_prior_variance(self):
-        """The aid's variance for this step (runs, 3), or None when no run can use it."""
+        """Return the aid's variance for this step (runs, 3), or None when no run can use it."""
         if self.config.zero_rate == 'off' or not self.heading_known:
             return None
         if not self._zero_rate_ready:
@@ -318,8 +334,12 @@ class FineAlignmentFilter:
         return cache[4], cache[5]
 
     def _add_zero_rate(self, H, R, innovation, augmented, C_start, C_end, variance, rest):
-        """Append the delayed-state rows ``phi(k+1) - phi(k)`` to the update, on the state
-        augmented with the clone. ``auto`` learns from every innovation at rest first."""
+        """
+        Append the delayed-state rows ``phi(k+1) - phi(k)`` to the update.
+
+        The update then works on the state augmented with the clone. ``auto`` learns from
+        every innovation at rest first.
+        """
         x_a, P_a = augmented
         z = zero_rate.attitude_increment_n(C_start, C_end)
         nu, s0 = zero_rate.innovation_and_prior(z, x_a, P_a)
@@ -338,22 +358,27 @@ class FineAlignmentFilter:
             H_a[..., m:, :] = zero_rate.measurement_rows(N_STATES)
             if H.ndim == 2:
                 self._augmented_rows[m] = H_a
-        var = variance if active.all() else np.where(active[:, None], variance,
-                                                      zero_rate.INACTIVE_VARIANCE)
+        var = variance
+        if not active.all():
+            var = np.where(active[:, None], variance, zero_rate.INACTIVE_VARIANCE)
         R_a = np.zeros((self.runs, m + 3, m + 3))
         R_a[:, :m, :m] = R
         R_a[:, m + _DIAG3, m + _DIAG3] = var
         return H_a, R_a, np.concatenate([innovation, nu], axis=1), x_a, P_a, active
 
     def _heading_only_update(self, C_nb, runs):
-        """The heading reference alone for ``runs`` (not at rest: no ZUPT, no zero rate)."""
+        """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""
         H, R, innovation = self._measurements(C_nb, self.v_n)
         self.x, self.P, _ = kalman.update(self.x, self.P, innovation[:, 3:], H[:, 3:],
                                           R[3:, 3:], runs)
 
     def _nav_rotation(self, omega_en_n, T):
-        """DCM of ``-(omega_ie + omega_en) T``: the Earth-rate part is cached per ``T``, the
-        transport rate (|omega_en T| ~ 1e-9 rad at rest) enters to first order."""
+        """
+        Return the DCM of ``-(omega_ie + omega_en) T``.
+
+        The Earth-rate part is cached per ``T``, the transport rate (|omega_en T| ~ 1e-9 rad at
+        rest) enters to first order.
+        """
         if self._nav_cache is None or self._nav_cache[0] != T:
             self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
         return self._nav_cache[1] @ (np.eye(3) - error_model.skew(omega_en_n * T))
@@ -381,7 +406,7 @@ class FineAlignmentFilter:
         return H, R, np.concatenate([innovation, heading_innovation[:, None]], axis=1)
 
     def _feed_back(self):
-        """Closed loop: correct velocity and attitude, zero those states."""
+        """Close loop: correct velocity and attitude, zero those states."""
         self.v_n = self.v_n - self.x[:, error_model.DV]
         self.C_nb = Rotation.from_rotvec(self.x[:, error_model.PHI]).as_matrix() @ self.C_nb
         self.x[:, :6] = 0.0

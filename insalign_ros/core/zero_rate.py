@@ -11,7 +11,8 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The zero-angular-rate aid: at rest the true attitude is constant.
+"""
+The zero-angular-rate aid: at rest the true attitude is constant.
 
 The paper ends with "it is necessary to try new fusions such as INS aided with zero east
 angular rate of earth condition in future". At rest the INS's own attitude change over a filter
@@ -62,7 +63,8 @@ _VEE_ROW, _VEE_COL = np.array([2, 0, 1]), np.array([1, 2, 0])  # vee of [a x]: a
 
 
 def attitude_increment_n(C_nb_start, C_nb_end):
-    """``z = rotvec(C_start C_end^T)`` about NED axes [rad], shape (runs, 3).
+    """
+    ``z = rotvec(C_start C_end^T)`` about NED axes [rad], shape (runs, 3).
 
     At rest this is ``phi(k+1) - phi(k)``; it is of order 1e-6 rad per second, so the skew
     part of the DCM product is exact to third order.
@@ -72,7 +74,8 @@ def attitude_increment_n(C_nb_start, C_nb_end):
 
 
 def window_increments_n(C_nb, omega_ib_b, dt_s, period_s):
-    """Attitude increments (up to a constant) of a static window, per whole filter period.
+    """
+    Attitude increments (up to a constant) of a static window, per whole filter period.
 
     ``C_nb`` (runs, 3, 3) is the window's attitude, ``omega_ib_b`` (runs, N, 3) FRD [rad/s],
     ``dt_s`` the sample spacing [s]. Returns ``-C_nb theta_b`` per period [rad], shape
@@ -86,7 +89,8 @@ def window_increments_n(C_nb, omega_ib_b, dt_s, period_s):
 
 
 def clone_transition(Phi, Qd):
-    """Transition and noise of the state with the clone appended, from the state alone.
+    """
+    Transition and noise of the state with the clone appended, from the state alone.
 
     The clone is ``phi(k)``: ``x_a(k+1) = [Phi; E_phi] x(k)`` (``E_phi`` picks phi), and it
     gets no noise. Shapes (runs, n + 3, n) and (runs, n + 3, n + 3).
@@ -101,8 +105,12 @@ def clone_transition(Phi, Qd):
 
 
 def predict_with_clone(x, P, Phi_a, Qd_a):
-    """Propagate the state and clone its attitude error taken at the interval's start:
-    ``x_a`` (runs, n + 3) and ``P_a`` (runs, n + 3, n + 3), see :func:`clone_transition`."""
+    """
+    Propagate the state and clone its attitude error taken at the interval's start.
+
+    Returns ``x_a`` (runs, n + 3) and ``P_a`` (runs, n + 3, n + 3), see
+    :func:`clone_transition`.
+    """
     x_a = np.einsum('...ij,...j->...i', Phi_a, x)
     P_a = Phi_a @ P @ np.swapaxes(Phi_a, -1, -2) + Qd_a
     return x_a, 0.5 * (P_a + np.swapaxes(P_a, -1, -2))
@@ -117,8 +125,12 @@ def measurement_rows(n_states):
 
 
 def innovation_and_prior(z, x_a, P_a):
-    """Innovation ``z - (phi - clone)`` (runs, 3) and the diagonal of its covariance without
-    R (runs, 3), on the augmented state of :func:`predict_with_clone`."""
+    """
+    Return the innovation ``z - (phi - clone)`` and its variance without R.
+
+    Both (runs, 3) (the diagonal of the covariance only), on the augmented state of
+    :func:`predict_with_clone`.
+    """
     n_a = x_a.shape[-1]
     clone = n_a - 3 + np.arange(3)
     nu = z - (x_a[:, _PHI] - x_a[:, n_a - 3:])
@@ -129,7 +141,8 @@ def innovation_and_prior(z, x_a, P_a):
 
 
 class DisturbanceEstimator:
-    """The body's angular disturbance per interval, per run and NED axis [rad^2].
+    """
+    The body's angular disturbance per interval, per run and NED axis [rad^2].
 
     Covariance matching: with a consistent model ``E[nu_i^2] = S0_ii + R_i``, so the mean of
     ``nu_i^2 - S0_ii`` estimates ``R_i``; it is used at its mean plus ``BOUND_SIGMAS`` standard
@@ -147,7 +160,8 @@ class DisturbanceEstimator:
         self.inactive_above = INACTIVE_RATIO * max(self.interval_gyro_var, self.floor_var)
 
     def prime(self, z_n):
-        """Scatter of a window's increments ``z_n`` (runs, k, 3) [rad] about their mean.
+        """
+        Scatter of a window's increments ``z_n`` (runs, k, 3) [rad] about their mean.
 
         The mean holds the misprojected Earth rate and the drift (constant over the window);
         what is left is the gyro noise, ``interval_gyro_var`` per interval, plus ``v``.
@@ -174,8 +188,11 @@ class DisturbanceEstimator:
             self.count += w
 
     def variance(self):
-        """Measurement variance per run and axis [rad^2], shape (runs, 3); inf until
-        ``MIN_SAMPLES`` intervals are in."""
+        """
+        Return the measurement variance per run and axis [rad^2], shape (runs, 3).
+
+        It is inf until ``MIN_SAMPLES`` intervals are in.
+        """
         n = np.maximum(self.count, 1.0)
         bound = self.sum_excess / n
         if BOUND_SIGMAS:
@@ -186,6 +203,6 @@ class DisturbanceEstimator:
         return var
 
     def active(self, variance=None):
-        """Runs for which the aid is worth applying, shape (runs,)."""
+        """Return the runs for which the aid is worth applying, shape (runs,)."""
         var = self.variance() if variance is None else variance
         return (var <= self.inactive_above).all(axis=-1)

@@ -11,11 +11,13 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The zero-angular-rate aid (issue 9): covariance table, exactness of the delayed-state
-update, identification of the body's angular disturbance, gaps, ``at_rest``, and the
-figures per second of data with the default settings.
+"""
+The zero-angular-rate aid (issue 9).
 
-Every test pins the settings its numbers depend on (``zero_rate``, ``coarse_prior``, grade).
+Covariance table, exactness of the delayed-state update, identification of the body's
+angular disturbance, gaps, ``at_rest``, and the figures per second of data with the default
+settings. Every test pins the settings its numbers depend on (``zero_rate``,
+``coarse_prior``, grade).
 """
 
 import math
@@ -97,7 +99,8 @@ def test_roll_pitch_and_case2_unchanged_or_better():
 
 
 def test_delayed_state_update_is_the_exact_posterior():
-    """The cloned filter equals the batch posterior of the whole trajectory (linear model).
+    """
+    The cloned filter equals the batch posterior of the whole trajectory (linear model).
 
     States x_0..x_N (12 paper states), x_(k+1) = Phi x_k + w_k; at every k >= 1 a ZUPT
     y_k = dv_k + r_k and z_k = phi_k - phi_(k-1) + v_k. The joint Gaussian is conditioned in
@@ -142,10 +145,14 @@ def test_delayed_state_update_is_the_exact_posterior():
 
 
 def test_naive_rate_pseudo_measurement_is_overconfident():
-    """Counting the gyro noise twice: the rate ``z / T`` as a measurement of the state at the
-    interval's end, independent of the process noise, with R = ARW^2 / T + v^2. Its sigma
-    is below the exact posterior of the delayed-state update (previous test), so it is
-    overconfident (measured: heading variance 6 % below at 60 s)."""
+    """
+    Count the gyro noise twice, and be overconfident.
+
+    The rate ``z / T`` as a measurement of the state at the interval's end, independent of
+    the process noise, with R = ARW^2 / T + v^2: its sigma is below the exact posterior of the
+    delayed-state update (previous test), so it is overconfident (measured: heading variance
+    6 % below at 60 s).
+    """
     cfg = paper_config(zero_rate='on', zero_rate_sigma_rad=1e-7)
     exact, _ = heading_sd_history(cfg, 60)
     naive = FineAlignmentFilter(paper_config(zero_rate='off'), Rotation.identity(1))

@@ -11,8 +11,11 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""Monte Carlo consistency of the zero-angular-rate aid (``zero_rate: auto``), still and
-disturbed bodies (issue 9). The paper's set-up otherwise (core/montecarlo.py)."""
+"""
+Monte Carlo consistency of the zero-angular-rate aid (``zero_rate: auto``).
+
+Still and disturbed bodies (issue 9); the paper's set-up otherwise (core/montecarlo.py).
+"""
 
 import math
 
@@ -71,12 +74,14 @@ def test_pooled_400_runs_with_the_aid(case):
 @pytest.mark.timeout(900)
 @pytest.mark.parametrize('preset', sorted(mc.DISTURBANCE_PRESETS))
 def test_disturbed_body_the_aid_backs_off(preset):
-    """50 runs under sway / sinusoidal / random vibration, aid against ZUPT only (same seed).
+    """
+    50 runs under sway / sinusoidal / random vibration, aid against ZUPT only (same seed).
 
     The attitude is consistent (NEES and ratios inside the 50-run band), no ratio with the aid
     is above the band, and the heading RMS is never more than 5 % worse than ZUPT only.
     (Under random vibration the filter, told nothing of it, is pessimistic on B_D with or
-    without the aid: ratio 0.78 at 60-120 s.)"""
+    without the aid: ratio 0.78 at 60-120 s.)
+    """
     off = mc.run_study(1, runs=50, duration_s=600.0, seed=21, disturbances=preset,
                        zero_rate='off')
     aid = mc.run_study(1, runs=50, duration_s=600.0, seed=21, disturbances=preset,
