@@ -53,6 +53,15 @@ fine_alignment:
     # initial heading, clockwise from true north (initial_attitude: given, coarse_with_heading)
     # [deg] [-360, 360]
     initial_heading_deg: 0.0
+    # zero-angular-rate aid (at rest the attitude is constant): auto (its noise identified from
+    # the data), on (noise zero_rate_sigma_urad) or off (the paper's ZUPT-only filter)
+    zero_rate: 'auto'
+    # angular disturbance of the body per filter interval: the noise of the zero-rate aid when
+    # on, its floor when auto [urad] (0, 1000000]
+    zero_rate_sigma_urad: 0.1
+    # heading prior of fine alignment after coarse alignment: window (the coarse window's own
+    # sigma) or paper (at least initial_heading_sigma_deg)
+    coarse_prior: 'window'
     # ZUPTs with a larger NIS are rejected as motion (chi-square, 3 dof; 0 = never) [0,
     # 1000000000]
     zupt_gate_nis: 30.0

@@ -63,6 +63,12 @@ float64 tilt_floor_deg
 float64 last_nis
 uint32 last_nis_dof
 
+# Zero-angular-rate aid (at rest the attitude is constant; parameter zero_rate): whether the
+# last update used it, and its measurement noise, the angular disturbance of the body per
+# filter interval identified from the data [microrad] (NaN while off or not identified).
+bool zero_rate_active
+float64 zero_rate_sigma_urad
+
 # Time since fine alignment began [s], IMU time; 0 before.
 float64 elapsed_s
 # IMU samples used, and samples rejected (non-finite, out of order, stamp gaps...).

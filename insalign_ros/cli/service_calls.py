@@ -177,6 +177,8 @@ def format_status(msg, topic='') -> str:
         f'{_vec(msg.gyro_bias_sigma, ".1e")}  (FLU)',
         f'velocity err {_vec(msg.velocity_error, "+.2e")} m/s (ENU)',
         f'last NIS     {msg.last_nis:.3f} ({msg.last_nis_dof} dof)',
+        f'zero rate    aid on: {_yes(msg.zero_rate_active)}   noise '
+        f'{msg.zero_rate_sigma_urad:.3g} urad per interval',
         f'samples      {msg.samples_processed} processed, {msg.samples_rejected} rejected',
     ]
     if msg.message:

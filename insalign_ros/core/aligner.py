@@ -359,7 +359,8 @@ class StaticAligner:
             stationary=stationary, heading_known=f.heading_known,
             heading_aided=f.heading_ref_rad is not None,
             elapsed_s=(t_ns - self._fine_start_ns) * 1e-9, samples=self.samples_processed,
-            rejected=self.samples_rejected)
+            rejected=self.samples_rejected, zero_rate_active=result.zero_rate_active,
+            zero_rate_variance=result.zero_rate_variance)
         self._phase = PHASE_ALIGNED if self._is_aligned(solution) else PHASE_FINE
         solution.phase = self._phase
         self._solution = solution

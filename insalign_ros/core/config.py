@@ -28,6 +28,10 @@ falls far below the reference's own sigma. ``constant``: the reference is off by
 unknown amount (a runway direction known to 0.1 deg); the filter carries it as a state.
 """
 
+COARSE_PRIORS = ('window', 'paper')
+"""Heading prior of fine alignment after coarse alignment: the coarse window's own sigma, or
+at least ``initial_attitude_sd_rad`` (eq. 35), as before the zero-rate work."""
+
 
 @dataclasses.dataclass(frozen=True)
 class AlignmentConfig:
@@ -129,8 +133,8 @@ class AlignmentConfig:
         if self.initial_rph_rad is not None and (len(self.initial_rph_rad) != 3 or not all(
                 math.isfinite(v) for v in self.initial_rph_rad)):
             raise ValueError('`initial_rph_rad` must be three finite angles [rad]')
-        if self.coarse_prior not in ('window', 'paper'):
-            raise ValueError(f"`coarse_prior` must be 'window' or 'paper', got "
+        if self.coarse_prior not in COARSE_PRIORS:
+            raise ValueError(f'`coarse_prior` must be one of {COARSE_PRIORS}, got '
                              f'{self.coarse_prior!r}')
         if self.zero_rate not in ZERO_RATE_MODES:
             raise ValueError(f'`zero_rate` must be one of {ZERO_RATE_MODES}, got '

@@ -59,6 +59,8 @@ class StepResult:
     """Runs whose update passed the motion gate, shape (runs,)."""
     zero_rate_active: np.ndarray = None
     """Runs that got the zero-angular-rate update, shape (runs,)."""
+    zero_rate_variance: np.ndarray = None
+    """Its noise variance per run and NED axis [rad^2], shape (runs, 3); None when off."""
 
 
 class FineAlignmentFilter:
@@ -315,7 +317,8 @@ class FineAlignmentFilter:
         self.zero_rate_active = zr_active & gain if zr_active.any() else zr_active
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
-                          accepted=accepted, zero_rate_active=self.zero_rate_active)
+                          accepted=accepted, zero_rate_active=self.zero_rate_active,
+                          zero_rate_variance=zr_variance)
 
     def _zero_rate_prior_variance(self):
         """Return the aid's variance for this step (runs, 3), or None when no run can use it."""

@@ -39,7 +39,8 @@ class Solution:
 
     def __init__(self, *, t_ns, phase, C_nb, P, accel_bias_b, gyro_bias_b, velocity_n,
                  nis, nis_dof, stationary, heading_known, heading_aided, elapsed_s,
-                 samples, rejected, message=''):
+                 samples, rejected, message='', zero_rate_active=None,
+                 zero_rate_variance=None):
         self.t_ns = int(t_ns)
         self.phase = int(phase)
         self.C_nb = C_nb
@@ -61,6 +62,11 @@ class Solution:
         self.samples = int(samples)
         self.rejected = int(rejected)
         self.message = message
+        self.zero_rate_active = zero_rate_active
+        """Runs whose last step had the zero-angular-rate update, shape (runs,) (or None)."""
+        self.zero_rate_variance = zero_rate_variance
+        """Noise variance of that update per run and NED axis [rad^2 per filter interval],
+        shape (runs, 3): inf while off or not identified (or None)."""
 
     @functools.cached_property
     def rot_nb(self) -> Rotation:
@@ -116,6 +122,13 @@ class Solution:
     def gyro_bias_sd_b(self):
         """1-sigma of the gyro drift estimate, FRD [rad/s], shape (runs, 3)."""
         return np.sqrt(np.diagonal(self.P[:, error_model.BG, error_model.BG], 0, -2, -1))
+
+    @functools.cached_property
+    def zero_rate_sigma_rad(self):
+        """Noise of the zero-rate update [rad per interval], RMS over NED axes, (runs,)."""
+        if self.zero_rate_variance is None:
+            return np.full(self.C_nb.shape[0], np.inf)
+        return np.sqrt(np.mean(self.zero_rate_variance, axis=-1))
 
     @property
     def phase_name(self) -> str:

@@ -139,8 +139,10 @@ def alignment_status(name, summary, frame_id, last_error):
     keys = ('phase', 'roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg',
             'pitch_sigma_deg', 'heading_sigma_deg', 'heading_floor_deg', 'tilt_floor_deg',
             'heading_aided', 'heading_observable', 'stationary', 'last_nis', 'last_nis_dof',
-            'elapsed_s')
+            'elapsed_s', 'zero_rate', 'zero_rate_active')
     values = [(k, summary[k]) for k in keys]
+    sigma = summary['zero_rate_sigma_urad']
+    values.append(('zero_rate_sigma_urad', '' if sigma is None else sigma))
     values += [('gyro_bias_flu_radps', ' '.join(_text(v) for v in summary['gyro_bias_radps'])),
                ('accel_bias_flu_mps2', ' '.join(_text(v) for v in summary['accel_bias_mps2'])),
                ('last_restart_reason', last_error)]

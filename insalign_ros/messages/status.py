@@ -18,6 +18,8 @@ No frame conversion happens here: :mod:`insalign_ros.reporting.report` (through
 :mod:`insalign_ros.core.frames`) has already put everything on REP-103 axes.
 """
 
+import math
+
 from geometry_msgs.msg import Vector3
 from insalign_interfaces.msg import AlignmentStatus
 
@@ -53,6 +55,9 @@ def status_msg(summary: dict, stamp_ns: int, frame_id: str) -> AlignmentStatus:
     msg.gyro_bias_sigma = _vector3(summary['gyro_bias_sigma_radps'])
     msg.velocity_error = _vector3(summary['velocity_error_enu_mps'])
     msg.last_nis_dof = int(summary['last_nis_dof'])
+    msg.zero_rate_active = bool(summary['zero_rate_active'])
+    sigma = summary['zero_rate_sigma_urad']
+    msg.zero_rate_sigma_urad = math.nan if sigma is None else float(sigma)
     msg.samples_processed = int(summary['samples'])
     msg.samples_rejected = int(summary['rejected_samples'])
     msg.message = summary['message']

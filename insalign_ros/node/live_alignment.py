@@ -187,6 +187,8 @@ class LiveAlignment:
             'phase': PHASE_NAMES[al.phase], 'phase_id': al.phase,
             'heading_aided': al.heading_aided, 'heading_observable': False,
             'stationary': False, 'last_nis': 0.0, 'last_nis_dof': 0, 'elapsed_s': 0.0,
+            'zero_rate': self.config.zero_rate, 'zero_rate_active': False,
+            'zero_rate_sigma_urad': None,
             'samples': counts['processed'], 'rejected_samples': counts['rejected'],
             'accel_bias_mps2': _NAN3, 'accel_bias_sigma_mps2': _NAN3,
             'gyro_bias_radps': _NAN3, 'gyro_bias_sigma_radps': _NAN3,

@@ -26,7 +26,8 @@ import dataclasses
 import math
 
 from insalign_ros.core import imu_errors, units
-from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
+from insalign_ros.core.config import AlignmentConfig, COARSE_PRIORS, HEADING_MODELS
+from insalign_ros.core.zero_rate import ZERO_RATE_MODES
 from insalign_ros.options import ConfigError, Option
 
 INITIAL_ATTITUDE_MODES = ('coarse', 'given', 'coarse_with_heading')
@@ -76,6 +77,15 @@ _TABLE = (
            -90.0, 90.0, exclusive_minimum=True, exclusive_maximum=True),
     Option('initial_heading_deg', float, 0.0, 'deg', 'initial heading, clockwise from true '
            'north (initial_attitude: given, coarse_with_heading)', -360.0, 360.0),
+    Option('zero_rate', str, 'auto', '', 'zero-angular-rate aid (at rest the attitude is '
+           'constant): auto (its noise identified from the data), on (noise '
+           "zero_rate_sigma_urad) or off (the paper's ZUPT-only filter)"),
+    Option('zero_rate_sigma_urad', float, 0.1, 'urad', 'angular disturbance of the body per '
+           'filter interval: the noise of the zero-rate aid when on, its floor when auto',
+           0.0, 1e6, exclusive_minimum=True),
+    Option('coarse_prior', str, 'window', '', 'heading prior of fine alignment after coarse '
+           "alignment: window (the coarse window's own sigma) or paper (at least "
+           'initial_heading_sigma_deg)'),
     Option('zupt_gate_nis', float, 30.0, '', 'ZUPTs with a larger NIS are rejected as motion '
            '(chi-square, 3 dof; 0 = never)', 0.0, _BIG),
     Option('aligned_tilt_sigma_deg', float, 0.5, 'deg', 'roll/pitch 1-sigma below which the '
@@ -116,7 +126,8 @@ def check_values(values: dict) -> dict:
         raise ConfigError(OPTIONS_BY_NAME['latitude_deg'],
                           'is required: heading from gyrocompassing needs it (cos L)')
     for name, choices in (('heading_model', HEADING_MODELS),
-                          ('initial_attitude', INITIAL_ATTITUDE_MODES)):
+                          ('initial_attitude', INITIAL_ATTITUDE_MODES),
+                          ('zero_rate', ZERO_RATE_MODES), ('coarse_prior', COARSE_PRIORS)):
         if checked[name] not in choices:
             raise ConfigError(OPTIONS_BY_NAME[name],
                               f'must be one of {", ".join(choices)}, got {checked[name]!r}')
@@ -152,7 +163,9 @@ def alignment_config(values: dict) -> AlignmentConfig:
         initial_rph_rad=initial_rph, zupt_gate_nis=v['zupt_gate_nis'],
         aligned_tilt_sd_rad=math.radians(v['aligned_tilt_sigma_deg']),
         aligned_heading_sd_rad=math.radians(v['aligned_heading_sigma_deg']),
-        max_gap_s=v['max_gap_s'], time_jump_back_s=v['time_jump_back_s'])
+        max_gap_s=v['max_gap_s'], time_jump_back_s=v['time_jump_back_s'],
+        zero_rate=v['zero_rate'], zero_rate_sigma_rad=v['zero_rate_sigma_urad'] * 1e-6,
+        coarse_prior=v['coarse_prior'])
     if v['grade']:
         config = config.with_sensor(imu_errors.grade(v['grade']))
     try:

@@ -78,6 +78,10 @@ def summarize(solution, config: AlignmentConfig, run=0) -> dict:
         'stationary': solution.stationary,
         'last_nis': float(np.asarray(solution.nis).reshape(-1)[run]),
         'last_nis_dof': solution.nis_dof,
+        'zero_rate': config.zero_rate,
+        'zero_rate_active': bool(solution.zero_rate_active is not None
+                                 and solution.zero_rate_active[run]),
+        'zero_rate_sigma_urad': _finite_or_none(solution.zero_rate_sigma_rad[run] * 1e6),
         'elapsed_s': solution.elapsed_s,
         'samples': solution.samples,
         'rejected_samples': solution.rejected,
@@ -99,9 +103,17 @@ def describe(summary: dict) -> str:
     text = (f'{phase}: heading {summary["heading_deg"]:.3f} +- '
             f'{summary["heading_sigma_deg"]:.3g} deg ({source}), roll/pitch sigma '
             f'{summary["roll_sigma_deg"]:.3g}/{summary["pitch_sigma_deg"]:.3g} deg')
+    if summary.get('zero_rate_active'):
+        text += f'; zero-rate aid on ({summary["zero_rate_sigma_urad"]:.2g} urad)'
     if not summary['stationary']:
         text += '; NOT STATIONARY: ZUPT rejected'
     return text
+
+
+def _finite_or_none(value):
+    """Return ``float(value)``, or None (JSON null) when it is not finite."""
+    value = float(value)
+    return value if math.isfinite(value) else None
 
 
 def output_arrays(solutions, world_frame='enu') -> dict:

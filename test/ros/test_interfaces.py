@@ -53,6 +53,8 @@ ALIGNMENT_STATUS_FIELDS = {
     'tilt_floor_deg': 'double',
     'last_nis': 'double',
     'last_nis_dof': 'uint32',
+    'zero_rate_active': 'boolean',
+    'zero_rate_sigma_urad': 'double',
     'elapsed_s': 'double',
     'samples_processed': 'uint64',
     'samples_rejected': 'uint64',
