@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-``make demo``: the live two-node alignment, case 1 (ZUPT only) then case 2 (+ heading).
+``make demo``: the live two-node alignment, case 1 (ZUPT + zero rate) then case 2 (+ heading).
 
 Two processes in a ROS domain of their own (loopback discovery only): ``imu_sim`` publishes a
 static paper-grade IMU (Table 1) on ``imu/data_raw`` and the simulated time on ``/clock``,
@@ -155,9 +155,11 @@ def status_line(t_s, status, note=''):
     case = 'case 2' if s.heading_aided else 'case 1'
     if s.phase < PHASE_FINE or not math.isfinite(s.heading_deg):
         return f'  t = {t_s:5.0f} s  {phase:8s} {case}  {s.message}{note}'
+    aid = (f'  zero-rate aid {s.zero_rate_sigma_urad:.2g} urad' if s.zero_rate_active
+           else '  zero-rate aid off')
     return (f'  t = {t_s:5.0f} s  {phase:8s} {case}  roll {s.roll_deg:8.4f} +- '
             f'{s.roll_sigma_deg:.4f}  pitch {s.pitch_deg:8.4f} +- {s.pitch_sigma_deg:.4f}  '
-            f'heading {s.heading_deg:9.4f} +- {s.heading_sigma_deg:.4f} deg{note}')
+            f'heading {s.heading_deg:9.4f} +- {s.heading_sigma_deg:.4f} deg{aid}{note}')
 
 
 def snapshot(status):
@@ -168,7 +170,7 @@ def snapshot(status):
 
 def result_table(case1, case2, t1, t2) -> str:
     """Tabulate true vs estimated attitude of both cases, sigmas and errors in sigmas."""
-    head = (f'{"":8s} {"true":>9s} | {f"case 1, ZUPT only (t = {t1:.0f} s)":^36s} | '
+    head = (f'{"":8s} {"true":>9s} | {f"case 1, ZUPT + zero rate (t = {t1:.0f} s)":^36s} | '
             f'{f"case 2, + heading (t = {t2:.0f} s)":^36s}')
     sub = (f'{"[deg]":8s} {"":>9s} | {"estimate":>10s} {"sigma":>8s} {"error":>8s} {"err/sig":>7s}'
            f' | {"estimate":>10s} {"sigma":>8s} {"error":>8s} {"err/sig":>7s}')
@@ -249,8 +251,9 @@ class Demo:
               f'{TRUTH["pitch_deg"]:g}, heading {TRUTH["heading_deg"]:g} deg, seed {SIM["seed"]}')
         self.wait_for_first_sample()
         self.set_time_scale(a.time_scale)
-        print('\ncase 1: zero-velocity updates only; the heading comes from gyrocompassing '
-              '(Earth rate).')
+        print('\ncase 1: zero-velocity updates and the zero-angular-rate aid (zero_rate auto: '
+              'at rest the attitude is constant, its noise identified from the data); the '
+              'heading comes from gyrocompassing (Earth rate).')
         case1, case2, t1, t2 = self.watch()
         codes = self.stop_all()
         bad = {label: code for label, code in codes.items() if code != 0}
