@@ -63,6 +63,12 @@ def add_parser(subparsers, name, help_text):
     parser.add_argument('--heading-model', choices=('white', 'constant'), default='white',
                         help='heading reference error model of case 2 (default white, '
                              'the paper)')
+    parser.add_argument('--zero-rate', choices=('off', 'on', 'auto'), default='off',
+                        help="the zero-angular-rate aid (default off: the paper's filter)")
+    parser.add_argument('--disturbances', choices=('sway', 'vibration_sine',
+                                                   'vibration_random'),
+                        help='sway or vibration of the body (core.montecarlo presets; default '
+                             'none)')
     parser.add_argument('--quiet', action='store_true', help='no progress on stderr')
     parser.set_defaults(func=run)
     return parser
@@ -109,6 +115,10 @@ def command_line(args) -> str:
     if 2 in args.case:
         parts += [f'--heading-sigma-deg {args.heading_sigma_deg:g}',
                   f'--heading-model {args.heading_model}']
+    if getattr(args, 'zero_rate', 'off') != 'off':
+        parts.append(f'--zero-rate {args.zero_rate}')
+    if getattr(args, 'disturbances', None):
+        parts.append(f'--disturbances {args.disturbances}')
     if args.plots:
         parts.append(f'--plots {args.plots}')
     return ' '.join(parts)
@@ -195,7 +205,8 @@ def run(args) -> int:
             results.append(montecarlo.run_study(
                 case, runs=args.runs, duration_s=args.duration, seed=args.seed,
                 latitude_deg=args.latitude_deg, heading_sigma_deg=args.heading_sigma_deg,
-                heading_model=args.heading_model, progress=progress))
+                heading_model=args.heading_model, zero_rate=args.zero_rate,
+                disturbances=args.disturbances, progress=progress))
         except ValueError as err:
             progress.done()
             print(f'insalign montecarlo: error: {err}', file=sys.stderr)
