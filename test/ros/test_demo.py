@@ -59,7 +59,7 @@ def test_quick_demo_case1_then_case2(tmp_path):
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
     # live: case 1 lines, the service call, case 2 lines, in that order
-    case1 = out.index('case 1: zero-velocity updates only')
+    case1 = out.index('case 1: zero-velocity updates and the zero-angular-rate aid')
     call = out.index(
         'case 2: calling /fine_alignment/set_heading heading_deg=137.05 sigma_deg=0.1')
     assert case1 < call < out.index('-> accepted:')
