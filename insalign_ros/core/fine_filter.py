@@ -101,8 +101,10 @@ class FineAlignmentFilter:
         self._Qc[:12, :12] = error_model.process_noise_density(
             config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
         self._cache = None  # (C_nb, T, Phi, Qd[, Phi and Qd with the zero-rate clone])
-        self._all_runs = np.ones(runs, dtype=bool)
-        self._augmented_rows = {}  # constant H with the zero-rate rows, by row count
+        self._no_runs = np.zeros(runs, dtype=bool)
+        self._no_runs.flags.writeable = False
+        self._augmented_rows = {}
+        self._augmented_R = {}  # constant H with the zero-rate rows, by row count
         self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
@@ -287,12 +289,12 @@ class FineAlignmentFilter:
         if not self.heading_known:
             self._freeze_heading()
 
-        rest = (self._all_runs if at_rest is None
+        rest = (None if at_rest is None
                 else np.asarray(at_rest, dtype=bool).reshape(self.runs))
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
         x, P = self.x, self.P
-        zr_active = np.zeros(self.runs, dtype=bool)
+        zr_active = self._no_runs
         if augmented is not None:
             H, R, innovation, x, P, zr_active = self._add_zero_rate(
                 H, R, innovation, augmented, C_start, C_nb, zr_variance, rest)
@@ -307,14 +309,17 @@ class FineAlignmentFilter:
                 zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
                                      innovation[:, :3])
             accepted = zupt_nis <= cfg.zupt_gate_nis
-        gain = accepted & rest
+        gain = accepted if rest is None else accepted & rest
         if not gain.all():
             new_x, new_P, nis = kalman.update(x, P, innovation, H, R, gain)
-        n = N_STATES
-        self.x, self.P = new_x[:, :n], new_P[:, :n, :n]  # the clone is dropped
-        if self.heading_ref_rad is not None and not rest.all():
+        if new_x.shape[-1] > N_STATES:  # the clone is dropped
+            new_x = np.ascontiguousarray(new_x[:, :N_STATES])
+            new_P = np.ascontiguousarray(new_P[:, :N_STATES, :N_STATES])
+        self.x, self.P = new_x, new_P
+        if self.heading_ref_rad is not None and rest is not None and not rest.all():
             self._heading_only_update(C_nb, ~rest)
-        self.zero_rate_active = zr_active & gain if zr_active.any() else zr_active
+        self.zero_rate_active = zr_active if gain is accepted and accepted.all() \
+            else zr_active & gain
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
                           accepted=accepted, zero_rate_active=self.zero_rate_active,
@@ -347,10 +352,12 @@ class FineAlignmentFilter:
         z = zero_rate.attitude_increment_n(C_start, C_end)
         nu, s0 = zero_rate.innovation_and_prior(z, x_a, P_a)
         if self.config.zero_rate == 'auto':
-            active = self.zero_rate_estimator.active(variance) & rest
+            active = self.zero_rate_estimator.active(variance)
+            if rest is not None:
+                active = active & rest
             self.zero_rate_estimator.add(nu, s0, rest)
         else:
-            active = rest
+            active = np.ones(self.runs, dtype=bool) if rest is None else rest
         if not active.any():
             return H, R, innovation, self.x, self.P, active
         m = H.shape[-2]
@@ -364,10 +371,18 @@ class FineAlignmentFilter:
         var = variance
         if not active.all():
             var = np.where(active[:, None], variance, zero_rate.INACTIVE_VARIANCE)
-        R_a = np.zeros((self.runs, m + 3, m + 3))
-        R_a[:, :m, :m] = R
+        R_a = self._augmented_noise(R, m)
         R_a[:, m + _DIAG3, m + _DIAG3] = var
         return H_a, R_a, np.concatenate([innovation, nu], axis=1), x_a, P_a, active
+
+    def _augmented_noise(self, R, m):
+        """Return a fresh (runs, m + 3, m + 3) R with ``R`` in the corner (from a template)."""
+        template = self._augmented_R.get(m)
+        if template is None or not np.array_equal(template[0, :m, :m], R):
+            template = np.zeros((self.runs, m + 3, m + 3))
+            template[:, :m, :m] = R
+            self._augmented_R[m] = template
+        return template.copy()
 
     def _heading_only_update(self, C_nb, runs):
         """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""

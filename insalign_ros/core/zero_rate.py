@@ -36,6 +36,7 @@ uncertainty) explains, bounded from above by its sampling uncertainty, so that a
 makes the aid cautious and a swaying body turns it off.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -132,12 +133,16 @@ def innovation_and_prior(z, x_a, P_a):
     :func:`predict_with_clone`.
     """
     n_a = x_a.shape[-1]
-    clone = n_a - 3 + np.arange(3)
-    nu = z - (x_a[:, _PHI] - x_a[:, n_a - 3:])
+    nu = z - x_a[:, _PHI] + x_a[:, n_a - 3:]
     # P_phi_phi + P_cc - 2 P_phi_c, diagonals only, in one gather.
-    flat = np.concatenate([_PHI_IDX * (n_a + 1), clone * (n_a + 1), _PHI_IDX * n_a + clone])
-    p = P_a.reshape(P_a.shape[0], -1)[:, flat]
+    p = P_a.reshape(P_a.shape[0], -1)[:, _diagonal_gather(n_a)]
     return nu, p[:, :3] + p[:, 3:6] - 2.0 * p[:, 6:]
+
+
+@functools.lru_cache(maxsize=4)
+def _diagonal_gather(n_a):
+    clone = n_a - 3 + np.arange(3)
+    return np.concatenate([_PHI_IDX * (n_a + 1), clone * (n_a + 1), _PHI_IDX * n_a + clone])
 
 
 class DisturbanceEstimator:
@@ -177,7 +182,7 @@ class DisturbanceEstimator:
 
     def add(self, nu, s0, mask=None):
         """One interval's innovations ``nu`` (runs, 3) and their model variances ``s0``."""
-        if mask is None or mask.all():
+        if mask is None:
             self.sum_excess += nu * nu - s0
             self.sum_model += s0
             self.count += 1.0
