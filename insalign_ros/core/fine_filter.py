@@ -39,9 +39,11 @@ HEADING_REF = error_model.N_STATES
 """Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
 _DIAG3 = np.arange(3)
-# Discretization is reused while F moves less than this. F changes only through C_nb (the
-# body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
-# which the bias states act: a relative covariance error of order 1e-3.
+# Discretization is reused while F moves less than this. At rest F changes only through C_nb
+# (the body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
+# which the bias states act: a relative covariance error of order 1e-3. While moving F also
+# holds the interval's specific force; it is reused while that moves less than the same
+# fraction of g.
 _F_REUSE_TOL = 1e-3
 
 
@@ -56,7 +58,9 @@ class StepResult:
     nis_dof: int
     """Degrees of freedom of ``nis`` (3 or 4)."""
     accepted: np.ndarray
-    """Runs whose update passed the motion gate, shape (runs,)."""
+    """Runs whose ZUPT was applied (at rest and through the motion gate), shape (runs,)."""
+    at_rest: np.ndarray | None = None
+    """The caller's rest decision, bool (runs,); None: all at rest."""
     zero_rate_active: np.ndarray = None
     """Runs that got the zero-angular-rate update, shape (runs,)."""
     zero_rate_variance: np.ndarray = None
@@ -100,7 +104,7 @@ class FineAlignmentFilter:
         self._Qc = np.zeros((N_STATES, N_STATES))
         self._Qc[:12, :12] = error_model.process_noise_density(
             config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
-        self._cache = None  # (C_nb, T, Phi, Qd[, Phi and Qd with the zero-rate clone])
+        self._cache = None  # (C_nb, T, f_n or None, Phi, Qd[, Phi, Qd with the clone])
         self._no_runs = np.zeros(runs, dtype=bool)
         self._no_runs.flags.writeable = False
         self._augmented_rows = {}
@@ -220,19 +224,23 @@ class FineAlignmentFilter:
         return np.einsum('ri,rij,rj->r', h, P_phi, h)
 
     # -- the filter step ----------------------------------------------------------------
-    def _discretize(self, C_nb, T):
+    def _discretize(self, C_nb, T, f_n=None):
         """
         Return Phi and Qd over ``T`` [s].
 
-        F depends on the attitude only, so they are reused while no DCM element moved by more than
-        ``_F_REUSE_TOL``.
+        At rest (``f_n`` None) F depends on the attitude only, so they are reused while no DCM
+        element moved by more than ``_F_REUSE_TOL``; a moving interval's specific force ``f_n``
+        (runs, 3) [m/s^2] must match too.
         """
         cache = self._cache
         if (cache is not None and cache[1] == T
-                and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL):
-            return cache[2], cache[3]
-        Phi, Qd = kalman.van_loan(self._system_matrix(C_nb), self._Qc, T)
-        self._cache = (C_nb, T, Phi, Qd)
+                and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL
+                and ((f_n is None and cache[2] is None)
+                     or (f_n is not None and cache[2] is not None and np.max(
+                         np.abs(cache[2] - f_n)) < _F_REUSE_TOL * np.abs(self._g_n[2])))):
+            return cache[3], cache[4]
+        Phi, Qd = kalman.van_loan(self._system_matrix(C_nb, f_n), self._Qc, T)
+        self._cache = (C_nb, T, f_n, Phi, Qd)
         return Phi, Qd
 
     def zero_rate_variance(self):
@@ -256,14 +264,31 @@ class FineAlignmentFilter:
 
         ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
         (shape (runs, 3)), ``duration_s`` the time it covers [s]; ``C_bb`` (runs, 3, 3), the
-        DCM of ``rotvec_b``, if the caller computed it already. ``at_rest`` (bool, (runs,);
-        None = all) selects the runs that get ZUPT and zero-rate updates; the others get only
-        a heading reference update, if any.
+        DCM of ``rotvec_b``, if the caller computed it already. ``at_rest`` (bool (runs,),
+        None = all at rest) says which runs were at rest over the interval: the others get
+        no ZUPT and no zero-rate update (a heading reference update still applies), and their
+        error model uses the interval's own specific force instead of the rest one, so the
+        covariance grows by what the motion does to the attitude errors.
         """
         cfg = self.config
         T = float(duration_s)
         C_start = self.C_nb
         zr_variance = self._zero_rate_prior_variance()
+        f_n = None
+        if at_rest is not None:
+            at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
+            # The interval's mean specific force in NED (dv_b is in the start-of-interval
+            # frame). It replaces the rest value -g_n in F where the body moved: the runs not
+            # at rest, and those whose mean acceleration is beyond the rest motion a ZUPT
+            # allows (a constant acceleration the detector may not see; the gate rejects it).
+            f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
+            rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2)
+            accelerating = np.linalg.norm(f_meas + self._g_n, axis=-1) > 5.0 * rest_sd
+            moved = ~at_rest | accelerating
+            if moved.any():
+                f_n = np.where(moved[:, None], f_meas, -self._g_n)
+            if at_rest.all():
+                at_rest = None
         if cfg.bias_feedback:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
@@ -279,7 +304,7 @@ class FineAlignmentFilter:
             self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
         C_nb = self.C_nb
-        Phi, Qd = self._discretize(C_nb, T)
+        Phi, Qd = self._discretize(C_nb, T, f_n)
         augmented = None
         if zr_variance is None:
             self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
@@ -289,8 +314,7 @@ class FineAlignmentFilter:
         if not self.heading_known:
             self._freeze_heading()
 
-        rest = (None if at_rest is None
-                else np.asarray(at_rest, dtype=bool).reshape(self.runs))
+        rest = at_rest
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
         x, P = self.x, self.P
@@ -322,7 +346,8 @@ class FineAlignmentFilter:
             else zr_active & gain
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
-                          accepted=accepted, zero_rate_active=self.zero_rate_active,
+                          accepted=gain, at_rest=at_rest,
+                          zero_rate_active=self.zero_rate_active,
                           zero_rate_variance=zr_variance)
 
     def _zero_rate_prior_variance(self):
@@ -337,9 +362,9 @@ class FineAlignmentFilter:
     def _clone_transition(self):
         """Phi and Qd of the state with the clone appended, cached with the discretization."""
         cache = self._cache
-        if len(cache) == 4:
-            self._cache = cache = cache + zero_rate.clone_transition(cache[2], cache[3])
-        return cache[4], cache[5]
+        if len(cache) == 5:
+            self._cache = cache = cache + zero_rate.clone_transition(cache[3], cache[4])
+        return cache[5], cache[6]
 
     def _add_zero_rate(self, H, R, innovation, augmented, C_start, C_end, variance, rest):
         """
@@ -351,13 +376,20 @@ class FineAlignmentFilter:
         x_a, P_a = augmented
         z = zero_rate.attitude_increment_n(C_start, C_end)
         nu, s0 = zero_rate.innovation_and_prior(z, x_a, P_a)
+        estimator = self.zero_rate_estimator
+        # Predicted innovation variance per axis (the floor until the noise is identified).
+        total = s0 + np.minimum(variance, estimator.inactive_above)
         if self.config.zero_rate == 'auto':
-            active = self.zero_rate_estimator.active(variance)
+            active = estimator.active(variance)
             if rest is not None:
                 active = active & rest
-            self.zero_rate_estimator.add(nu, s0, rest)
+            estimator.add(nu, s0, rest, zero_rate.CLIP_SIGMAS ** 2 * total)
         else:
             active = np.ones(self.runs, dtype=bool) if rest is None else rest
+        if self.config.zupt_gate_nis > 0.0:
+            # The aid's own motion gate: a rotation the detector and the ZUPT gate missed
+            # (a motion edge) must not pull the attitude.
+            active = active & (np.sum(nu * nu / total, axis=-1) <= self.config.zupt_gate_nis)
         if not active.any():
             return H, R, innovation, self.x, self.P, active
         m = H.shape[-2]
@@ -457,10 +489,15 @@ class FineAlignmentFilter:
         """Estimated gyro drift, FRD [rad/s], shape (runs, 3)."""
         return self.gyro_bias_feedback_b + self.x[:, error_model.BG]
 
-    def _system_matrix(self, C_nb):
-        """F of eq. 22 with the rest specific force ``-g_n`` (the mean of any vibration)."""
+    def _system_matrix(self, C_nb, f_n=None):
+        """
+        Return F of eq. 22 with the specific force ``f_n`` (runs, 3) [m/s^2] NED.
+
+        By default the rest one ``-g_n`` (the mean of any vibration).
+        """
         F = np.zeros((self.runs, N_STATES, N_STATES))
-        F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n, self.config.latitude_rad,
+        F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n if f_n is None else f_n,
+                                                   self.config.latitude_rad,
                                                    self.config.height_m)
         return F
 

@@ -316,8 +316,11 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
             raise ValueError(f'`disturbances` must be one of {tuple(DISTURBANCE_PRESETS)}, '
                              f'got {disturbances!r}')
         disturbances = DISTURBANCE_PRESETS[disturbances]
+    # The paper's study: the body is at rest by construction, so no stationarity detector
+    # (its false alarms on the rest motion of eq. 34 would drop ZUPTs the study assumes).
     config = AlignmentConfig(latitude_rad=math.radians(latitude_deg), coarse_duration_s=0.0,
-                             heading_model=heading_model, zero_rate=zero_rate)
+                             heading_model=heading_model, zero_rate=zero_rate,
+                             stationarity_detector=False)
     if spec != GRADES['paper']:
         config = config.with_sensor(spec)
     config.validate()

@@ -55,6 +55,9 @@ instead of 0.49, with the same consistency)."""
 INACTIVE_RATIO = 100.0
 """``auto`` switches the aid off for a run whose identified noise variance exceeds this many
 times the gyro noise of one interval (it would add nothing)."""
+CLIP_SIGMAS = 4.0
+"""An innovation enters the identification with at most this many of its predicted sigmas
+(the clipped chi-square(1) mean is 0.9989 of the unclipped one)."""
 INACTIVE_VARIANCE = 1e6
 """Measurement variance [rad^2] given to inactive runs inside a batched update (zero gain)."""
 
@@ -180,15 +183,21 @@ class DisturbanceEstimator:
         self.sum_model += dof * self.interval_gyro_var
         self.count += dof
 
-    def add(self, nu, s0, mask=None):
-        """One interval's innovations ``nu`` (runs, 3) and their model variances ``s0``."""
+    def add(self, nu, s0, mask=None, clip=None):
+        """
+        Add one interval's innovations ``nu`` (runs, 3) with their model variances ``s0``.
+
+        ``clip`` (runs, 3) bounds each ``nu^2`` (a motion edge the detector missed must not
+        dominate the mean for ever; a body that really is that noisy still raises it).
+        """
+        nu2 = nu * nu if clip is None else np.minimum(nu * nu, clip)
         if mask is None:
-            self.sum_excess += nu * nu - s0
+            self.sum_excess += nu2 - s0
             self.sum_model += s0
             self.count += 1.0
         else:
             w = mask[:, None].astype(float)
-            self.sum_excess += w * (nu * nu - s0)
+            self.sum_excess += w * (nu2 - s0)
             self.sum_model += w * s0
             self.count += w
 

@@ -143,6 +143,7 @@ def alignment_status(name, summary, frame_id, last_error):
     values = [(k, summary[k]) for k in keys]
     sigma = summary['zero_rate_sigma_urad']
     values.append(('zero_rate_sigma_urad', '' if sigma is None else sigma))
+    values += [(k, summary.get(k, '')) for k in ('moving', 'motion_events', 'motion_s')]
     values += [('gyro_bias_flu_radps', ' '.join(_text(v) for v in summary['gyro_bias_radps'])),
                ('accel_bias_flu_mps2', ' '.join(_text(v) for v in summary['accel_bias_mps2'])),
                ('last_restart_reason', last_error)]
