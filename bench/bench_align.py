@@ -53,6 +53,8 @@ def run():
         t_read = best_of(5, lambda: read_imu(bag))
         t_core = best_of(5, lambda: align.align_arrays(data, config))
         t_both = best_of(5, lambda: align.align_arrays(read_imu(bag)[0], config))
+        config_off = align_config.alignment_config({'latitude_deg': 35.7, 'zero_rate': 'off'})
+        t_both_off = best_of(5, lambda: align.align_arrays(read_imu(bag)[0], config_off))
         out = os.path.join(tmp, 'out.mcap')
         t_out = best_of(3, lambda: main(['align', bag, '--latitude-deg', '35.7', '--output',
                                          out, '--overwrite']) or None)
@@ -65,6 +67,8 @@ def run():
     print(f'read + decode (read_imu)              {t_read * 1e3:8.1f} ms  {n / t_read:12,.0f} /s')
     print(f'core (StaticAligner over the arrays)  {t_core * 1e3:8.1f} ms  {n / t_core:12,.0f} /s')
     print(f'read + core                           {t_both * 1e3:8.1f} ms  {n / t_both:12,.0f} /s')
+    print(f'read + core, zero_rate off            {t_both_off * 1e3:8.1f} ms  '
+          f'{n / t_both_off:12,.0f} /s')
     print(f'insalign align --output (in process)  {t_out * 1e3:8.1f} ms  {n / t_out:12,.0f} /s')
     print(f'insalign align --json (new process)   {t_process * 1e3:8.1f} ms  '
           f'{n / t_process:12,.0f} /s (Python start-up and imports included)')

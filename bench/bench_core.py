@@ -49,17 +49,17 @@ def record(duration_s):
     return t_ns.astype(np.int64), data.f_b, data.omega_ib_b
 
 
-def aligner(heading):
+def aligner(heading, zero_rate='auto'):
     """Return a single-run aligner with the paper's configuration (10 s coarse, then fine)."""
-    result = StaticAligner(AlignmentConfig(latitude_rad=LATITUDE_RAD))
+    result = StaticAligner(AlignmentConfig(latitude_rad=LATITUDE_RAD, zero_rate=zero_rate))
     if heading:
         result.set_heading(0.3, math.radians(0.1), 'constant')
     return result
 
 
-def bulk(t_ns, f_b, omega_ib_b, heading):
+def bulk(t_ns, f_b, omega_ib_b, heading, zero_rate='auto'):
     """Everything in one call; returns the number of filter steps."""
-    return len(aligner(heading).add_samples(t_ns, f_b, omega_ib_b))
+    return len(aligner(heading, zero_rate).add_samples(t_ns, f_b, omega_ib_b))
 
 
 def single(t_ns, f_b, omega_ib_b, heading):
@@ -93,10 +93,11 @@ def main():
     n = full[0].size
     print(f'StaticAligner, one run, {n} samples (600 s at {RATE_HZ:g} Hz), best of '
           f'{args.repeat}; OPENBLAS_NUM_THREADS={os.environ["OPENBLAS_NUM_THREADS"]}')
-    for heading in (False, True):
-        label = 'ZUPT + heading' if heading else 'ZUPT'
-        seconds, cpu, steps = best(args.repeat, bulk, *full, heading)
-        print(f'  bulk, one call,    {label:<15} {seconds:7.3f} s ({cpu:.3f} s CPU) '
+    for heading, zero_rate in ((False, 'auto'), (True, 'auto'), (False, 'off')):
+        label = ('ZUPT + heading' if heading else 'ZUPT') + (
+            ', zero_rate off' if zero_rate == 'off' else '')
+        seconds, cpu, steps = best(args.repeat, bulk, *full, heading, zero_rate)
+        print(f'  bulk, one call,    {label:<21} {seconds:7.3f} s ({cpu:.3f} s CPU) '
               f'{n / seconds:10,.0f} samples/s  ({steps} filter steps, '
               f'{seconds / steps * 1e6:6.1f} us/step)')
     m = int(round(args.single_s * RATE_HZ))
