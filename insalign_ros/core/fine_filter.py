@@ -281,8 +281,11 @@ class FineAlignmentFilter:
             # frame). It replaces the rest value -g_n in F where the body moved: the runs not
             # at rest, and those whose mean acceleration is beyond the rest motion a ZUPT
             # allows (a constant acceleration the detector may not see; the gate rejects it).
+            # The INS's own tilt error shows up as g phi in f_meas: it is budgeted too.
             f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
-            rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2)
+            tilt_var = self.P[:, 3, 3] + self.P[:, 4, 4]
+            rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2
+                              + self._g_n[2] ** 2 * tilt_var)
             accelerating = np.linalg.norm(f_meas + self._g_n, axis=-1) > 5.0 * rest_sd
             moved = ~at_rest | accelerating
             if moved.any():
@@ -493,7 +496,7 @@ class FineAlignmentFilter:
         """
         Return F of eq. 22 with the specific force ``f_n`` (runs, 3) [m/s^2] NED.
 
-        By default the rest one ``-g_n`` (the mean of any vibration).
+        By default ``f_n`` is the rest one, ``-g_n`` (the mean of any vibration).
         """
         F = np.zeros((self.runs, N_STATES, N_STATES))
         F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n if f_n is None else f_n,
