@@ -55,6 +55,9 @@ instead of 0.49, with the same consistency)."""
 INACTIVE_RATIO = 100.0
 """``auto`` switches the aid off for a run whose identified noise variance exceeds this many
 times the gyro noise of one interval (it would add nothing)."""
+STATE_SHARE = 1.0
+"""An innovation is used for identification only while the state uncertainty adds at most this
+share of the gyro noise to its variance."""
 CLIP_SIGMAS = 4.0
 """An innovation enters the identification with at most this many of its predicted sigmas
 (the clipped chi-square(1) mean is 0.9989 of the unclipped one)."""
@@ -166,6 +169,7 @@ class DisturbanceEstimator:
         self.sum_model = np.zeros((runs, 3))
         self.count = np.zeros((runs, 3))
         self.inactive_above = INACTIVE_RATIO * max(self.interval_gyro_var, self.floor_var)
+        self.clean_below = (1.0 + STATE_SHARE) * self.interval_gyro_var
 
     def prime(self, z_n):
         """
@@ -191,15 +195,16 @@ class DisturbanceEstimator:
         dominate the mean for ever; a body that really is that noisy still raises it).
         """
         nu2 = nu * nu if clip is None else np.minimum(nu * nu, clip)
-        if mask is None:
-            self.sum_excess += nu2 - s0
-            self.sum_model += s0
-            self.count += 1.0
-        else:
-            w = mask[:, None].astype(float)
-            self.sum_excess += w * (nu2 - s0)
-            self.sum_model += w * s0
-            self.count += w
+        # Only innovations whose variance is mostly gyro noise: while the state's own
+        # uncertainty dominates (the heading error in the east axis early on), a small or large
+        # innovation says more about the error of this run than about the body, and an R
+        # chosen from it would be chosen by the error it should cover.
+        w = (s0 <= self.clean_below).astype(float)
+        if mask is not None:
+            w *= mask[:, None]
+        self.sum_excess += w * (nu2 - s0)
+        self.sum_model += w * s0
+        self.count += w
 
     def variance(self):
         """
@@ -213,7 +218,12 @@ class DisturbanceEstimator:
             total = self.sum_model / n + np.maximum(bound, 0.0)
             bound = bound + BOUND_SIGMAS * math.sqrt(2.0) * total / np.sqrt(n)
         var = np.maximum(bound, self.floor_var)
-        var[self.count < MIN_SAMPLES] = np.inf
+        known = self.count >= MIN_SAMPLES
+        if not known.all():
+            # An axis not identified yet (the east one while the heading is poor) takes the
+            # largest of the identified ones: a disturbance rarely spares one axis.
+            others = np.where(known, var, -np.inf).max(axis=-1, keepdims=True)
+            var = np.where(known, var, np.where(np.isfinite(others), others, np.inf))
         return var
 
     def active(self, variance=None):
