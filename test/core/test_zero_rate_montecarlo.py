@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 from insalign_ros.core import montecarlo as mc
+from insalign_ros.core.imu_errors import GRADES
 
 
 def _all_consistent(res):
@@ -97,3 +98,18 @@ def test_disturbed_body_the_aid_backs_off(preset):
     heading_aid = aid.statistics(quantities=('heading',))
     for a, o in zip(heading_aid, heading_off):
         assert a.rms <= 1.05 * o.rms, (a.t_s, a.rms, o.rms)
+
+
+def test_a_better_gyro_is_not_overconfident_while_the_heading_converges():
+    """
+    Identify the noise only from innovations that are mostly gyro noise.
+
+    Navigation grade (ARW 0.002 deg/sqrt(h)): the 1 deg heading prior dominates the east
+    innovations at first. Identified from them, R followed each run's own heading error and the
+    heading was 1.36x overconfident at 10 s (100 runs); now 0.92 at 10 s and 0.91 at 30 s.
+    """
+    res = mc.run_study(1, runs=50, duration_s=30.0, seed=7, zero_rate='auto',
+                       spec=GRADES['navigation'], rph_true_deg=(2.0, 3.0, 75.0))
+    low, high = mc.ratio_band(50)
+    for row in res.statistics(times=(10.0, 30.0), quantities=('heading',)):
+        assert low <= row.ratio <= high, (row.t_s, row.ratio)
