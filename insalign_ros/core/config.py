@@ -18,6 +18,7 @@ import math
 
 from insalign_ros.core import earth, units
 from insalign_ros.core.imu_errors import ImuErrorSpec
+from insalign_ros.core.zero_rate import ZERO_RATE_MODES
 
 HEADING_MODELS = ('constant', 'white')
 """How the error of a heading reference behaves.
@@ -26,6 +27,10 @@ HEADING_MODELS = ('constant', 'white')
 falls far below the reference's own sigma. ``constant``: the reference is off by one fixed,
 unknown amount (a runway direction known to 0.1 deg); the filter carries it as a state.
 """
+
+COARSE_PRIORS = ('window', 'paper')
+"""Heading prior of fine alignment after coarse alignment: the coarse window's own sigma, or
+at least ``initial_attitude_sd_rad`` (eq. 35), as before the zero-rate work."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,6 +110,16 @@ class AlignmentConfig:
     """Inflate the noise when the NIS monitor finds the filter overconfident
     (core/nis_monitor.py)."""
 
+    coarse_prior: str = 'window'
+    """Heading prior of fine alignment after coarse alignment: ``window`` (the coarse window's
+    own predicted sigma) or ``paper`` (at least ``initial_attitude_sd_rad``, eq. 35)."""
+    zero_rate: str = 'auto'
+    """The zero-angular-rate aid (:mod:`insalign_ros.core.zero_rate`): ``auto`` (noise
+    identified from the data), ``on`` (noise ``zero_rate_sigma_rad``) or ``off``."""
+    zero_rate_sigma_rad: float = 1e-7
+    """Angular disturbance of the body per filter interval [rad]: the aid's measurement noise
+    with ``zero_rate: on``, its floor with ``auto`` (1e-7: a still body on a floor)."""
+
     def validate(self) -> 'AlignmentConfig':
         """Raise ``ValueError`` on any out-of-range value, naming it."""
         earth.check_latitude(self.latitude_rad)
@@ -137,6 +152,15 @@ class AlignmentConfig:
         if self.initial_rph_rad is not None and (len(self.initial_rph_rad) != 3 or not all(
                 math.isfinite(v) for v in self.initial_rph_rad)):
             raise ValueError('`initial_rph_rad` must be three finite angles [rad]')
+        if self.coarse_prior not in COARSE_PRIORS:
+            raise ValueError(f'`coarse_prior` must be one of {COARSE_PRIORS}, got '
+                             f'{self.coarse_prior!r}')
+        if self.zero_rate not in ZERO_RATE_MODES:
+            raise ValueError(f'`zero_rate` must be one of {ZERO_RATE_MODES}, got '
+                             f'{self.zero_rate!r}')
+        if not (math.isfinite(self.zero_rate_sigma_rad) and self.zero_rate_sigma_rad > 0.0):
+            raise ValueError('`zero_rate_sigma_rad` must be a positive finite angle, got '
+                             f'{self.zero_rate_sigma_rad}')
         if self.motion_reset_count < 1:
             raise ValueError('`motion_reset_count` must be at least 1')
         if not 0.0 < self.stationarity_false_alarm < 1.0:

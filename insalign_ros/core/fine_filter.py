@@ -31,7 +31,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, error_model, frames, kalman, strapdown
+from insalign_ros.core import earth, error_model, frames, kalman, strapdown, zero_rate
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 
 N_STATES = error_model.N_STATES + 1
@@ -39,6 +39,7 @@ N_STATES = error_model.N_STATES + 1
 HEADING_REF = error_model.N_STATES
 """Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
+_DIAG3 = np.arange(3)
 # Discretization is reused while F moves less than this. At rest F changes only through C_nb
 # (the body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
 # which the bias states act: a relative covariance error of order 1e-3. While moving F also
@@ -61,6 +62,10 @@ class StepResult:
     """Runs whose ZUPT was applied (at rest and through the motion gate), shape (runs,)."""
     at_rest: np.ndarray | None = None
     """The caller's rest decision, bool (runs,); None: all at rest."""
+    zero_rate_active: np.ndarray = None
+    """Runs that got the zero-angular-rate update, shape (runs,)."""
+    zero_rate_variance: np.ndarray = None
+    """Its noise variance per run and NED axis [rad^2], shape (runs, 3); None when off."""
 
 
 class FineAlignmentFilter:
@@ -100,7 +105,11 @@ class FineAlignmentFilter:
         self._Qc = np.zeros((N_STATES, N_STATES))
         self._Qc[:12, :12] = error_model.process_noise_density(
             config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
-        self._cache = None  # (C_nb, T, f_n or None, Phi, Qd)
+        self._cache = None  # (C_nb, T, f_n or None, Phi, Qd[, Phi, Qd with the clone])
+        self._no_runs = np.zeros(runs, dtype=bool)
+        self._no_runs.flags.writeable = False
+        self._augmented_rows = {}
+        self._augmented_R = {}  # constant H with the zero-rate rows, by row count
         self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
@@ -108,6 +117,12 @@ class FineAlignmentFilter:
         self._H_zupt[:, error_model.DV] = np.eye(3)
         self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
         self._noise_inflation = 1.0
+        T = config.filter_period_s
+        self.zero_rate_estimator = zero_rate.DisturbanceEstimator(
+            runs, config.zero_rate_sigma_rad, config.gyro_arw ** 2 * T)
+        self.zero_rate_active = np.zeros(runs, dtype=bool)
+        """Runs whose last step had the zero-rate update, shape (runs,)."""
+        self._zero_rate_ready = True  # False after a gap: no interval to difference over
 
     # -- heading reference -------------------------------------------------------------
     def set_heading(self, heading_rad, sigma_rad, model=None):
@@ -230,20 +245,37 @@ class FineAlignmentFilter:
         self._cache = (C_nb, T, f_n, Phi, Qd)
         return Phi, Qd
 
+    def zero_rate_variance(self):
+        """
+        Return the zero-rate aid's measurement variance per run and NED axis [rad^2].
+
+        Shape (runs, 3): inf when off or not yet identified.
+        """
+        mode = self.config.zero_rate
+        if mode == 'off' or not self.heading_known:
+            return np.full((self.runs, 3), np.inf)
+        if mode == 'on':
+            return np.full((self.runs, 3), self.config.zero_rate_sigma_rad ** 2)
+        return self.zero_rate_estimator.variance()
+
     def step(self, rotvec_b, dv_b, duration_s, C_bb=None, at_rest=None) -> StepResult:
         """
-        One filter interval: mechanize, predict, update (ZUPT [+ heading]), feed back.
+        One filter interval: mechanize, predict, update (ZUPT [+ zero rate] [+ heading]).
+
+        Velocity and attitude are fed back after the update.
 
         ``rotvec_b`` [rad] and ``dv_b`` [m/s] are the FRD increments of the interval
         (shape (runs, 3)), ``duration_s`` the time it covers [s]; ``C_bb`` (runs, 3, 3), the
         DCM of ``rotvec_b``, if the caller computed it already. ``at_rest`` (bool (runs,),
         None = all at rest) says which runs were at rest over the interval: the others get
-        no ZUPT (a heading reference update still applies), and their error model uses the
-        interval's own specific force instead of the rest one, so the covariance grows by
-        what the motion does to the attitude errors.
+        no ZUPT and no zero-rate update (a heading reference update still applies), and their
+        error model uses the interval's own specific force instead of the rest one, so the
+        covariance grows by what the motion does to the attitude errors.
         """
         cfg = self.config
         T = float(duration_s)
+        C_start = self.C_nb
+        zr_variance = self._zero_rate_prior_variance()
         f_n = None
         if at_rest is not None:
             at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
@@ -278,33 +310,122 @@ class FineAlignmentFilter:
 
         C_nb = self.C_nb
         Phi, Qd = self._discretize(C_nb, T, f_n)
-        self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
+        augmented = None
+        if zr_variance is None:
+            self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
+        else:
+            augmented = zero_rate.predict_with_clone(self.x, self.P, *self._clone_transition())
+            self.x, self.P = augmented[0][:, :N_STATES], augmented[1][:, :N_STATES, :N_STATES]
         if not self.heading_known:
             self._freeze_heading()
 
+        rest = at_rest
         velocity_n = self.v_n.copy()
         H, R, innovation = self._measurements(C_nb, velocity_n)
-        x, P, nis = kalman.update(self.x, self.P, innovation, H, R)
-        accepted = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest.copy()
+        x, P = self.x, self.P
+        zr_active = self._no_runs
+        if augmented is not None:
+            H, R, innovation, x, P, zr_active = self._add_zero_rate(
+                H, R, innovation, augmented, C_start, C_nb, zr_variance, rest)
+        new_x, new_P, nis = kalman.update(x, P, innovation, H, R)
+        accepted = np.ones(self.runs, dtype=bool)
         if cfg.zupt_gate_nis > 0.0:
-            # The motion gate looks at the ZUPT part alone; without heading aiding that is
+            # The motion gate looks at the ZUPT part alone; without other aiding that is
             # the update's own NIS. Gated runs keep their prior (zero gain).
             zupt_nis = nis
             if H.shape[-2] > 3:
                 zupt_S_inv = np.linalg.inv(self.P[:, :3, :3] + self._R_zupt)
                 zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
                                      innovation[:, :3])
-            accepted &= zupt_nis <= cfg.zupt_gate_nis
-        if not accepted.all():
-            x, P, nis = kalman.update(self.x, self.P, innovation, H, R, accepted)
-            if at_rest is not None and H.shape[-2] > 3:
-                # Moving runs: the heading reference alone.
-                x, P, _ = kalman.update(x, P, innovation[:, 3:], H[:, 3:], R[3:, 3:],
-                                        ~at_rest)
-        self.x, self.P = x, P
+            accepted = zupt_nis <= cfg.zupt_gate_nis
+        gain = accepted if rest is None else accepted & rest
+        if not gain.all():
+            new_x, new_P, nis = kalman.update(x, P, innovation, H, R, gain)
+        if new_x.shape[-1] > N_STATES:  # the clone is dropped
+            new_x = np.ascontiguousarray(new_x[:, :N_STATES])
+            new_P = np.ascontiguousarray(new_P[:, :N_STATES, :N_STATES])
+        self.x, self.P = new_x, new_P
+        if self.heading_ref_rad is not None and rest is not None and not rest.all():
+            self._heading_only_update(C_nb, ~rest)
+        self.zero_rate_active = zr_active if gain is accepted and accepted.all() \
+            else zr_active & gain
         self._feed_back()
         return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=H.shape[-2],
-                          accepted=accepted, at_rest=at_rest)
+                          accepted=gain, at_rest=at_rest,
+                          zero_rate_active=self.zero_rate_active,
+                          zero_rate_variance=zr_variance)
+
+    def _zero_rate_prior_variance(self):
+        """Return the aid's variance for this step (runs, 3), or None when no run can use it."""
+        if self.config.zero_rate == 'off' or not self.heading_known:
+            return None
+        if not self._zero_rate_ready:
+            self._zero_rate_ready = True
+            return None
+        return self.zero_rate_variance()
+
+    def _clone_transition(self):
+        """Phi and Qd of the state with the clone appended, cached with the discretization."""
+        cache = self._cache
+        if len(cache) == 5:
+            self._cache = cache = cache + zero_rate.clone_transition(cache[3], cache[4])
+        return cache[5], cache[6]
+
+    def _add_zero_rate(self, H, R, innovation, augmented, C_start, C_end, variance, rest):
+        """
+        Append the delayed-state rows ``phi(k+1) - phi(k)`` to the update.
+
+        The update then works on the state augmented with the clone. ``auto`` learns from
+        every innovation at rest first.
+        """
+        x_a, P_a = augmented
+        z = zero_rate.attitude_increment_n(C_start, C_end)
+        nu, s0 = zero_rate.innovation_and_prior(z, x_a, P_a)
+        estimator = self.zero_rate_estimator
+        # Predicted innovation variance per axis (the floor until the noise is identified).
+        total = s0 + np.minimum(variance, estimator.inactive_above)
+        if self.config.zero_rate == 'auto':
+            active = estimator.active(variance)
+            if rest is not None:
+                active = active & rest
+            estimator.add(nu, s0, rest, zero_rate.CLIP_SIGMAS ** 2 * total)
+        else:
+            active = np.ones(self.runs, dtype=bool) if rest is None else rest
+        if self.config.zupt_gate_nis > 0.0:
+            # The aid's own motion gate: a rotation the detector and the ZUPT gate missed
+            # (a motion edge) must not pull the attitude.
+            active = active & (np.sum(nu * nu / total, axis=-1) <= self.config.zupt_gate_nis)
+        if not active.any():
+            return H, R, innovation, self.x, self.P, active
+        m = H.shape[-2]
+        H_a = self._augmented_rows.get(m) if H.ndim == 2 else None
+        if H_a is None:
+            H_a = np.zeros(H.shape[:-2] + (m + 3, N_STATES + 3))
+            H_a[..., :m, :N_STATES] = H
+            H_a[..., m:, :] = zero_rate.measurement_rows(N_STATES)
+            if H.ndim == 2:
+                self._augmented_rows[m] = H_a
+        var = variance
+        if not active.all():
+            var = np.where(active[:, None], variance, zero_rate.INACTIVE_VARIANCE)
+        R_a = self._augmented_noise(R, m)
+        R_a[:, m + _DIAG3, m + _DIAG3] = var
+        return H_a, R_a, np.concatenate([innovation, nu], axis=1), x_a, P_a, active
+
+    def _augmented_noise(self, R, m):
+        """Return a fresh (runs, m + 3, m + 3) R with ``R`` in the corner (from a template)."""
+        template = self._augmented_R.get(m)
+        if template is None or not np.array_equal(template[0, :m, :m], R):
+            template = np.zeros((self.runs, m + 3, m + 3))
+            template[:, :m, :m] = R
+            self._augmented_R[m] = template
+        return template.copy()
+
+    def _heading_only_update(self, C_nb, runs):
+        """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""
+        H, R, innovation = self._measurements(C_nb, self.v_n)
+        self.x, self.P, _ = kalman.update(self.x, self.P, innovation[:, 3:], H[:, 3:],
+                                          R[3:, 3:], runs)
 
     def _nav_rotation(self, omega_en_n, T):
         """
@@ -475,3 +596,5 @@ class FineAlignmentFilter:
         self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         if not self.heading_known:
             self._freeze_heading()
+        # The INS did not mechanize over the gap: no attitude change to compare next step.
+        self._zero_rate_ready = False

@@ -33,7 +33,7 @@ from insalign_ros.core.config import AlignmentConfig
 CONFIG = dataclasses.replace(AlignmentConfig(latitude_rad=ms.L).with_sensor(ms.PAPER),
                              stationarity_detector=True, stationarity_false_alarm=1e-4,
                              rest_max_rate_radps=0.03, max_motion_s=30.0,
-                             motion_reset_count=10, zupt_gate_nis=30.0)
+                             motion_reset_count=10, zupt_gate_nis=30.0, zero_rate='off')
 
 
 def check_kept(name, runs, rate_hz, seed):

@@ -1,0 +1,232 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The zero-angular-rate aid: at rest the true attitude is constant.
+
+The paper ends with "it is necessary to try new fusions such as INS aided with zero east
+angular rate of earth condition in future". At rest the INS's own attitude change over a filter
+interval w.r.t. the local-level frame is the change of its attitude error::
+
+    C_est(k) = (I - [phi(k) x]) C_true,  C_true constant
+    z = rotvec(C_est(k) C_est(k+1)^T) = phi(k+1) - phi(k) + v
+
+(``z = omega_in_n T - C_nb theta_b``: the Earth rotation minus the gyro-measured rotation in
+NED). ``phi(k+1) - phi(k)`` is the misprojected Earth rate (Omega cos L times the heading
+error) plus the drift, and the gyro noise in it is already the process noise of the interval.
+So it is a delayed-state measurement (stochastic cloning): the filter clones ``phi(k)`` at the
+start of the interval, propagates, updates with ``H = [I on phi(k+1), -I on the clone]`` and
+drops the clone. ``v`` is only the body's real angular disturbance over the interval (sway,
+vibration), not the gyro's white noise; a pseudo-measurement "east rate minus Earth rate" with
+the gyro noise as its R would count that noise twice.
+
+``auto`` identifies ``v`` per run and NED axis from the innovations of the measurement
+(covariance matching): the scatter beyond what the filter's own model (gyro noise, state
+uncertainty) explains, bounded from above by its sampling uncertainty, so that a short record
+makes the aid cautious and a swaying body turns it off.
+"""
+
+import functools
+import math
+
+import numpy as np
+
+from insalign_ros.core import error_model
+
+ZERO_RATE_MODES = ('auto', 'on', 'off')
+"""``on``: always, noise ``zero_rate_sigma_rad``; ``auto``: noise identified from the data
+(at least ``zero_rate_sigma_rad``); ``off``: the paper's filter (ZUPT only)."""
+MIN_SAMPLES = 5
+"""Intervals per axis before ``auto`` trusts its identified noise."""
+BOUND_SIGMAS = 0.0
+"""The identified excess variance is used at its mean plus this many standard errors (0: the
+mean itself; measured: a bound of 1 keeps a still paper-grade body at 0.53 deg after 35 s
+instead of 0.49, with the same consistency)."""
+INACTIVE_RATIO = 100.0
+"""``auto`` switches the aid off for a run whose identified noise variance exceeds this many
+times the gyro noise of one interval (it would add nothing)."""
+STATE_SHARE = 1.0
+"""An innovation is used for identification only while the state uncertainty adds at most this
+share of the gyro noise to its variance."""
+CLIP_SIGMAS = 4.0
+"""An innovation enters the identification with at most this many of its predicted sigmas
+(the clipped chi-square(1) mean is 0.9989 of the unclipped one)."""
+INACTIVE_VARIANCE = 1e6
+"""Measurement variance [rad^2] given to inactive runs inside a batched update (zero gain)."""
+
+_PHI = error_model.PHI
+_PHI_IDX = np.arange(3, 6)
+_VEE_ROW, _VEE_COL = np.array([2, 0, 1]), np.array([1, 2, 0])  # vee of [a x]: a_i = M[r, c]
+
+
+def attitude_increment_n(C_nb_start, C_nb_end):
+    """
+    ``z = rotvec(C_start C_end^T)`` about NED axes [rad], shape (runs, 3).
+
+    At rest this is ``phi(k+1) - phi(k)``; it is of order 1e-6 rad per second, so the skew
+    part of the DCM product is exact to third order.
+    """
+    M = C_nb_start @ np.swapaxes(C_nb_end, -1, -2)
+    return 0.5 * (M[..., _VEE_ROW, _VEE_COL] - M[..., _VEE_COL, _VEE_ROW])
+
+
+def window_increments_n(C_nb, omega_ib_b, dt_s, period_s):
+    """
+    Attitude increments (up to a constant) of a static window, per whole filter period.
+
+    ``C_nb`` (runs, 3, 3) is the window's attitude, ``omega_ib_b`` (runs, N, 3) FRD [rad/s],
+    ``dt_s`` the sample spacing [s]. Returns ``-C_nb theta_b`` per period [rad], shape
+    (runs, k, 3): what :func:`attitude_increment_n` gives at rest, less ``omega_in_n T``.
+    """
+    per_block = max(1, int(round(period_s / dt_s)))
+    blocks = omega_ib_b.shape[1] // per_block
+    theta_b = omega_ib_b[:, :blocks * per_block].reshape(
+        omega_ib_b.shape[0], blocks, per_block, 3).sum(axis=2) * dt_s
+    return -np.einsum('rij,rkj->rki', C_nb, theta_b)
+
+
+def clone_transition(Phi, Qd):
+    """
+    Transition and noise of the state with the clone appended, from the state alone.
+
+    The clone is ``phi(k)``: ``x_a(k+1) = [Phi; E_phi] x(k)`` (``E_phi`` picks phi), and it
+    gets no noise. Shapes (runs, n + 3, n) and (runs, n + 3, n + 3).
+    """
+    runs, n = Phi.shape[0], Phi.shape[-1]
+    Phi_a = np.zeros((runs, n + 3, n))
+    Phi_a[:, :n] = Phi
+    Phi_a[:, n + np.arange(3), np.arange(3, 6)] = 1.0
+    Qd_a = np.zeros((runs, n + 3, n + 3))
+    Qd_a[:, :n, :n] = Qd
+    return Phi_a, Qd_a
+
+
+def predict_with_clone(x, P, Phi_a, Qd_a):
+    """
+    Propagate the state and clone its attitude error taken at the interval's start.
+
+    Returns ``x_a`` (runs, n + 3) and ``P_a`` (runs, n + 3, n + 3), see
+    :func:`clone_transition`.
+    """
+    x_a = np.einsum('...ij,...j->...i', Phi_a, x)
+    P_a = Phi_a @ P @ np.swapaxes(Phi_a, -1, -2) + Qd_a
+    return x_a, 0.5 * (P_a + np.swapaxes(P_a, -1, -2))
+
+
+def measurement_rows(n_states):
+    """H of ``phi(k+1) - clone`` on the augmented state, shape (3, n_states + 3)."""
+    H = np.zeros((3, n_states + 3))
+    H[:, _PHI] = np.eye(3)
+    H[:, n_states:] = -np.eye(3)
+    return H
+
+
+def innovation_and_prior(z, x_a, P_a):
+    """
+    Return the innovation ``z - (phi - clone)`` and its variance without R.
+
+    Both (runs, 3) (the diagonal of the covariance only), on the augmented state of
+    :func:`predict_with_clone`.
+    """
+    n_a = x_a.shape[-1]
+    nu = z - x_a[:, _PHI] + x_a[:, n_a - 3:]
+    # P_phi_phi + P_cc - 2 P_phi_c, diagonals only, in one gather.
+    p = P_a.reshape(P_a.shape[0], -1)[:, _diagonal_gather(n_a)]
+    return nu, p[:, :3] + p[:, 3:6] - 2.0 * p[:, 6:]
+
+
+@functools.lru_cache(maxsize=4)
+def _diagonal_gather(n_a):
+    clone = n_a - 3 + np.arange(3)
+    return np.concatenate([_PHI_IDX * (n_a + 1), clone * (n_a + 1), _PHI_IDX * n_a + clone])
+
+
+class DisturbanceEstimator:
+    """
+    The body's angular disturbance per interval, per run and NED axis [rad^2].
+
+    Covariance matching: with a consistent model ``E[nu_i^2] = S0_ii + R_i``, so the mean of
+    ``nu_i^2 - S0_ii`` estimates ``R_i``; it is used at its mean plus ``BOUND_SIGMAS`` standard
+    errors (``sqrt(2 / n)`` of the total variance for Gaussian innovations), never below
+    ``floor_sd**2``. A coarse window primes it with the scatter of its increments about their
+    mean (:meth:`prime`).
+    """
+
+    def __init__(self, runs, floor_sd_rad, interval_gyro_var):
+        self.floor_var = float(floor_sd_rad) ** 2
+        self.interval_gyro_var = float(interval_gyro_var)
+        self.sum_excess = np.zeros((runs, 3))
+        self.sum_model = np.zeros((runs, 3))
+        self.count = np.zeros((runs, 3))
+        self.inactive_above = INACTIVE_RATIO * max(self.interval_gyro_var, self.floor_var)
+        self.clean_below = (1.0 + STATE_SHARE) * self.interval_gyro_var
+
+    def prime(self, z_n):
+        """
+        Scatter of a window's increments ``z_n`` (runs, k, 3) [rad] about their mean.
+
+        The mean holds the misprojected Earth rate and the drift (constant over the window);
+        what is left is the gyro noise, ``interval_gyro_var`` per interval, plus ``v``.
+        """
+        k = z_n.shape[1]
+        if k < 3:
+            return
+        dof = k - 1
+        scatter = np.sum((z_n - z_n.mean(axis=1, keepdims=True)) ** 2, axis=1)
+        self.sum_excess += scatter - dof * self.interval_gyro_var
+        self.sum_model += dof * self.interval_gyro_var
+        self.count += dof
+
+    def add(self, nu, s0, mask=None, clip=None):
+        """
+        Add one interval's innovations ``nu`` (runs, 3) with their model variances ``s0``.
+
+        ``clip`` (runs, 3) bounds each ``nu^2`` (a motion edge the detector missed must not
+        dominate the mean for ever; a body that really is that noisy still raises it).
+        """
+        nu2 = nu * nu if clip is None else np.minimum(nu * nu, clip)
+        # Only innovations whose variance is mostly gyro noise: while the state's own
+        # uncertainty dominates (the heading error in the east axis early on), a small or large
+        # innovation says more about the error of this run than about the body, and an R
+        # chosen from it would be chosen by the error it should cover.
+        w = (s0 <= self.clean_below).astype(float)
+        if mask is not None:
+            w *= mask[:, None]
+        self.sum_excess += w * (nu2 - s0)
+        self.sum_model += w * s0
+        self.count += w
+
+    def variance(self):
+        """
+        Return the measurement variance per run and axis [rad^2], shape (runs, 3).
+
+        It is inf until ``MIN_SAMPLES`` intervals are in.
+        """
+        n = np.maximum(self.count, 1.0)
+        bound = self.sum_excess / n
+        if BOUND_SIGMAS:
+            total = self.sum_model / n + np.maximum(bound, 0.0)
+            bound = bound + BOUND_SIGMAS * math.sqrt(2.0) * total / np.sqrt(n)
+        var = np.maximum(bound, self.floor_var)
+        known = self.count >= MIN_SAMPLES
+        if not known.all():
+            # An axis not identified yet (the east one while the heading is poor) takes the
+            # largest of the identified ones: a disturbance rarely spares one axis.
+            others = np.where(known, var, -np.inf).max(axis=-1, keepdims=True)
+            var = np.where(known, var, np.where(np.isfinite(others), others, np.inf))
+        return var
+
+    def active(self, variance=None):
+        """Return the runs for which the aid is worth applying, shape (runs,)."""
+        var = self.variance() if variance is None else variance
+        return (var <= self.inactive_above).all(axis=-1)
