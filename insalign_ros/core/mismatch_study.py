@@ -119,11 +119,19 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
     return t_ns, np.stack(f_b), np.stack(omega), np.stack(rph_true)
 
 
-def run_case(name, runs=50, duration_s=600.0, rate_hz=100.0, seed=1, config=None):
-    """Align ``runs`` runs of one case with ``config`` (default: no grade given, noise auto)."""
+def run_case(name, runs=50, duration_s=600.0, rate_hz=100.0, seed=1, config=None,
+             zero_rate='off'):
+    """
+    Align ``runs`` runs of one case with ``config``.
+
+    The default is ``insalign align`` with no grade given (noise auto, stationarity detector
+    on) with the zero-rate aid pinned (``zero_rate``, off: the study is about the noise model;
+    ``auto`` is the aid's default).
+    """
     t_ns, f_b, omega, rph_true = simulate_runs(name, runs, duration_s, rate_hz, seed)
     if config is None:
-        config = AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), noise_auto=True)
+        config = AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), noise_auto=True,
+                                 stationarity_detector=True, zero_rate=zero_rate)
     aligner = StaticAligner(config, runs=runs)
     solutions = aligner.add_samples(t_ns, f_b, omega)
     last = solutions[-1]
@@ -151,7 +159,8 @@ def given_paper_config() -> AlignmentConfig:
     The old default of ``insalign align`` with no grade: Table 1 as given, no adaptation
     (to reproduce the issue's table).
     """
-    return AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), adapt_noise=False)
+    return AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), adapt_noise=False,
+                           noise_auto=False, stationarity_detector=True, zero_rate='off')
 
 
 def table(results) -> str:
@@ -177,6 +186,8 @@ def main(argv=None):
     parser.add_argument('--duration-s', type=float, default=600.0)
     parser.add_argument('--rate-hz', type=float, default=100.0)
     parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--zero-rate', default='off', choices=('off', 'auto', 'on'),
+                        help='the zero-rate aid (default: off, pinned)')
     parser.add_argument('--given-paper', action='store_true',
                         help='align with the old default (Table 1 as given) instead of auto')
     args = parser.parse_args(argv)
@@ -184,11 +195,12 @@ def main(argv=None):
     results = []
     for name in CASES:
         results.append(run_case(name, args.runs, args.duration_s, args.rate_hz, args.seed,
-                                config))
+                                config, args.zero_rate))
         print(f'{name}: done', flush=True)
     print(table(results))
     print(f'latitude {LATITUDE_DEG} deg, {args.duration_s:g} s at {args.rate_hz:g} Hz, '
-          f'seed {args.seed}; gyro ARW unit {units.DEG_PER_SQRT_HOUR:.3g} rad/sqrt(s)')
+          f'seed {args.seed}, zero_rate {args.zero_rate}; gyro ARW unit '
+          f'{units.DEG_PER_SQRT_HOUR:.3g} rad/sqrt(s)')
 
 
 if __name__ == '__main__':

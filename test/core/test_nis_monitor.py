@@ -86,7 +86,7 @@ def test_wrong_figures_given_are_caught_and_adapted():
     """
     t_ns, data = _vibration_data()
     aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=False,
-                                            adapt_noise=True))
+                                            adapt_noise=True, zero_rate='off'))
     last = aligner.add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
     consistency = last.noise['consistency']
     assert consistency['windows_failed'] >= 1
@@ -101,7 +101,7 @@ def test_no_warning_on_a_clean_paper_imu():
     data = imu_sim.simulate_static_imu(site, np.radians([2.0, 1.0, 80.0]), 120.0, 100.0,
                                        imu_errors.GRADES['paper'], 9)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True, zero_rate='off'))
     last = aligner.add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
     assert last.noise['noise_warnings'] == []
     assert last.noise['consistency']['windows_failed'] == 0
@@ -134,7 +134,7 @@ def test_gravity_on_minus_z_warns():
     data = imu_sim.simulate_static_imu(site, np.radians([180.0, 0.0, 60.0]), 60.0, 100.0,
                                        imu_errors.GRADES['paper'], 1)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True, zero_rate='off'))
     last = aligner.add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
     assert any('upside down' in w for w in last.noise['noise_warnings'])
     assert abs(frames.wrap_to_pi(last.rph[0, 0] - math.pi)) < math.radians(0.1)
@@ -160,7 +160,7 @@ def test_a_wrong_grade_given_is_named():
     data = imu_sim.simulate_static_imu(site, np.radians([1.0, -2.0, 137.0]), 120.0, 100.0,
                                        imu_errors.GRADES['mems'], 5)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
-    config = AlignmentConfig(latitude_rad=LAT, noise_auto=False).with_sensor(
+    config = AlignmentConfig(latitude_rad=LAT, noise_auto=False, zero_rate='off').with_sensor(
         imu_errors.GRADES['paper'])
     last = StaticAligner(config).add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
     given = [w for w in last.noise['noise_warnings'] if w.startswith('the given noise')]

@@ -15,7 +15,7 @@
 noise: auto on data it was not configured for (issue 8): identification, honesty, cost.
 
 Every test pins what it depends on: ``noise_auto`` on or off, the grade of the simulated IMU,
-the seed, and the coarse window (10 s) and filter period (1 s) of AlignmentConfig.
+the seed, the zero-rate aid (off) and the coarse window (10 s) and filter period (1 s).
 """
 
 import dataclasses
@@ -42,6 +42,12 @@ ISSUE_CASES = {
 }
 
 
+def _auto_config():
+    """Return noise auto with every other setting these tests depend on pinned."""
+    return AlignmentConfig(latitude_rad=LAT, noise_auto=True, zero_rate='off',
+                           stationarity_detector=True)
+
+
 def _align(grade, rph_deg, seed, disturbances, config, duration_s=600.0, rate_hz=100.0):
     data = imu_sim.simulate_static_imu(SITE, np.radians(rph_deg), duration_s, rate_hz,
                                        imu_errors.GRADES[grade], seed, disturbances)
@@ -62,10 +68,11 @@ def test_issue_table_reproduced_with_table1_then_honest_with_auto(case):
     there is no restart.
     """
     grade, rph, seed, disturbances = ISSUE_CASES[case]
-    given = AlignmentConfig(latitude_rad=LAT, noise_auto=False, adapt_noise=False)
+    given = AlignmentConfig(latitude_rad=LAT, noise_auto=False, adapt_noise=False,
+                            zero_rate='off', stationarity_detector=True)
     _, _, ratio_given = _align(grade, rph, seed, disturbances, given)
     assert np.max(ratio_given) > 5.0
-    auto = AlignmentConfig(latitude_rad=LAT, noise_auto=True)
+    auto = _auto_config()
     aligner, last, ratio = _align(grade, rph, seed, disturbances, auto)
     assert aligner.resets == 0
     assert np.all(ratio[:2] < 3.0)
@@ -82,7 +89,7 @@ def test_vibration_bag_does_not_restart_and_says_what_it_identified():
     identified ARW is the sensor's and the vibration's together (0.01 and 0.03 deg/sqrt(h)).
     """
     aligner, last, _ = _align('paper', (0.0, 0.0, 30.0), 2, RANDOM_VIBRATION,
-                              AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+                              _auto_config())
     identified = last.noise['noise_identified']
     assert aligner.resets == 0
     assert identified['noise_class'] == 'paper'
@@ -94,10 +101,11 @@ def test_vibration_bag_does_not_restart_and_says_what_it_identified():
 
 def test_paper_imu_auto_costs_no_accuracy():
     """Heading sigma at 600 s with noise auto within 5 % of the known-grade 0.132 deg."""
-    known = AlignmentConfig(latitude_rad=LAT, noise_auto=False, adapt_noise=False)
+    known = AlignmentConfig(latitude_rad=LAT, noise_auto=False, adapt_noise=False,
+                            zero_rate='off', stationarity_detector=True)
     _, last_known, _ = _align('paper', (0.0, 0.0, 0.0), 1, None, known)
     _, last_auto, _ = _align('paper', (0.0, 0.0, 0.0), 1, None,
-                             AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+                             _auto_config())
     sd_known = math.degrees(last_known.rph_sd[0, 2])
     sd_auto = math.degrees(last_auto.rph_sd[0, 2])
     assert sd_known == pytest.approx(0.132, abs=0.002)
@@ -204,7 +212,7 @@ def test_chunking_does_not_change_the_result():
     data = imu_sim.simulate_static_imu(SITE, np.radians([1.0, 2.0, 70.0]), 60.0, 100.0,
                                        imu_errors.GRADES['tactical'], 4, RANDOM_VIBRATION)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
-    config = AlignmentConfig(latitude_rad=LAT, noise_auto=True)
+    config = _auto_config()
     bulk = StaticAligner(config).add_samples(t_ns, data.f_b, data.omega_ib_b)
     aligner, chunked = StaticAligner(config), []
     for i in range(0, t_ns.size, 7):
@@ -238,7 +246,7 @@ def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors():
     data = imu_sim.simulate_static_imu(SITE, np.radians([0.0, 0.0, 40.0]), 600.0, 100.0,
                                        spec, 1, runs=runs)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
-    aligner = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True), runs=runs)
+    aligner = StaticAligner(_auto_config(), runs=runs)
     last = aligner.add_samples(t_ns, data.f_b, data.omega_ib_b)[-1]
     identified = last.noise['noise_identified']
     assert identified['bias_rw_source'] == 'data'
@@ -250,7 +258,7 @@ def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors():
 def test_no_bias_instability_is_read_from_a_clean_paper_imu():
     for seed in range(4):
         _, last, _ = _align('paper', (0.0, 0.0, 0.0), seed, None,
-                            AlignmentConfig(latitude_rad=LAT, noise_auto=True))
+                            _auto_config())
         assert last.noise['noise_identified']['bias_rw_source'] == 'class', seed
 
 
@@ -263,7 +271,7 @@ def test_noise_free_data_fed_one_sample_per_call():
     """
     from helpers import perfect_imu
     t_ns, f_b, omega = perfect_imu(np.radians([1.0, 2.0, 90.0]), LAT, 80.0, 50.0)
-    aligner, solutions = StaticAligner(AlignmentConfig(latitude_rad=LAT, noise_auto=True)), []
+    aligner, solutions = StaticAligner(_auto_config()), []
     for k in range(t_ns.size):
         solutions += aligner.add_samples(t_ns[k:k + 1], f_b[k], omega[k])
     assert len(solutions) >= 65 and solutions[-1].noise['noise_mode'] == 'auto'
