@@ -305,6 +305,10 @@ class StaticAligner:
             if moving:
                 moved_until = end_ns
                 rate = float(np.max(decision.rate_radps))
+                # The next window starts at the first sample after this period, however the
+                # data arrive (in one bag or message by message): its periods count from there.
+                if hi < t_all.size:
+                    self._coarse_check_ns = int(t_all[hi])
         if moved_until is None:
             return False
         self.last_error = (f'moving (stationarity detector; rate up to {rate:.3g} rad/s): '
@@ -318,7 +322,6 @@ class StaticAligner:
         self._coarse_t0_ns = int(t_all[keep][0])
         duration_ns = int(round(self.config.coarse_duration_s * 1e9))
         self._coarse_end_ns = self._coarse_t0_ns + duration_ns
-        self._coarse_check_ns = self._coarse_t0_ns
         return True
 
     def _rest_check(self, f_mean, omega_mean) -> str:
@@ -397,23 +400,52 @@ class StaticAligner:
         # Every interval's body rotation in one Rotation call (they cost ~20 us each).
         C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
             rotvec.shape + (3,))
+        snapshot = None if self.detector is None else self.detector.snapshot()
+        at_rest_all = self._detect_all(f_all, w_all, dt_all, starts, ends, dv, C_bb)
         solutions = []
         for k in range(starts.size):
-            at_rest = self._detect(f_all, w_all, dt_all, starts[k], ends[k] + 1)
+            at_rest = (self._detect(f_all, w_all, dt_all, starts[k], ends[k] + 1,
+                                    (dv[:, k], C_bb[:, k]))
+                       if at_rest_all is None else at_rest_all[:, k])
             solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]],
                                         C_bb[:, k], at_rest))
             if self._filter is None:
                 # A motion reset inside the batch: what follows starts coarse alignment again,
-                # exactly as if it had arrived in later calls.
+                # exactly as if it had arrived in later calls. The detector decided the whole
+                # batch ahead: take it back to where the sequence stopped.
+                if at_rest_all is not None:
+                    self.detector.restore(snapshot)
+                    for j in range(k + 1):
+                        self._detect(f_all, w_all, dt_all, starts[j], ends[j] + 1,
+                                     (dv[:, j], C_bb[:, j]))
                 rest = slice(ends[k] + 1, None)
                 return solutions + self._route(t_all[rest], f_all[:, rest], w_all[:, rest])
         return solutions
 
-    def _detect(self, f_all, w_all, dt_all, lo, hi):
+    def _detect_all(self, f_all, w_all, dt_all, starts, ends, dv, C_bb):
+        """
+        Return the rest decisions (runs, k) of ``k`` intervals of equal length at once.
+
+        None when the detector is off, or the intervals differ in length (then
+        :meth:`_detect` decides them one by one, with the same result).
+        """
+        if self.detector is None or starts.size < 2:
+            return None
+        n = int(ends[0] - starts[0] + 1)
+        if not np.all(ends - starts + 1 == n) or not np.all(np.diff(starts) == n):
+            return None
+        lo, hi = int(starts[0]), int(starts[0]) + starts.size * n
+        shape = (self.runs, starts.size, n, 3)
+        return self.detector.windows(f_all[:, lo:hi].reshape(shape),
+                                     w_all[:, lo:hi].reshape(shape),
+                                     dt_all[lo:hi].reshape(starts.size, n), (dv, C_bb)).at_rest
+
+    def _detect(self, f_all, w_all, dt_all, lo, hi, increments=None):
         """Return the detector's rest decision (runs,) on samples lo:hi (None without it)."""
         if self.detector is None:
             return None
-        return self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt_all[lo:hi]).at_rest
+        return self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt_all[lo:hi],
+                                    increments).at_rest
 
     def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None, at_rest=None):
         f = self._filter

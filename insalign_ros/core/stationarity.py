@@ -133,7 +133,19 @@ class StationarityDetector:
         self._g_ref_var = np.full(self.runs, self._accel_bias2)
         self._rest_time_s = np.zeros(self.runs)
 
-    def window(self, f_b, omega_ib_b, dt_s) -> WindowDecision:
+    def snapshot(self) -> dict:
+        """
+        Return the detector's state; :meth:`restore` goes back to it.
+
+        Its arrays are never changed in place, so a shallow copy is the state.
+        """
+        return dict(self.__dict__)
+
+    def restore(self, snapshot: dict) -> None:
+        """Go back to a state taken by :meth:`snapshot`."""
+        self.__dict__.update(snapshot)
+
+    def window(self, f_b, omega_ib_b, dt_s, increments=None) -> WindowDecision:
         """
         Decide on one window of samples.
 
@@ -143,43 +155,92 @@ class StationarityDetector:
             Specific force [m/s^2] and rate [rad/s], FRD.
         dt_s : ndarray, shape (n,)
             Time each sample covers [s].
+        increments : tuple, optional
+            ``(dv_b, C_bb)`` of the window, if the caller has them already: the coning/sculling
+            velocity increment [m/s], (runs, 3), in the frame at the window start, and the
+            DCM of the window's body rotation, (runs, 3, 3).
+
+        """
+        if increments is not None:
+            increments = (increments[0][:, None], increments[1][:, None])
+        decision = self.windows(f_b[:, None], omega_ib_b[:, None],
+                                np.asarray(dt_s, dtype=float)[None], increments)
+        return WindowDecision(*(getattr(decision, f.name)[:, 0]
+                                for f in dataclasses.fields(WindowDecision)))
+
+    def windows(self, f_b, omega_ib_b, dt_s, increments=None) -> WindowDecision:
+        """
+        Decide on ``k`` consecutive windows of ``n`` samples each, in order.
+
+        The same decisions as :meth:`window` on each in turn; the sample-level work is done
+        for all windows at once (a bag's worth of windows in one call).
+
+        Parameters
+        ----------
+        f_b, omega_ib_b : ndarray, shape (runs, k, n, 3)
+            Specific force [m/s^2] and rate [rad/s], FRD.
+        dt_s : ndarray, shape (k, n)
+            Time each sample covers [s].
+        increments : tuple, optional
+            ``(dv_b, C_bb)``, (runs, k, 3) and (runs, k, 3, 3), as for :meth:`window`.
+
+        Returns
+        -------
+        WindowDecision
+            Every field of shape (runs, k).
 
         """
         dt = np.asarray(dt_s, dtype=float)
-        T = float(dt.sum())
-        rotvec, dv, _ = strapdown.segment_increments(omega_ib_b, f_b, dt, np.array([0]))
-        f_mean = dv[:, 0] / T  # in the frame at the window start
-        f_end = Rotation.from_rotvec(rotvec[:, 0]).inv().apply(f_mean).reshape(-1, 3)
-
-        change = np.zeros(self.runs)
-        if self._prev is not None:
-            f_prev, T_prev = self._prev
-            # f_prev is in the frame at the previous window's end = this window's start.
-            # Noise of both means, the rotation left in the comparison, and the rest motion
-            # the ZUPT allows: independent velocities of sigma_zupt at the window ends give a
-            # second difference of variance (1/T^2 + (1/T + 1/T_prev)^2 + 1/T_prev^2) s^2.
-            zupt = self._zupt2 * (1.0 / T ** 2 + (1.0 / T + 1.0 / T_prev) ** 2
-                                  + 1.0 / T_prev ** 2)
-            var = (self._vrw2 * (1.0 / T + 1.0 / T_prev) + zupt
-                   + self._g ** 2 * (self._rate_budget2 * T_prev ** 2 + self._arw2 * T_prev))
-            change = np.sum((f_mean - f_prev) ** 2, axis=-1) / var
+        T = dt.sum(axis=-1)  # (k,)
+        if increments is None:
+            shape = f_b.shape
+            starts = np.arange(0, shape[1] * shape[2], shape[2])
+            rotvec, dv, _ = strapdown.segment_increments(
+                omega_ib_b.reshape(shape[0], -1, 3), f_b.reshape(shape[0], -1, 3),
+                dt.reshape(-1), starts)
+            dv_b = dv
+            C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
+                rotvec.shape + (3,))
+        else:
+            dv_b, C_bb = increments
+        f_mean = dv_b / T[:, None]  # in the frame at each window's start
+        f_end = np.einsum('rkji,rkj->rki', C_bb, f_mean)  # C_bb^T f: at each window's end
         norm = np.linalg.norm(f_mean, axis=-1)
-        magnitude = (norm - self._g_ref) ** 2 / (self._vrw2 / T + 2.0 * self._zupt2 / T ** 2
-                                                 + self._g_ref_var)
-
         rate = self._largest_sub_window_rate(omega_ib_b, dt)
         velocity = self._velocity_excursion(f_b, omega_ib_b, dt)
-        at_rest = ((change <= self.change_threshold)
-                   & (magnitude <= self.magnitude_threshold) & (rate <= self._rate_limit(dt))
-                   & (velocity <= self.velocity_threshold))
-        self._prev = (f_end, T)
-        self._learn(norm, T, at_rest)
+        quiet = (rate <= self._rate_limit(dt)) & (velocity <= self.velocity_threshold)
+
+        runs, k = norm.shape
+        change = np.zeros((runs, k))
+        magnitude = np.zeros((runs, k))
+        at_rest = np.zeros((runs, k), dtype=bool)
+        rest_var = self._vrw2 / T + 2.0 * self._zupt2 / T ** 2
+        for j in range(k):  # the window-to-window part: each window depends on the last
+            if self._prev is not None:
+                f_prev, T_prev = self._prev
+                # f_prev is in the frame at the previous window's end = this window's start.
+                # Noise of both means, the rotation left in the comparison, and the rest
+                # motion the ZUPT allows: independent velocities of sigma_zupt at the window
+                # ends give a second difference of variance
+                # (1/T^2 + (1/T + 1/T_prev)^2 + 1/T_prev^2) s^2.
+                Tj = T[j]
+                zupt = self._zupt2 * (1.0 / Tj ** 2 + (1.0 / Tj + 1.0 / T_prev) ** 2
+                                      + 1.0 / T_prev ** 2)
+                var = (self._vrw2 * (1.0 / Tj + 1.0 / T_prev) + zupt
+                       + self._g ** 2 * (self._rate_budget2 * T_prev ** 2
+                                         + self._arw2 * T_prev))
+                change[:, j] = np.sum((f_mean[:, j] - f_prev) ** 2, axis=-1) / var
+            magnitude[:, j] = (norm[:, j] - self._g_ref) ** 2 / (rest_var[j] + self._g_ref_var)
+            at_rest[:, j] = (quiet[:, j] & (change[:, j] <= self.change_threshold)
+                             & (magnitude[:, j] <= self.magnitude_threshold))
+            self._prev = (f_end[:, j], float(T[j]))
+            self._learn(norm[:, j], float(T[j]), at_rest[:, j])
         return WindowDecision(at_rest=at_rest, change=change, magnitude=magnitude,
                               rate_radps=rate, velocity=velocity)
 
     def _velocity_excursion(self, f_b, omega_ib_b, dt):
         """
-        Chi-square of the velocity within the window, off its straight line.
+        Chi-square of the velocity within each window, off its straight line.
 
         The specific force is turned into the window-start frame with the gyro, integrated,
         and the line from the start to the end velocity removed (a constant acceleration is
@@ -187,30 +248,37 @@ class StationarityDetector:
         noise (variance ``vrw^2 t (T - t) / T``) plus the velocity jitter the ZUPT itself
         allows (its sigma): the test asks whether the ZUPT's assumption held inside the
         window, not only at its end, which catches a knock shorter than the window.
+        Shapes: samples (runs, k, n, 3), ``dt`` (k, n); returns (runs, k).
         """
-        n = dt.size
+        n = dt.shape[-1]
         if n < 2:
-            return np.zeros(self.runs)
-        theta = np.cumsum(omega_ib_b * dt[:, None], axis=-2) - omega_ib_b * dt[:, None]
-        f_start = Rotation.from_rotvec(theta.reshape(-1, 3)).apply(
-            f_b.reshape(-1, 3)).reshape(f_b.shape)
-        v = np.cumsum(f_start * dt[:, None], axis=-2)
-        t = np.cumsum(dt)
-        T = t[-1]
+            return np.zeros(f_b.shape[:-2])
+        step = omega_ib_b * dt[..., None]
+        theta = np.cumsum(step, axis=-2) - step
+        v = np.cumsum(_rotate(theta, f_b) * dt[..., None], axis=-2)
+        t = np.cumsum(dt, axis=-1)
+        T = t[..., -1:]
         edges = np.unique(np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)[1:-1] - 1)
-        t_e = t[edges]
-        excursion = v[:, edges] - (t_e / T)[:, None] * v[:, -1:]
+        t_e = t[..., edges]  # (k, E)
+        excursion = v[..., edges, :] - (t_e / T)[..., None] * v[..., -1:, :]
         var = self._vrw2 * t_e * (T - t_e) / T + self._zupt2
         return np.max(np.sum(excursion ** 2, axis=-1) / var, axis=-1)
 
     def _largest_sub_window_rate(self, omega_ib_b, dt):
-        n = dt.size
-        edges = np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)
-        starts = edges[:-1][np.diff(edges) > 0]
-        weighted = np.add.reduceat(omega_ib_b * dt[:, None], starts, axis=-2)
-        durations = np.add.reduceat(dt, starts)
-        self._sub_min_s = float(durations.min())
-        return np.max(np.linalg.norm(weighted / durations[:, None], axis=-1), axis=-1)
+        """Return the largest sub-window mean rate [rad/s], (runs, k); notes the shortest."""
+        n = dt.shape[-1]
+        weighted_samples = omega_ib_b * dt[..., None]
+        if n % SUB_WINDOWS == 0:  # the usual case: equal sub-windows, one reshape
+            shape = omega_ib_b.shape[:-2] + (SUB_WINDOWS, n // SUB_WINDOWS, 3)
+            weighted = weighted_samples.reshape(shape).sum(axis=-2)
+            durations = dt.reshape(dt.shape[:-1] + (SUB_WINDOWS, -1)).sum(axis=-1)
+        else:
+            edges = np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)
+            starts = edges[:-1][np.diff(edges) > 0]
+            weighted = np.add.reduceat(weighted_samples, starts, axis=-2)
+            durations = np.add.reduceat(dt, starts, axis=-1)
+        self._sub_min_s = durations.min(axis=-1)  # (k,)
+        return np.max(np.linalg.norm(weighted / durations[..., None], axis=-1), axis=-1)
 
     def _rate_limit(self, dt):
         return self._rate_floor + self._rate_z * np.sqrt(self._arw2 / self._sub_min_s)
@@ -225,3 +293,21 @@ class StationarityDetector:
         self._g_ref = np.where(first, norm, self._g_ref + weight * (norm - self._g_ref))
         self._g_ref_var = np.where(at_rest, self._vrw2 / total, self._g_ref_var)
         self._rest_time_s = np.where(at_rest, self._rest_time_s + T, self._rest_time_s)
+
+
+def _rotate(rotvec, v):
+    """
+    Rotate ``v`` by the rotation vectors ``rotvec`` (Rodrigues), both (..., 3).
+
+    The same as ``Rotation.from_rotvec(rotvec).apply(v)`` sample by sample, without building
+    a Rotation per window (it cost more than the rest of the detector).
+    """
+    angle2 = np.einsum('...i,...i->...', rotvec, rotvec)[..., None]
+    small = angle2 < 1e-12
+    angle = np.sqrt(angle2)
+    # sin(a)/a and (1 - cos(a))/a^2, with their series where a -> 0.
+    a = np.where(small, 1.0 - angle2 / 6.0, np.sin(angle) / np.where(small, 1.0, angle))
+    b = np.where(small, 0.5 - angle2 / 24.0,
+                 (1.0 - np.cos(angle)) / np.where(small, 1.0, angle2))
+    k_v = strapdown.cross(rotvec, v)
+    return v + a * k_v + b * strapdown.cross(rotvec, k_v)

@@ -172,3 +172,30 @@ def test_a_velocity_that_never_returns_restarts_with_the_reason():
     moving = [s for s in solutions if s.moving]
     assert 15 <= len(moving) <= 16  # 5 s detected + 10 rejected ZUPTs at rest (+1 rounding)
     assert solutions[-1].phase >= 2 and not solutions[-1].moving
+
+
+def test_bulk_and_chunked_input_agree_through_a_motion_restart():
+    """
+    The detector decides a whole batch of intervals at once; a feed in small pieces decides
+    them one by one. Through a 60 s drive that restarts the alignment both give the same
+    solutions (the detector is taken back to where the batch stopped at the restart).
+    """
+    rng = np.random.default_rng(5)
+    profile = ms.mp.MotionProfile(ms.segments('drive60', at_s=20.0))
+    data = ms.imu_sim.simulate_static_imu(ms.imu_sim.Site(ms.L), np.radians([2.0, -1.0, 40.0]),
+                                          140.0, 20.0, ms.PAPER, rng, motion=profile)
+    t_ns = ms.stamps_ns(data.t_s.size, 20.0)
+    bulk = StaticAligner(CONFIG)
+    bulk_solutions = bulk.add_samples(t_ns, data.f_b, data.omega_ib_b)
+    assert bulk.resets == 1 and 'max_motion_s' in bulk.last_reset_reason
+    fed = StaticAligner(CONFIG)
+    fed_solutions = []
+    for lo in range(0, t_ns.size, 7):
+        fed_solutions += fed.add_samples(t_ns[lo:lo + 7], data.f_b[lo:lo + 7],
+                                         data.omega_ib_b[lo:lo + 7])
+    assert fed.resets == 1
+    assert [s.t_ns for s in fed_solutions] == [s.t_ns for s in bulk_solutions]
+    assert [s.moving for s in fed_solutions] == [s.moving for s in bulk_solutions]
+    for a, b in zip(bulk_solutions, fed_solutions):
+        np.testing.assert_allclose(a.C_nb, b.C_nb, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(a.P, b.P, rtol=1e-9, atol=1e-15)
