@@ -176,9 +176,11 @@ def test_a_velocity_that_never_returns_restarts_with_the_reason():
 
 def test_bulk_and_chunked_input_agree_through_a_motion_restart():
     """
-    The detector decides a whole batch of intervals at once; a feed in small pieces decides
-    them one by one. Through a 60 s drive that restarts the alignment both give the same
-    solutions (the detector is taken back to where the batch stopped at the restart).
+    Feed a bag in one call and in small pieces: the same solutions through a restart.
+
+    The detector decides a whole batch of intervals at once, a feed in small pieces one by
+    one; through a 60 s drive that restarts the alignment both give the same solutions (the
+    detector is taken back to where the batch stopped at the restart).
     """
     rng = np.random.default_rng(5)
     profile = ms.mp.MotionProfile(ms.segments('drive60', at_s=20.0))
