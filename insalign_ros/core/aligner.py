@@ -281,8 +281,9 @@ class StaticAligner:
         dt_all[0] = dt_all[1:].mean() if t_all.size > 1 else cfg.filter_period_s
         self._run_config = self.noise.coarse_config(f_all, w_all, dt_all)
         window = coarse.CoarseWindow(t_all, f_all, w_all, self._run_config)
-        if window.angular_motion and window.heading_sd > cfg.heading_resolvable_sd_rad:
-            needed_s = min(window.duration_needed_s(cfg.heading_resolvable_sd_rad),
+        sway_target = min(cfg.sway_heading_sd_rad, cfg.heading_resolvable_sd_rad)
+        if window.angular_motion and window.heading_sd > sway_target:
+            needed_s = min(window.duration_needed_s(sway_target),
                            cfg.coarse_max_duration_s)
             end_ns = self._coarse_t0_ns + int(round(needed_s * 1e9))
             if end_ns > int(t_all[-1]):

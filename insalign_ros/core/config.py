@@ -79,6 +79,12 @@ class AlignmentConfig:
     With coarse alignment, a heading here replaces the coarse heading (roll/pitch stay)."""
     heading_resolvable_sd_rad: float = 10.0 * units.DEG
     """Coarse heading is trusted only when its predicted sigma is below this [rad]."""
+    sway_heading_sd_rad: float = 3.0 * units.DEG
+    """Under angular motion (sway) the coarse window is extended (up to
+    ``coarse_max_duration_s``) until its inertial-frame heading sigma is below this [rad].
+    An EKF started further off in heading ends with its tilt overconfident: 50 swaying runs
+    (mismatch study, paper + sway) gave a pitch RMS(error/sigma) of 1.21-1.28 from 10 deg and
+    1.00-1.11 from 3 deg, for a window of 26 s instead of 12 s."""
     zupt_gate_nis: float = 30.0
     """ZUPTs whose NIS exceeds this are rejected as motion (chi-square, 3 dof; 0 = never)."""
     motion_reset_count: int = 10
@@ -129,7 +135,7 @@ class AlignmentConfig:
         positive = ('filter_period_s', 'zupt_sigma_mps', 'coarse_max_duration_s',
                     'initial_velocity_sd',
                     'heading_white_fraction', 'max_gap_s', 'time_jump_back_s',
-                    'heading_resolvable_sd_rad', 'aligned_tilt_sd_rad', 'aligned_heading_sd_rad',
+                    'heading_resolvable_sd_rad', 'sway_heading_sd_rad', 'aligned_tilt_sd_rad', 'aligned_heading_sd_rad',
                     'rest_max_rate_radps')
         non_negative = ('accel_vrw', 'gyro_arw', 'accel_bias_sd', 'gyro_bias_sd',
                         'accel_bias_rw', 'gyro_bias_rw', 'coarse_duration_s', 'zupt_gate_nis',

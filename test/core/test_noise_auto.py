@@ -184,21 +184,15 @@ def test_mismatch_monte_carlo_small(case):
 
 @pytest.mark.slow
 @pytest.mark.parametrize('case', list(mismatch_study.CASES))
-def test_mismatch_monte_carlo(case, request):
+def test_mismatch_monte_carlo(case):
     """
     Run the mismatch Monte Carlo (50 runs of 600 s per case).
 
     >= 50 seeded runs per case, random attitude and heading, no grade given: RMS(error /
     sigma) inside the chi-square 95 % band (heading unknown counts as honest), nothing beyond
-    4 sigma, no restart.
-
-    Under sway the pitch ratio is 1.2-1.3 (seeds 1, 2), the same with the paper's own figures
-    given and from 0.05 deg of sway on: the inertial-frame coarse window starts the EKF 10 deg
-    off in heading (README, known limitations), not a limit of the noise model.
+    4 sigma, no restart. Sway passes since the swaying coarse window is extended to a 3 deg
+    heading sigma (``sway_heading_sd_rad``): from 10 deg its pitch ratio was 1.2-1.3.
     """
-    if 'sway' in case:
-        request.applymarker(pytest.mark.xfail(reason='tilt 1.2-1.3x overconfident under sway '
-                                                     'with any noise model', strict=False))
     _check_study(mismatch_study.run_case(case, runs=50, duration_s=600.0, seed=1))
 
 
