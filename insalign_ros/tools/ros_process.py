@@ -39,7 +39,8 @@ import threading
 import time
 import uuid
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
+REPO = pathlib.Path(__file__).resolve().parents[2]
+"""The repository root (this file is insalign_ros/tools/ros_process.py)."""
 DOMAIN_ID_MIN = 1
 DOMAIN_ID_MAX = 200
 """Fast DDS fails to create participants for domain ids above about 230."""
