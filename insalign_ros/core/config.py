@@ -135,7 +135,8 @@ class AlignmentConfig:
         positive = ('filter_period_s', 'zupt_sigma_mps', 'coarse_max_duration_s',
                     'initial_velocity_sd',
                     'heading_white_fraction', 'max_gap_s', 'time_jump_back_s',
-                    'heading_resolvable_sd_rad', 'sway_heading_sd_rad', 'aligned_tilt_sd_rad', 'aligned_heading_sd_rad',
+                    'heading_resolvable_sd_rad', 'sway_heading_sd_rad', 'aligned_tilt_sd_rad',
+                    'aligned_heading_sd_rad',
                     'rest_max_rate_radps')
         non_negative = ('accel_vrw', 'gyro_arw', 'accel_bias_sd', 'gyro_bias_sd',
                         'accel_bias_rw', 'gyro_bias_rw', 'coarse_duration_s', 'zupt_gate_nis',

@@ -172,3 +172,26 @@ def rest_motion_specific_force(rng, runs, intervals, per_interval, period_s, sd_
     extra = np.zeros((runs, n, 3))
     extra[:, 1:] = a_b[:, (np.arange(1, n) - 1) // per_interval]
     return extra
+
+
+def perfect_filter_run(config, steps, heading=None, rot=None,
+                       record=lambda filt: filt.P[0].copy()):
+    """
+    Drive a FineAlignmentFilter with perfect increments; ``record(filter)`` after each step.
+
+    Level and facing north unless ``rot`` (FRD -> NED) is given; ``heading`` is
+    ``(heading_rad, sigma_rad[, model])`` for a heading reference. Returns the filter and the
+    records as an array.
+    """
+    from insalign_ros.core.fine_filter import FineAlignmentFilter
+    rot = Rotation.identity(1) if rot is None else rot
+    filt = FineAlignmentFilter(config, rot)
+    if heading is not None:
+        filt.set_heading(*heading)
+    f, w = perfect_measurements(rot, config.latitude_rad)
+    T = config.filter_period_s
+    history = []
+    for _ in range(steps):
+        filt.step(w * T, f * T, T)
+        history.append(record(filt))
+    return filt, np.array(history)

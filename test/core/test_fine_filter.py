@@ -25,8 +25,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from helpers import (DEG, DEG_PER_HOUR, initial_rot_with_errors, MICRO_G, paper_config,
-                     PAPER_LATITUDE_RAD, perfect_imu, perfect_measurements, rms_ratio_band,
-                     rph_errors, run_aligner, solutions_at, stamps_ns)
+                     PAPER_LATITUDE_RAD, perfect_filter_run, perfect_imu, perfect_measurements,
+                     rms_ratio_band, rph_errors, run_aligner, solutions_at, stamps_ns)
 from insalign_ros.core import earth, error_model, fine_filter, frames, imu_errors, imu_sim
 from insalign_ros.core.fine_filter import FineAlignmentFilter
 
@@ -41,17 +41,7 @@ DOWN_ACCEL_BIAS_SD_UG = [77.1, 15.9, 10.1, 6.1, 4.2]
 
 def _perfect_filter_run(config, steps, heading=None):
     """Drive FineAlignmentFilter with perfect increments (level, north); P after each step."""
-    rot = Rotation.identity(1)
-    filt = FineAlignmentFilter(config, rot)
-    if heading is not None:
-        filt.set_heading(*heading)
-    f, w = perfect_measurements(rot, config.latitude_rad)
-    T = config.filter_period_s
-    history = []
-    for _ in range(steps):
-        filt.step(w * T, f * T, T)
-        history.append(filt.P[0].copy())
-    return filt, np.array(history)
+    return perfect_filter_run(config, steps, heading)
 
 
 @pytest.fixture(scope='module')

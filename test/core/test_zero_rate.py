@@ -26,7 +26,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from helpers import (DEG, paper_config, PAPER_LATITUDE_RAD, perfect_measurements, stamps_ns)
+from helpers import (DEG, paper_config, PAPER_LATITUDE_RAD, perfect_filter_run,
+                     perfect_measurements, stamps_ns)
 from insalign_ros.core import error_model, frames, imu_errors, imu_sim, kalman, zero_rate
 from insalign_ros.core.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
@@ -43,17 +44,8 @@ PAPER = imu_errors.GRADES['paper']
 
 def heading_sd_history(config, steps, heading=None, rot=None):
     """Heading sigma [deg] after each step of noise-free increments (level, north)."""
-    rot = Rotation.identity(1) if rot is None else rot
-    filt = FineAlignmentFilter(config, rot)
-    if heading is not None:
-        filt.set_heading(*heading)
-    f, w = perfect_measurements(rot, config.latitude_rad)
-    T = config.filter_period_s
-    out = []
-    for _ in range(steps):
-        filt.step(w * T, f * T, T)
-        out.append(math.degrees(math.sqrt(filt.heading_variance()[0])))
-    return filt, np.array(out)
+    return perfect_filter_run(config, steps, heading, rot,
+                              lambda filt: math.degrees(math.sqrt(filt.heading_variance()[0])))
 
 
 @pytest.fixture(scope='module')
