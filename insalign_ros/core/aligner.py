@@ -33,6 +33,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from insalign_ros.core import coarse, earth, frames, strapdown, zero_rate
+from insalign_ros.core.aligner_detector import DetectorUse
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.fine_filter import FineAlignmentFilter
 from insalign_ros.core.input_gate import InputGate
@@ -41,13 +42,12 @@ from insalign_ros.core.noise_classes import NOISE_CLASSES
 from insalign_ros.core.noise_supervisor import NoiseSupervisor
 from insalign_ros.core.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
                                         PHASE_WAITING_FOR_DATA, Solution)
-from insalign_ros.core.stationarity import StationarityDetector
 
 _GRAVITY_TOLERANCE = 0.05  # relative: |mean f| must be within 5 % of normal gravity
 _MAX_REST_RATE = 0.05  # rad/s: mean rate above this is motion (or not rad/s)
 
 
-class StaticAligner:
+class StaticAligner(DetectorUse):
     """Coarse-then-fine static alignment of ``runs`` IMUs sharing one time base."""
 
     def __init__(self, config: AlignmentConfig, runs: int | None = None,
@@ -214,14 +214,6 @@ class StaticAligner:
         return self.gate.counters.rejected
 
     # -- internals ----------------------------------------------------------------------
-    def _make_detector(self, cfg):
-        if not cfg.stationarity_detector:
-            return None
-        return StationarityDetector(
-            cfg.accel_vrw, cfg.gyro_arw, cfg.accel_bias_sd, cfg.gyro_bias_sd, cfg.latitude_rad,
-            cfg.height_m, cfg.stationarity_false_alarm, cfg.rest_max_rate_radps,
-            cfg.zupt_sigma_mps, self.runs)
-
     def _restart(self):
         self._phase = PHASE_WAITING_FOR_DATA
         self._filter = None
@@ -292,54 +284,6 @@ class StaticAligner:
         self.coarse_window = window
         self._start_fine(t_all[-1], window)
         return self._fine(*rest)
-
-    def _coarse_motion_check(self) -> bool:
-        """
-        Run the detector over the coarse window's newly complete periods.
-
-        If one moves, drop the window up to its end (coarse alignment needs rest) and return
-        True.
-        """
-        data = self._coarse_data
-        t_all = np.concatenate([c[0] for c in data])
-        f_all = np.concatenate([c[1] for c in data], axis=1)
-        w_all = np.concatenate([c[2] for c in data], axis=1)
-        self._coarse_data = [(t_all, f_all, w_all)]
-        moved_until = None
-        while self._coarse_check_ns + self._period_ns <= int(t_all[-1]):
-            lo = int(np.searchsorted(t_all, self._coarse_check_ns, side='right'))
-            end_ns = self._coarse_check_ns + self._period_ns
-            hi = int(np.searchsorted(t_all, end_ns, side='right'))
-            self._coarse_check_ns = end_ns
-            if hi - lo < 2:
-                continue
-            dt = np.diff(t_all[lo - 1:hi]) * 1e-9
-            if self._rest_check(f_all[:, lo:hi].mean(axis=1), np.zeros((self.runs, 3))):
-                continue  # not gravity at all (units): the rest check below says so
-            decision = self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt)
-            moving = not decision.at_rest.all()
-            self.motion.coarse_window(t_all[lo - 1], t_all[hi - 1], moving)
-            if moving:
-                moved_until = end_ns
-                rate = float(np.max(decision.rate_radps))
-                # The next window starts at the first sample after this period, however the
-                # data arrive (in one bag or message by message): its periods count from there.
-                if hi < t_all.size:
-                    self._coarse_check_ns = int(t_all[hi])
-        if moved_until is None:
-            return False
-        self.last_error = (f'moving (stationarity detector; rate up to {rate:.3g} rad/s): '
-                           'coarse alignment waits for rest')
-        keep = t_all > moved_until
-        if not keep.any():
-            self._coarse_data = None
-            self._phase = PHASE_WAITING_FOR_DATA
-            return True
-        self._coarse_data = [(t_all[keep], f_all[:, keep], w_all[:, keep])]
-        self._coarse_t0_ns = int(t_all[keep][0])
-        duration_ns = int(round(self.config.coarse_duration_s * 1e9))
-        self._coarse_end_ns = self._coarse_t0_ns + duration_ns
-        return True
 
     def _rest_check(self, f_mean, omega_mean) -> str:
         g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)
@@ -443,31 +387,6 @@ class StaticAligner:
                 rest = slice(ends[k] + 1, None)
                 return solutions + self._route(t_all[rest], f_all[:, rest], w_all[:, rest])
         return solutions
-
-    def _detect_all(self, f_all, w_all, dt_all, starts, ends, dv, C_bb):
-        """
-        Return the rest decisions (runs, k) of ``k`` intervals of equal length at once.
-
-        None when the detector is off, or the intervals differ in length (then
-        :meth:`_detect` decides them one by one, with the same result).
-        """
-        if self.detector is None or starts.size < 2:
-            return None
-        n = int(ends[0] - starts[0] + 1)
-        if not np.all(ends - starts + 1 == n) or not np.all(np.diff(starts) == n):
-            return None
-        lo, hi = int(starts[0]), int(starts[0]) + starts.size * n
-        shape = (self.runs, starts.size, n, 3)
-        return self.detector.windows(f_all[:, lo:hi].reshape(shape),
-                                     w_all[:, lo:hi].reshape(shape),
-                                     dt_all[lo:hi].reshape(starts.size, n), (dv, C_bb)).at_rest
-
-    def _detect(self, f_all, w_all, dt_all, lo, hi, increments=None):
-        """Return the detector's rest decision (runs,) on samples lo:hi (None without it)."""
-        if self.detector is None:
-            return None
-        return self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt_all[lo:hi],
-                                    increments).at_rest
 
     def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None, at_rest=None):
         f = self._filter

@@ -26,18 +26,15 @@ a 13th, the fixed error of a ``constant``-model heading reference (inert otherwi
 """
 
 import dataclasses
-import math
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from insalign_ros.core import earth, error_model, frames, kalman, strapdown, zero_rate
-from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
+from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.heading_aiding import HEADING_REF, HeadingAiding, N_STATES
+from insalign_ros.core.noise_adaptation import NoiseAdaptation
 
-N_STATES = error_model.N_STATES + 1
-"""12 paper states plus the heading-reference error."""
-HEADING_REF = error_model.N_STATES
-"""Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
 _DIAG3 = np.arange(3)
 # Discretization is reused while F moves less than this. At rest F changes only through C_nb
@@ -68,7 +65,7 @@ class StepResult:
     """Its noise variance per run and NED axis [rad^2], shape (runs, 3); None when off."""
 
 
-class FineAlignmentFilter:
+class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
     """Error-state EKF with ZUPT and optional known heading for ``runs`` alignments."""
 
     def __init__(self, config: AlignmentConfig, rot_nb: Rotation, heading_known=True):
@@ -123,107 +120,6 @@ class FineAlignmentFilter:
         self.zero_rate_active = np.zeros(runs, dtype=bool)
         """Runs whose last step had the zero-rate update, shape (runs,)."""
         self._zero_rate_ready = True  # False after a gap: no interval to difference over
-
-    # -- heading reference -------------------------------------------------------------
-    def set_heading(self, heading_rad, sigma_rad, model=None):
-        """
-        Start (or replace) heading aiding with a reference heading [rad] and its sigma.
-
-        Returns the runs whose INS heading was re-initialized to the reference because it
-        was unknown or outside the linear range (more than 3 sigma off or over 5 deg).
-        """
-        model = self.config.heading_model if model is None else model
-        if model not in HEADING_MODELS:
-            raise ValueError(f'`model` must be one of {HEADING_MODELS}, got {model!r}')
-        heading_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float), (self.runs,))
-        sigma = float(sigma_rad)
-        self._drop_reference_state()
-        innovation = frames.wrap_to_pi(self.heading_rad - heading_rad)
-        P_psi = self.heading_variance()
-        reset = (~np.isfinite(P_psi) | (np.abs(innovation) > 3.0 * np.sqrt(P_psi + sigma ** 2))
-                 | (np.abs(innovation) > np.radians(5.0)))
-        if not self.heading_known:
-            reset[:] = True
-        if np.any(reset):
-            self._reset_heading(reset, innovation, sigma, model)
-        if model == 'constant':
-            self.P[~reset, HEADING_REF, HEADING_REF] = sigma ** 2
-        self.heading_ref_rad = heading_rad.copy()
-        self.heading_sigma_rad = sigma
-        self.heading_model = model
-        self.heading_known = True
-        return reset
-
-    def update_reference(self, heading_rad, sigma_rad=None):
-        """
-        Apply a new reading of the same heading source [rad].
-
-        Only the measured value (and optionally its sigma) changes; a ``constant``-model reference
-        error state is kept.
-        """
-        if self.heading_ref_rad is None:
-            raise ValueError('no heading reference is set: call set_heading first')
-        self.heading_ref_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float),
-                                               (self.runs,)).copy()
-        if sigma_rad is not None:
-            self.heading_sigma_rad = float(sigma_rad)
-
-    def clear_heading(self):
-        """Stop heading aiding (the heading estimate and its covariance stay)."""
-        self._drop_reference_state()
-        self.heading_ref_rad = None
-        self.heading_sigma_rad = None
-        self.heading_model = None
-
-    def _drop_reference_state(self):
-        # Marginalizing a state: delete its row and column; the other states are unchanged.
-        self.x[:, HEADING_REF] = 0.0
-        self.P[:, HEADING_REF, :] = 0.0
-        self.P[:, :, HEADING_REF] = 0.0
-
-    def _freeze_heading(self):
-        self.x[:, _PHI_D] = 0.0
-        self.P[:, _PHI_D, :] = 0.0
-        self.P[:, :, _PHI_D] = 0.0
-
-    def _reset_heading(self, runs, innovation, sigma, model):
-        """
-        Rotate the INS about down so its heading equals the reference (selected runs).
-
-        The velocity and attitude errors live on the INS's own NED axes, which turn with it:
-        they and their covariance rotate too (``T P T^T``), so the learnt tilt/accelerometer-
-        bias correlation (``g phi_E + (C_nb B)_N`` is what ZUPTs see) stays consistent.
-        """
-        rotvec = np.zeros((self.runs, 3))
-        rotvec[runs, 2] = -innovation[runs]
-        C_turn = Rotation.from_rotvec(rotvec).as_matrix()
-        self.C_nb = C_turn @ self.C_nb
-        T = np.broadcast_to(np.eye(N_STATES), self.P.shape).copy()
-        T[:, error_model.DV, error_model.DV] = C_turn
-        T[:, error_model.PHI, error_model.PHI] = C_turn
-        self.P = T @ self.P @ np.swapaxes(T, -1, -2)
-        self.x = (T @ self.x[..., None])[..., 0]
-        self.v_n = (C_turn @ self.v_n[..., None])[..., 0]
-        sel = np.flatnonzero(runs)
-        self.P[sel, _PHI_D, :] = 0.0
-        self.P[sel, :, _PHI_D] = 0.0
-        self.P[sel, _PHI_D, _PHI_D] = sigma ** 2
-        self.x[sel, _PHI_D] = 0.0
-        if model == 'constant':
-            # The INS heading now carries the reference's own error: fully correlated, so that
-            # H_psi phi + b has (almost) no variance right after the reset.
-            h_d = error_model.heading_jacobian(self.C_nb[sel])[:, 2]
-            self.P[sel, HEADING_REF, HEADING_REF] = sigma ** 2
-            self.P[sel, _PHI_D, HEADING_REF] = -h_d * sigma ** 2
-            self.P[sel, HEADING_REF, _PHI_D] = -h_d * sigma ** 2
-
-    def heading_variance(self):
-        """Variance of the INS heading error [rad^2], shape (runs,); inf when unknown."""
-        if not self.heading_known:
-            return np.full(self.runs, np.inf)
-        h = error_model.heading_jacobian(self.C_nb)
-        P_phi = self.P[:, error_model.PHI, error_model.PHI]
-        return np.einsum('ri,rij,rj->r', h, P_phi, h)
 
     # -- the filter step ----------------------------------------------------------------
     def _discretize(self, C_nb, T, f_n=None):
@@ -505,89 +401,6 @@ class FineAlignmentFilter:
                                                    self.config.latitude_rad,
                                                    self.config.height_m)
         return F
-
-    def set_white_noise(self, accel_vrw, gyro_arw):
-        """
-        Use new white-noise densities from the next step on.
-
-        Use new white-noise densities (VRW [m/s/sqrt(s)], ARW [rad/sqrt(s)]) from the next
-        step on; any inflation applied by :meth:`inflate_noise` is kept on top.
-        """
-        scale = self._noise_inflation
-        self._Qc[:3, :3] = np.eye(3) * accel_vrw ** 2 * scale
-        self._Qc[3:6, 3:6] = np.eye(3) * gyro_arw ** 2 * scale
-        self._cache = None
-
-    def set_bias_noise(self, accel_bias_rw, gyro_bias_rw):
-        """Use new bias random walks [m/s^2/sqrt(s), rad/s/sqrt(s)] from the next step on."""
-        self._Qc[6:9, 6:9] = np.eye(3) * accel_bias_rw ** 2
-        self._Qc[9:12, 9:12] = np.eye(3) * gyro_bias_rw ** 2
-        self._cache = None
-
-    def add_bias_variance(self, accel_var, gyro_var):
-        """
-        Widen the bias priors (bias instability found late).
-
-        Widen the bias priors by ``accel_var`` [m^2/s^4] and ``gyro_var`` [rad^2/s^2] per
-        axis (bias instability found late: the bias is that much less certain than assumed).
-
-        The horizontal biases are unobservable at rest: ZUPTs see only ``g phi_E - B_N``,
-        ``g phi_N + B_E`` and ``Omega cos L phi_D - D_E`` (from F at rest, eq. 22-26), so the
-        filter's tilt and heading already carry whatever those biases are. More bias variance
-        is therefore added along those unobservable directions, attitude and bias together
-        (``T P T^T`` with the null vector), which widens roll, pitch and heading at once by the
-        floors ``B / g`` and ``D_E / (Omega cos L)``; the vertical axes get the bias variance
-        alone.
-        """
-        g = float(np.linalg.norm(self._g_n))
-        w_cos = earth.OMEGA_IE * math.cos(self.config.latitude_rad)
-        C = self.C_nb  # rows: NED axes in body coordinates
-        for var, bias, pairs in (
-                (accel_var, error_model.BA, ((0, 4, -1.0 / g),
-                                             (1, 3, 1.0 / g))),
-                (gyro_var, error_model.BG, ((1, _PHI_D, 1.0 / w_cos),))):
-            if var <= 0.0:
-                continue
-            for axis, phi, gain in pairs:  # phi: 3 = phi_N, 4 = phi_E, 5 = phi_D
-                if phi == _PHI_D and not self.heading_known:
-                    continue
-                u = np.zeros((self.runs, N_STATES))
-                u[:, bias] = C[:, axis, :]
-                u[:, phi] = gain
-                self.P += var * u[:, :, None] * u[:, None, :]
-            down = np.zeros((self.runs, N_STATES))
-            down[:, bias] = C[:, 2, :]
-            self.P += var * down[:, :, None] * down[:, None, :]
-
-    def inflate_noise(self, factor):
-        """
-        Scale the white process noise and the velocity/attitude covariance.
-
-        Scale the white process noise (VRW, ARW) and the velocity/attitude covariance by
-        ``factor`` (variances): the remedy of the consistency monitor (core/nis_monitor).
-        """
-        factor = float(factor)
-        self._noise_inflation *= factor
-        self._Qc[:6, :6] *= factor
-        d = np.ones(N_STATES)
-        d[:6] = np.sqrt(factor)
-        self.P = self.P * d[:, None] * d[None, :]
-        self._cache = None
-
-    def zupt_innovation_parts(self):
-        """
-        Return the ZUPT innovation variance and its white-process-noise share.
-
-        Per-axis variances [m^2/s^2] of a ZUPT innovation, averaged over runs and axes:
-        the whole predicted one ``H P H^T + R`` and the share of the last interval's white
-        process noise ``H Qd H^T`` (for covariance matching of Q, core/nis_monitor).
-        """
-        qd = 0.0 if self._cache is None else float(
-            np.mean(np.trace(np.broadcast_to(self._cache[3], (self.runs, N_STATES, N_STATES))
-                             [:, :3, :3], axis1=-2, axis2=-1))) / 3.0
-        s = (float(np.mean(np.trace(self.P[:, :3, :3], axis1=-2, axis2=-1)))
-             + float(np.trace(self._R_zupt))) / 3.0 + qd
-        return s, qd
 
     def propagate_covariance(self, duration_s):
         """Grow the covariance over a data gap [s] without mechanizing (the INS is static)."""
