@@ -67,14 +67,25 @@ class PeriodHistory:
         else:
             self._kept.append(mean_b)
 
-    def commit(self, n):
-        """Take in the next ``n`` queued periods."""
+    def commit(self, n, keep=None):
+        """
+        Take in the next ``n`` queued periods.
+
+        ``keep`` (bool (n,)) False marks a period of motion: the body may have turned, so the
+        record before it is no longer comparable and a new one starts after it (as at a gap).
+        """
+        done = 0
         while n > 0 and self._queue:
             values, j = self._queue[0]
             k = min(n, values.shape[1] - j)
-            self._kept.append(values[:, j:j + k])
+            taken = values[:, j:j + k]
+            if keep is not None and not keep[done:done + k].all():
+                self._kept = []
+                taken = taken[:, np.flatnonzero(~keep[done:done + k])[-1] + 1:]
+            self._kept.append(taken)
             self._queue[0][1] = j + k
             n -= k
+            done += k
             if j + k == values.shape[1]:
                 self._queue.pop(0)
 

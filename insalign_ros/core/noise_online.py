@@ -152,17 +152,26 @@ class _Scale:
         self.weight += weight
         self.count += count
 
-    def commit(self, n=1):
-        """Take in the ``n`` oldest queued intervals (as many as are queued)."""
+    def commit(self, n=1, keep=None):
+        """
+        Take in the ``n`` oldest queued intervals (as many as are queued).
+
+        ``keep`` (bool (n,), optional) drops the intervals where it is False: the ones the
+        stationarity detector called moving are not noise.
+        """
+        done = 0
         while n > 0 and self._queue:
             chunk = self._queue[0]
             j = chunk[4]
             k = min(n, chunk[3].size - j)
-            rows = slice(j, j + k)
+            rows = np.arange(j, j + k)
+            if keep is not None:
+                rows = rows[keep[done:done + k]]
             self._take(chunk[0][rows].sum(axis=0), int(chunk[1][rows].sum()),
                        float(chunk[2][rows].sum()), int(chunk[3][rows].sum()))
             chunk[4] = j + k
             n -= k
+            done += k
             if chunk[4] == chunk[3].size:
                 self._queue.pop(0)
 
@@ -224,11 +233,11 @@ class NoiseIdentifier:
         self._accel_history.add(accel, duration_s, queued)
         self._gyro_history.add(gyro, duration_s, queued)
 
-    def commit(self, n=1):
-        """Take in the data of the next ``n`` queued filter intervals."""
+    def commit(self, n=1, keep=None):
+        """Take in the data of the next ``n`` queued filter intervals (``keep``: see _Scale)."""
         for scale in (self._accel_sample, self._gyro_sample, self._accel_period,
                       self._gyro_period, self._accel_history, self._gyro_history):
-            scale.commit(n)
+            scale.commit(n, keep)
 
     def restart(self):
         """After a gap in the data: the next sample does not follow the last one."""

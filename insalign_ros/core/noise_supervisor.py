@@ -56,6 +56,9 @@ class NoiseSupervisor:
         self._warnings = []
         self._steps = 0
         self._uncommitted = 0  # steps whose queued interval data are not yet taken in
+        self._at_rest = []  # per uncommitted step: was its interval at rest (for every run)?
+        self._unqueued = False
+        self._last_at_rest = True
         self._filter_noise = None  # (accel_vrw, gyro_arw) the filter runs with
 
     @property
@@ -113,6 +116,7 @@ class NoiseSupervisor:
         """Carry the inflation the monitor found over to a new filter."""
         self.monitor.restart()
         self._steps = self._uncommitted = 0
+        self._at_rest = []
         if self.monitor.inflation != 1.0:
             fine_filter.inflate_noise(self.monitor.inflation)
 
@@ -151,6 +155,7 @@ class NoiseSupervisor:
     def unqueued_step(self):
         """Note that the next step's interval was not queued (a partial one at a gap)."""
         self._uncommitted -= 1
+        self._unqueued = True
 
     def restart_intervals(self):
         """Forget the last samples at a gap: the next ones do not follow them."""
@@ -169,12 +174,26 @@ class NoiseSupervisor:
                     factor, *fine_filter.zupt_innovation_parts()))
         self._steps += 1
         self._uncommitted += 1
+        if not self._unqueued:
+            # Moving intervals (stationarity detector) are motion, not noise: left out.
+            self._at_rest.append(result.at_rest is None or bool(np.all(result.at_rest)))
+        self._unqueued = False
         if not self.auto or self._steps % REFINE_STEPS or self._filter_noise is None:
             return
         # The intervals of the steps since the last refinement (queued ahead in bulk).
         self._absorb()
-        self.identifier.commit(self._uncommitted)
+        n = max(self._uncommitted, 0)
+        rest = np.ones(n, dtype=bool)
+        flags = self._at_rest[-n:] if n else []
+        rest[n - len(flags):] = flags
+        # The first interval after a motion is left out too: its differences reach back into
+        # the motion (and the body may have turned since the last rest values).
+        keep = rest & np.concatenate([[self._last_at_rest], rest[:-1]])
+        if n:
+            self._last_at_rest = bool(rest[-1])
+        self.identifier.commit(self._uncommitted, keep)
         self._uncommitted = 0
+        self._at_rest = []
         estimate = self.identifier.estimate()
         if estimate is None:
             return

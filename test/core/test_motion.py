@@ -201,3 +201,25 @@ def test_bulk_and_chunked_input_agree_through_a_motion_restart():
     for a, b in zip(bulk_solutions, fed_solutions):
         np.testing.assert_allclose(a.C_nb, b.C_nb, rtol=0, atol=1e-12)
         np.testing.assert_allclose(a.P, b.P, rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize('name', ['knock', 'drive'])
+def test_noise_auto_leaves_the_motion_out(name):
+    """
+    Identify the noise from the rest only: a knock or a drive is motion, not noise.
+
+    With every default on (noise auto, zero-rate aid, detector) the identified gyro ARW stays
+    the simulated one and the heading sigma at 600 s within 1.1x of the undisturbed runs'.
+    Before the detector's decisions reached the identification, a knock read as an ARW of
+    0.024 deg/sqrt(h) (2.4x) and the heading sigma ended 1.27x the undisturbed one; a drive's
+    turned body then looked like bias instability and the heading sigma reached 54 deg.
+    """
+    config = AlignmentConfig(latitude_rad=ms.L, noise_auto=True)
+    rest = ms.run('rest', 6, 11, 600.0, 50.0, config=config)
+    moved = ms.run(name, 6, 11, 600.0, 50.0, config=config)
+    identified = moved.solutions[-1].noise['noise_identified']
+    assert identified['noise_class'] == 'paper'
+    assert identified['gyro_arw_dpsh'] == pytest.approx(0.01, rel=0.1)
+    assert identified['bias_rw_source'] == 'class'
+    ratio = moved.solutions[-1].rph_sd[:, 2] / rest.solutions[-1].rph_sd[:, 2]
+    assert np.all(ratio <= 1.1), ratio
