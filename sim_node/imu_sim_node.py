@@ -172,7 +172,7 @@ class ImuSimNode(Node):
 
     # ------------------------------------------------------------------ publishing
     def _sim_time_now(self) -> float:
-        """Simulate time due now [s since the start of the simulation]."""
+        """Return the simulated time due now [s since the start of the simulation]."""
         return self._seg_sim0 + (time.monotonic() - self._seg_wall0) * self._config.time_scale
 
     def _restart_timer(self):

@@ -210,7 +210,7 @@ class StaticAligner(DetectorUse):
 
     @property
     def samples_rejected(self) -> int:
-        """Sample the input gate dropped."""
+        """Return the number of samples the input gate dropped."""
         return self.gate.counters.rejected
 
     # -- internals ----------------------------------------------------------------------

@@ -63,7 +63,7 @@ def normal_gravity(latitude_rad: float, height_m: float = 0.0) -> float:
 
 
 def gravity_n(latitude_rad: float, height_m: float = 0.0) -> np.ndarray:
-    """Normalize gravity vector in NED [m/s^2], shape (3,): (0, 0, +g) (pointing down)."""
+    """Return the normal gravity vector in NED [m/s^2], shape (3,): (0, 0, +g), down."""
     return np.array([0.0, 0.0, normal_gravity(latitude_rad, height_m)])
 
 

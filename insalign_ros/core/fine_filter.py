@@ -357,7 +357,7 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
         return H, R, np.concatenate([innovation, heading_innovation[:, None]], axis=1)
 
     def _feed_back(self):
-        """Close loop: correct velocity and attitude, zero those states."""
+        """Feed back (closed loop): correct velocity and attitude, zero those states."""
         self.v_n = self.v_n - self.x[:, error_model.DV]
         self.C_nb = Rotation.from_rotvec(self.x[:, error_model.PHI]).as_matrix() @ self.C_nb
         self.x[:, :6] = 0.0

@@ -44,7 +44,7 @@ class GateCounters:
 
     @property
     def rejected(self) -> int:
-        """Sample dropped, all reasons."""
+        """Return the samples dropped, all reasons."""
         return (self.non_finite + self.zero_stamp + self.duplicate + self.out_of_order
                 + self.implausible)
 

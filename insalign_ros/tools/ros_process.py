@@ -215,12 +215,12 @@ class RosProcess:
 
     @property
     def stdout(self) -> str:
-        """Collect standard output (last lines)."""
+        """Return the collected standard output (last lines)."""
         return '\n'.join(self.lines['stdout'])
 
     @property
     def stderr(self) -> str:
-        """Collect standard error (last lines)."""
+        """Return the collected standard error (last lines)."""
         return '\n'.join(self.lines['stderr'])
 
     def tail(self, n: int = 15, stream: str = 'stderr') -> str:
