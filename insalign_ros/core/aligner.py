@@ -260,9 +260,7 @@ class StaticAligner(DetectorUse):
             return self._coarse(*rest) if rest[0].size else []
         if t_ns[n_in - 1] < self._coarse_end_ns:
             return []
-        t_all = np.concatenate([c[0] for c in self._coarse_data])
-        f_all = np.concatenate([c[1] for c in self._coarse_data], axis=1)
-        w_all = np.concatenate([c[2] for c in self._coarse_data], axis=1)
+        t_all, f_all, w_all = self._coarse_joined()
         f_mean, omega_mean = f_all.mean(axis=1), w_all.mean(axis=1)
         problem = self._rest_check(f_mean, omega_mean)
         if problem:
@@ -284,6 +282,15 @@ class StaticAligner(DetectorUse):
         self.coarse_window = window
         self._start_fine(t_all[-1], window)
         return self._fine(*rest)
+
+    def _coarse_joined(self):
+        """Join the coarse window's chunks, kept so: stamps (n,), f_b, omega_ib_b (runs, n, 3)."""
+        data = self._coarse_data
+        if len(data) > 1:
+            data[:] = [(np.concatenate([c[0] for c in data]),
+                        np.concatenate([c[1] for c in data], axis=1),
+                        np.concatenate([c[2] for c in data], axis=1))]
+        return data[0]
 
     def _rest_check(self, f_mean, omega_mean) -> str:
         g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)

@@ -43,11 +43,7 @@ class DetectorUse:
         If one moves, drop the window up to its end (coarse alignment needs rest) and return
         True.
         """
-        data = self._coarse_data
-        t_all = np.concatenate([c[0] for c in data])
-        f_all = np.concatenate([c[1] for c in data], axis=1)
-        w_all = np.concatenate([c[2] for c in data], axis=1)
-        self._coarse_data = [(t_all, f_all, w_all)]
+        t_all, f_all, w_all = self._coarse_joined()
         moved_until = None
         while self._coarse_check_ns + self._period_ns <= int(t_all[-1]):
             lo = int(np.searchsorted(t_all, self._coarse_check_ns, side='right'))
