@@ -117,6 +117,7 @@ class NoiseSupervisor:
         self.monitor.restart()
         self._steps = self._uncommitted = 0
         self._at_rest = []
+        self._last_at_rest = True  # a new filter follows a coarse window at rest
         if self.monitor.inflation != 1.0:
             fine_filter.inflate_noise(self.monitor.inflation)
 
