@@ -42,7 +42,7 @@
       mcap      (PyPI)  the reference MCAP library, an independent reader for tests
       rosbags   (PyPI)  an independent rosbag2 reader for tests
       allantools (PyPI) the Allan deviation of the noise identification
-                        (insalign_ros.core.allan, `insalign characterize`)
+                        (insalign_ros.core.noise.allan, `insalign characterize`)
     Install them with pip, pinned in requirements/python.txt (`make setup` does). On a
     ROS 2 Jazzy install: pip install zstandard lz4 mcap rosbags allantools (without upgrading
     numpy).

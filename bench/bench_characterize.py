@@ -29,7 +29,7 @@ import numpy as np
 
 from insalign_ros.bag import read_imu
 from insalign_ros.cli.main import main
-from insalign_ros.core import allan
+from insalign_ros.core.noise import allan
 
 
 def _timed(fn):

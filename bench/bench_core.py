@@ -32,10 +32,10 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from insalign_ros.core import imu_errors  # noqa: E402
-from insalign_ros.core.aligner import StaticAligner  # noqa: E402
+from insalign_ros.core.alignment.aligner import StaticAligner  # noqa: E402
 from insalign_ros.core.config import AlignmentConfig  # noqa: E402
-from insalign_ros.core.imu_sim import simulate_static_imu, Site  # noqa: E402
+from insalign_ros.core.nav import imu_errors  # noqa: E402
+from insalign_ros.core.sim.imu_sim import simulate_static_imu, Site  # noqa: E402
 
 LATITUDE_RAD = math.radians(35.7)
 RATE_HZ = 100.0

@@ -32,7 +32,7 @@ import io  # noqa: E402
 import pstats  # noqa: E402
 import time  # noqa: E402
 
-from insalign_ros.core import montecarlo  # noqa: E402
+from insalign_ros.core.studies import montecarlo  # noqa: E402
 
 RUNS, DURATION_S, RATE_HZ = 25, 600.0, 100.0
 

@@ -37,8 +37,8 @@ import numpy as np  # noqa: E402
 from insalign_ros.bag import read_imu  # noqa: E402
 from insalign_ros.cli import align  # noqa: E402
 from insalign_ros.cli.main import main  # noqa: E402
-from insalign_ros.core import frames  # noqa: E402
-from insalign_ros.core.aligner import StaticAligner  # noqa: E402
+from insalign_ros.core.alignment.aligner import StaticAligner  # noqa: E402
+from insalign_ros.core.nav import frames  # noqa: E402
 from insalign_ros.options import align as align_config  # noqa: E402
 
 

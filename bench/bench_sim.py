@@ -28,8 +28,8 @@ import time
 
 import numpy as np
 
-from insalign_ros.core import imu_errors
-from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
+from insalign_ros.core.nav import imu_errors
+from insalign_ros.core.sim.imu_sim import Disturbances, Site, StaticImuSimulator
 from insalign_ros.options import sim as sim_config
 
 

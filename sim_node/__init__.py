@@ -11,4 +11,4 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The ``imu_sim`` node: a thin rclpy wrapper around :mod:`insalign_ros.core.imu_sim`."""
+"""The ``imu_sim`` node: a thin rclpy wrapper around :mod:`insalign_ros.core.sim.imu_sim`."""

@@ -15,7 +15,7 @@
 ``imu_sim``: publish a simulated static IMU live (REP-145, ``imu/data_raw``).
 
 A thin translator: ROS parameters -> :class:`insalign_ros.options.sim.SimConfig` -> the core's
-:class:`~insalign_ros.core.imu_sim.StaticImuSimulator` -> :mod:`insalign_ros.messages.imu` ->
+:class:`~insalign_ros.core.sim.imu_sim.StaticImuSimulator` -> :mod:`insalign_ros.messages.imu` ->
 publishers. Parameters are the ``insalign sim`` options in snake_case (one definition, in
 :data:`insalign_ros.options.sim.OPTIONS`), plus ``time_scale``, ``publish_clock`` and
 ``publish_truth``.
@@ -51,7 +51,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from insalign_ros.core import frames
+from insalign_ros.core.nav import frames
 from insalign_ros.messages import imu as messages
 from insalign_ros.node.support import run_node, StartupError
 from insalign_ros.options import sim as sim_config

@@ -195,7 +195,7 @@ def test_output_in_ned_world_frame(paper_bag, tmp_path, capsys):
     from rosbags.typesys import get_typestore, Stores
     from scipy.spatial.transform import Rotation
 
-    from insalign_ros.core import frames
+    from insalign_ros.core.nav import frames
     out = tmp_path / 'ned.mcap'
     result, _ = align_json(capsys, paper_bag, '--latitude-deg', 35.7, '--output', out,
                            '--world-frame', 'ned')

@@ -21,7 +21,8 @@ import yaml
 
 from insalign_ros.cli.characterize import OUTPUT_FILES
 from insalign_ros.cli.main import main
-from insalign_ros.core import imu_errors, noise_classes, units
+from insalign_ros.core.nav import imu_errors, units
+from insalign_ros.core.noise import classes as noise_classes
 from insalign_ros.node import params as node_params
 
 KALIBR_KEYS = {'accelerometer_noise_density', 'accelerometer_random_walk',
@@ -206,7 +207,7 @@ def test_bad_options(mems_bag, tmp_path, capsys, argv, text):
 
 @pytest.mark.slow
 def test_three_hour_tactical_bag(tmp_path, capsys):
-    from insalign_ros.core import allan, allan_theory
+    from insalign_ros.core.noise import allan, allan_theory
     bag = simulate(tmp_path / 'tactical3h.mcap', duration=10800, grade='tactical', seed=32)
     result = _json(capsys, bag, tmp_path)
     spec = imu_errors.GRADES['tactical']

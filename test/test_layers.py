@@ -91,6 +91,57 @@ def test_imports_point_down_the_layers(path, module):
     assert upward == []
 
 
+CORE_LAYERS = {
+    'nav': 1,
+    'config': 2,
+    'ekf': 3,
+    'motion': 3,
+    'noise': 3,
+    'sim': 3,
+    'alignment': 4,
+    'studies': 5,
+}
+"""Core sub-package (or root module) -> sub-layer; the four layer-3 groups are independent."""
+
+
+def _core_group(module: str):
+    """Return the core sub-package of a module (None for ``insalign_ros.core`` itself)."""
+    parts = module.split('.')
+    return parts[2] if len(parts) > 2 else None
+
+
+def _core_sources():
+    return [(path, module) for path, module in _sources()
+            if module.startswith('insalign_ros.core.')]
+
+
+def test_every_core_module_has_a_sub_layer():
+    core = ROOT / 'insalign_ros' / 'core'
+    groups = {p.name for p in core.iterdir() if p.is_dir() and (p / '__init__.py').exists()}
+    groups |= {p.stem for p in core.glob('*.py') if p.stem != '__init__'}
+    assert groups == set(CORE_LAYERS)
+
+
+@pytest.mark.parametrize('path, module', _core_sources(), ids=lambda v: str(v))
+def test_core_imports_point_down_the_sub_layers(path, module):
+    """Import only lower sub-layers or the own group; layer-3 groups never import each other."""
+    own = _core_group(module)
+    wrong = []
+    for line, name in _package_imports(path):
+        group = _core_group(name)
+        if group is None or group == own or not name.startswith('insalign_ros.core'):
+            continue
+        if CORE_LAYERS[group] >= CORE_LAYERS[own]:
+            wrong.append(f'{path.name}:{line}: {name} ({group} {CORE_LAYERS[group]} '
+                         f'>= {own} {CORE_LAYERS[own]})')
+    assert wrong == []
+
+
+def test_core_root_holds_at_most_three_modules():
+    core = ROOT / 'insalign_ros' / 'core'
+    assert len([p for p in core.glob('*.py') if p.stem != '__init__']) <= 3
+
+
 def test_the_core_imports_only_the_core():
     core = ROOT / 'insalign_ros' / 'core'
     outside = [f'{path.name}:{line}: {name}' for path in sorted(core.rglob('*.py'))

@@ -19,8 +19,9 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import frames, imu_errors, imu_sim, motion_profile as mp
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.nav import frames, imu_errors
+from insalign_ros.core.sim import imu_sim, motion_profile as mp
 from insalign_ros.node.live_alignment import LiveAlignment
 
 L = math.radians(35.7)

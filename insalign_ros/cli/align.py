@@ -15,7 +15,8 @@
 ``insalign align``: align a recorded bag offline, as fast as the machine allows.
 
 The bag's ``sensor_msgs/Imu`` (REP-145: FLU, specific force with gravity, rate w.r.t. inertial
-space) is read in bulk and fed to the same :class:`~insalign_ros.core.aligner.StaticAligner`
+space) is read in bulk and fed to the same
+:class:`~insalign_ros.core.alignment.aligner.StaticAligner`
 the live ``fine_alignment`` node runs, with time from the message stamps. ``--output`` writes
 what the node publishes (``/imu/data`` and ``/fine_alignment/status``) as a ROS 2 bag.
 """
@@ -27,9 +28,9 @@ import sys
 
 import numpy as np
 
-from insalign_ros.core import frames
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import HEADING_MODELS
+from insalign_ros.core.nav import frames
 from insalign_ros.options import align as align_config
 from insalign_ros.options import ConfigError
 from insalign_ros.reporting import report

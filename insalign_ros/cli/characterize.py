@@ -78,7 +78,7 @@ def run(args) -> int:
         return _fail(f'--filter-period-s must be positive seconds, got {args.filter_period_s}',
                      2)
     from insalign_ros.bag import BagReadError, read_imu
-    from insalign_ros.core.allan import identify_noise
+    from insalign_ros.core.noise.allan import identify_noise
     with _progress(args) as bar:
         bar.set_postfix_str('reading')
         try:

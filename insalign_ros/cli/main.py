@@ -33,6 +33,8 @@ COMMANDS = (
      'deviation, Kalibr imu.yaml, fine_alignment parameters)'),
     ('observability', 'observability', 'observability rank of the alignment model'),
     ('montecarlo', 'montecarlo', "reproduce the paper's Monte Carlo study"),
+    ('mismatch', 'mismatch', 'Monte Carlo on IMUs the aligner was not told about (no grade '
+     'given)'),
     ('replay', 'replay', 'publish a bag on its topics, like ros2 bag play'),
     ('set-heading', 'service_calls', 'call ~/set_heading of a running fine_alignment node'),
     ('clear-heading', 'service_calls', 'call ~/clear_heading of a running fine_alignment node'),

@@ -30,8 +30,7 @@ import math  # noqa: E402, I100
 import sys  # noqa: E402
 import time  # noqa: E402
 
-from insalign_ros.core import \
-    units  # noqa: E402  (math only: no numpy at --help)
+from insalign_ros.core.nav import units  # noqa: E402  (math only: no numpy at --help)
 
 TABLE_NAME = 'results.md'
 _UNITS = {'roll': ('roll [deg]', 1.0 / units.DEG, '.4g'),
@@ -132,7 +131,7 @@ def _row_cells(row):
 
 def markdown(results, args, figures=()) -> str:
     """Return the Markdown report: set-up, the consistency tables (cases side by side), figures."""
-    from insalign_ros.core import montecarlo
+    from insalign_ros.core.studies import montecarlo
     first = results[0]
     low, high = montecarlo.ratio_band(first.runs)
     nees_low, nees_high = montecarlo.nees_band(first.runs, 3)
@@ -191,7 +190,7 @@ def run(args) -> int:
     if problem:
         print(f'insalign montecarlo: error: {problem}', file=sys.stderr)
         return 2
-    from insalign_ros.core import montecarlo
+    from insalign_ros.core.studies import montecarlo
     if args.seed is None:
         args.seed = montecarlo.DEFAULT_SEED
     cases = sorted(set(args.case))

@@ -69,7 +69,7 @@ def run(args) -> int:
     if problem:
         print(f'insalign observability: error: {problem}', file=sys.stderr)
         return 2
-    from insalign_ros.core import observability
+    from insalign_ros.core.nav import observability
     results = observability.paper_cases(math.radians(args.latitude_deg))
     if args.json:
         print(json.dumps({'cases': [result.as_dict() for result in results]}))

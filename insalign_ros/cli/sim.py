@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 
-from insalign_ros.core import frames
+from insalign_ros.core.nav import frames
 from insalign_ros.options import sim as sim_config
 from insalign_ros.options.sim import ConfigError, TRUTH_TYPES
 

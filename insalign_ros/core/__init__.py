@@ -24,7 +24,7 @@ Frames (single letters, as in Groves and pyins):
 
 ROS frames appear only at the edge and always carry their name: ``enu`` (REP-103 world,
 x east, y north, z up) and ``flu`` (REP-103 body, x forward, y left, z up). The one module that
-converts between NED/FRD and ENU/FLU is :mod:`insalign_ros.core.frames`.
+converts between NED/FRD and ENU/FLU is :mod:`insalign_ros.core.nav.frames`.
 
 Naming: a vector ``v`` expressed in frame ``a`` is ``v_a`` (``f_b`` specific force in body,
 ``omega_ie_n`` Earth rate in NED). A direction-cosine matrix taking ``b`` vectors to ``n`` is
@@ -34,8 +34,8 @@ is ``rot_nb``. Quaternions are scalar-last ``(x, y, z, w)``, the order of
 
 Units: SI everywhere inside (m, s, m/s, m/s^2, rad, rad/s). Angles given by people (latitude,
 roll, pitch, heading) carry ``_deg`` in their names and are converted once, with
-:mod:`insalign_ros.core.units`. A white-noise intensity is the root of its power spectral density
-(VRW in m/s/sqrt(s), ARW in rad/sqrt(s)).
+:mod:`insalign_ros.core.nav.units`. A white-noise intensity is the root of its power spectral
+density (VRW in m/s/sqrt(s), ARW in rad/sqrt(s)).
 
 Attitude: roll, pitch and heading are the aerospace Euler angles of ``C_nb``
 (``Rotation.from_euler('ZYX', [heading, pitch, roll])``): heading clockwise from true north,

@@ -16,9 +16,8 @@
 import dataclasses
 import math
 
-from insalign_ros.core import earth, units
-from insalign_ros.core.imu_errors import ImuErrorSpec
-from insalign_ros.core.zero_rate import ZERO_RATE_MODES
+from insalign_ros.core.nav import earth, units
+from insalign_ros.core.nav.imu_errors import ImuErrorSpec
 
 HEADING_MODELS = ('constant', 'white')
 """How the error of a heading reference behaves.
@@ -31,6 +30,10 @@ unknown amount (a runway direction known to 0.1 deg); the filter carries it as a
 COARSE_PRIORS = ('window', 'paper')
 """Heading prior of fine alignment after coarse alignment: the coarse window's own sigma, or
 at least ``initial_attitude_sd_rad`` (eq. 35), as before the zero-rate work."""
+ZERO_RATE_MODES = ('auto', 'on', 'off')
+"""Zero-angular-rate aid: ``on``: always, noise ``zero_rate_sigma_rad``; ``auto``: noise
+identified from the data (at least ``zero_rate_sigma_rad``); ``off``: the paper's filter (ZUPT
+only)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,7 +94,8 @@ class AlignmentConfig:
     """After this many consecutive rejected ZUPTs the aligner restarts at coarse (with the
     stationarity detector: rejected while the detector calls the IMU at rest)."""
     stationarity_detector: bool = True
-    """Decide rest / moving per interval on the raw IMU (:mod:`insalign_ros.core.stationarity`):
+    """Decide rest / moving per interval on the raw IMU
+    (:mod:`insalign_ros.core.motion.stationarity`):
     moving intervals get no ZUPT, the INS coasts and moves up to ``max_motion_s`` keep the
     alignment. False: the ZUPT gate alone, restarting after ``motion_reset_count`` rejections."""
     stationarity_false_alarm: float = 1e-4
@@ -110,17 +114,17 @@ class AlignmentConfig:
     """A stamp this far behind the last one is a time jump (looping bag): full reset."""
     noise_auto: bool = False
     """``noise: auto``: identify the white noise from the data and take the bias priors
-    from the class table (core/noise_online.py); the noise figures above are then replaced
+    from the class table (core/noise/online.py); the noise figures above are then replaced
     at the end of the coarse window. False: the figures above as given."""
     adapt_noise: bool = True
     """Inflate the noise when the NIS monitor finds the filter overconfident
-    (core/nis_monitor.py)."""
+    (core/noise/nis_monitor.py)."""
 
     coarse_prior: str = 'window'
     """Heading prior of fine alignment after coarse alignment: ``window`` (the coarse window's
     own predicted sigma) or ``paper`` (at least ``initial_attitude_sd_rad``, eq. 35)."""
     zero_rate: str = 'auto'
-    """The zero-angular-rate aid (:mod:`insalign_ros.core.zero_rate`): ``auto`` (noise
+    """The zero-angular-rate aid (:mod:`insalign_ros.core.ekf.zero_rate`): ``auto`` (noise
     identified from the data), ``on`` (noise ``zero_rate_sigma_rad``) or ``off``."""
     zero_rate_sigma_rad: float = 1e-7
     """Angular disturbance of the body per filter interval [rad]: the aid's measurement noise

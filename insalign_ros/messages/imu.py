@@ -15,7 +15,7 @@
 The ROS message boundary for IMU data: core arrays <-> ROS messages, ns <-> Time.
 
 The core works in NED/FRD (see :mod:`insalign_ros.core`); messages follow REP-103/145 (FLU
-body, ENU world). Every frame change below goes through :mod:`insalign_ros.core.frames`.
+body, ENU world). Every frame change below goes through :mod:`insalign_ros.core.nav.frames`.
 Only message types are imported from ROS (no rclpy node machinery), so this module is cheap to
 import in tools.
 
@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header, String
 
-from insalign_ros.core import frames
+from insalign_ros.core.nav import frames
 
 NO_ORIENTATION_COVARIANCE = np.array([-1.0] + [0.0] * 8)
 """REP-145 marker of an unreported orientation, row-major 3x3 flattened."""

@@ -15,7 +15,7 @@
 ROS messages of the aligner's outputs (AlignmentStatus) from report summaries.
 
 No frame conversion happens here: :mod:`insalign_ros.reporting.report` (through
-:mod:`insalign_ros.core.frames`) has already put everything on REP-103 axes.
+:mod:`insalign_ros.core.nav.frames`) has already put everything on REP-103 axes.
 """
 
 import math

@@ -14,11 +14,12 @@
 """
 The aligner as the live node drives it, one IMU message at a time (ROS-free).
 
-:class:`LiveAlignment` wraps :class:`~insalign_ros.core.aligner.StaticAligner` (the same object
+:class:`LiveAlignment` wraps :class:`~insalign_ros.core.alignment.aligner.StaticAligner` (the same
+object
 ``insalign align`` runs, fed the same stamps, so the estimates are the same) and keeps what the
 node publishes ready: the report summary of the latest solution and the constant part of every
 ``imu/data`` message until the next filter step. All frame changes go through
-:mod:`insalign_ros.core.frames` (via :mod:`insalign_ros.reporting.report`).
+:mod:`insalign_ros.core.nav.frames` (via :mod:`insalign_ros.reporting.report`).
 """
 
 import math
@@ -26,9 +27,9 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames, strapdown
-from insalign_ros.core.aligner import StaticAligner
-from insalign_ros.core.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
+from insalign_ros.core.alignment.aligner import StaticAligner
+from insalign_ros.core.alignment.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
+from insalign_ros.core.nav import earth, frames, strapdown
 from insalign_ros.options.align import check_heading_request
 from insalign_ros.reporting import report
 
@@ -157,7 +158,7 @@ class LiveAlignment:
     # -- state --------------------------------------------------------------------------------
     @property
     def phase(self) -> int:
-        """Phase of the aligner (PHASE_* of :mod:`insalign_ros.core.solution`)."""
+        """Phase of the aligner (PHASE_* of :mod:`insalign_ros.core.alignment.solution`)."""
         return self.aligner.phase
 
     @property

@@ -21,16 +21,16 @@ turns the values into the core's SI :class:`~insalign_ros.core.config.AlignmentC
 This module is ROS-free.
 Defaults are the paper's (Table 1, eq. 33-36), except the noise: with no grade and no noise
 figure given, ``noise: auto`` identifies the white noise from the data and takes the bias priors
-from the class table (:mod:`insalign_ros.core.noise_online`); ``grade: paper`` (or
+from the class table (:mod:`insalign_ros.core.noise.online`); ``grade: paper`` (or
 ``noise: given``) is the paper's Table 1.
 """
 
 import dataclasses
 import math
 
-from insalign_ros.core import imu_errors, units
-from insalign_ros.core.config import AlignmentConfig, COARSE_PRIORS, HEADING_MODELS
-from insalign_ros.core.zero_rate import ZERO_RATE_MODES
+from insalign_ros.core.config import (AlignmentConfig, COARSE_PRIORS, HEADING_MODELS,
+                                      ZERO_RATE_MODES)
+from insalign_ros.core.nav import imu_errors, units
 from insalign_ros.options import ConfigError, Option
 
 INITIAL_ATTITUDE_MODES = ('coarse', 'given', 'coarse_with_heading')

@@ -18,7 +18,7 @@ Every option is declared once in :data:`OPTIONS`, with its unit in its name. The
 its flags from it (``latitude_deg`` -> ``--latitude-deg``), the node its ROS parameters (same
 snake_case names, descriptors with the unit, ranges and read-only flags), and
 :class:`SimConfig` turns the values into the core's SI objects (:class:`~insalign_ros.core.
-imu_sim.Site`, :class:`~insalign_ros.core.imu_errors.ImuErrorSpec`, :class:`~insalign_ros.
+imu_sim.Site`, :class:`~insalign_ros.core.nav.imu_errors.ImuErrorSpec`, :class:`~insalign_ros.
 core.imu_sim.Disturbances`). This module is ROS-free.
 """
 
@@ -28,8 +28,9 @@ import re
 
 import numpy as np
 
-from insalign_ros.core import frames, imu_errors, motion_profile, units
-from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
+from insalign_ros.core.nav import frames, imu_errors, units
+from insalign_ros.core.sim import motion_profile
+from insalign_ros.core.sim.imu_sim import Disturbances, Site, StaticImuSimulator
 from insalign_ros.options import ConfigError, Option  # noqa: F401 (re-exported)
 
 DEFAULT_START_TIME_S = 1_700_000_000.0

@@ -24,7 +24,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
 
-from insalign_ros.core import allan, units
+from insalign_ros.core.nav import units
+from insalign_ros.core.noise import allan
 
 AXIS_COLORS = ('tab:red', 'tab:green', 'tab:blue')
 DPI = 110
@@ -60,7 +61,7 @@ def _panel(ax, axes, scale, title, unit):
 
 
 def write_allan_figure(noise, path, title='') -> str:
-    """Write the PNG of an :class:`~insalign_ros.core.allan.ImuNoise` to path; return path."""
+    """Write the PNG of an :class:`~.allan.ImuNoise` to path; return path."""
     fig = Figure(figsize=(12.0, 5.0), dpi=DPI)
     FigureCanvasAgg(fig)
     gyro_ax, accel_ax = fig.subplots(1, 2)

@@ -14,7 +14,7 @@
 """
 What ``insalign characterize`` reports of an identified IMU: table, JSON, Kalibr and ROS files.
 
-The figures come from :func:`insalign_ros.core.allan.identify_noise`. Two files are derived:
+The figures come from :func:`insalign_ros.core.noise.allan.identify_noise`. Two files are derived:
 
 - ``imu.yaml`` in Kalibr's format (its wiki, "IMU Noise Model"): continuous-time noise
   densities ``accelerometer_noise_density`` [m/s^2/sqrt(Hz)] and ``gyroscope_noise_density``
@@ -35,7 +35,8 @@ The figures come from :func:`insalign_ros.core.allan.identify_noise`. Two files 
 import math
 import textwrap
 
-from insalign_ros.core import noise_classes, units
+from insalign_ros.core.nav import units
+from insalign_ros.core.noise import classes as noise_classes
 from insalign_ros.options.align import OPTIONS_BY_NAME
 
 AXES = ('x', 'y', 'z')

@@ -31,7 +31,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
 
-from insalign_ros.core import units
+from insalign_ros.core.nav import units
 
 FIGURES = ('fig1_velocity.png', 'fig2_attitude.png', 'fig3_attitude_zoom.png',
            'fig4_roll_pitch_error.png', 'fig5_heading_error.png',

@@ -14,11 +14,11 @@
 """
 What an alignment reports, in REP-103 terms and in people's units (ROS-free).
 
-:func:`summarize` turns a core :class:`~insalign_ros.core.solution.Solution` into one flat
-dict: the JSON of ``insalign align --json``, the fields of ``AlignmentStatus`` and the values
+:func:`summarize` turns a core :class:`~insalign_ros.core.alignment.solution.Solution` into one
+flat dict: the JSON of ``insalign align --json``, the fields of ``AlignmentStatus`` and the values
 of ``/diagnostics`` all come from it, so they cannot disagree. Frames are converted with
-:mod:`insalign_ros.core.frames` only: orientation of the FLU sensor w.r.t. ENU, covariance about
-the fixed ENU axes, biases in the FLU frame of the input message.
+:mod:`insalign_ros.core.nav.frames` only: orientation of the FLU sensor w.r.t. ENU, covariance
+about the fixed ENU axes, biases in the FLU frame of the input message.
 """
 
 import math
@@ -26,8 +26,9 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import coarse, frames, solution as solution_mod, units
+from insalign_ros.core.alignment import coarse, solution as solution_mod
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.nav import frames, units
 
 
 def floors(config: AlignmentConfig) -> dict:

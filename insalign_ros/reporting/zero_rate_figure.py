@@ -17,7 +17,7 @@ The figure of the zero-angular-rate aid: heading sigma against time, with Monte 
 Curves: the filter's own heading sigma on the paper's case (level, L = 35.7 deg, Table 1,
 eq. 35's P0, from t = 0 at 1 Hz) with ZUPT only and with ZUPT + zero rate of a still body
 (0.1 urad per interval), the ARW line ``ARW / (Omega cos L sqrt(t))``, and the RMS heading
-error over Monte Carlo runs of the paper's study (:mod:`insalign_ros.core.montecarlo`) with
+error over Monte Carlo runs of the paper's study (:mod:`insalign_ros.core.studies.montecarlo`) with
 ``zero_rate`` off and auto. The default settings per second of data (10 s coarse window
 included, ``zero_rate: auto``) are drawn too.
 
@@ -33,10 +33,12 @@ from matplotlib.figure import Figure
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames, imu_errors, imu_sim, montecarlo
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.fine_filter import FineAlignmentFilter
+from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
+from insalign_ros.core.nav import earth, frames, imu_errors
+from insalign_ros.core.sim import imu_sim
+from insalign_ros.core.studies import montecarlo
 
 LATITUDE_DEG = 35.7
 DURATION_S = 600.0

@@ -25,7 +25,7 @@ rosbags_highlevel = pytest.importorskip('rosbags.highlevel')
 rosbags_typesys = pytest.importorskip('rosbags.typesys')
 
 from insalign_ros.cli.main import main  # noqa: E402
-from insalign_ros.core import earth, frames, units  # noqa: E402
+from insalign_ros.core.nav import earth, frames, units  # noqa: E402
 from insalign_ros.options import sim as sim_config  # noqa: E402
 
 ARGV = ['--duration', '20', '--rate', '100', '--roll-deg', '10', '--pitch-deg', '-5',

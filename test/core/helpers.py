@@ -24,9 +24,9 @@ import numpy as np
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames, units
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.nav import earth, frames, units
 
 PAPER_LATITUDE_RAD = math.radians(35.7)
 """Latitude of the paper's covariance analysis (the issue's table)."""
@@ -183,7 +183,7 @@ def perfect_filter_run(config, steps, heading=None, rot=None,
     ``(heading_rad, sigma_rad[, model])`` for a heading reference. Returns the filter and the
     records as an array.
     """
-    from insalign_ros.core.fine_filter import FineAlignmentFilter
+    from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
     rot = Rotation.identity(1) if rot is None else rot
     filt = FineAlignmentFilter(config, rot)
     if heading is not None:

@@ -19,9 +19,10 @@ import math
 import numpy as np
 
 from helpers import phi_errors, rph_errors, stamps_ns, T0_NS
-from insalign_ros.core import frames, imu_errors, imu_sim, motion_profile as mp
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.nav import frames, imu_errors
+from insalign_ros.core.sim import imu_sim, motion_profile as mp
 
 L = math.radians(35.7)
 PAPER = imu_errors.GRADES['paper']

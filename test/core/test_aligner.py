@@ -21,9 +21,12 @@ import pytest
 
 from helpers import (DEG, PAPER_LATITUDE_RAD, perfect_imu, rms_ratio_band, rph_errors, stamps_ns,
                      T0_NS)
-from insalign_ros.core import coarse, fine_filter, frames, imu_errors, imu_sim, solution
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment import coarse, solution
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.ekf import fine_filter
+from insalign_ros.core.nav import frames, imu_errors
+from insalign_ros.core.sim import imu_sim
 
 L = PAPER_LATITUDE_RAD
 RATE = 100.0

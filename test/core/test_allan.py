@@ -18,8 +18,9 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import allan, allan_fit, allan_theory, imu_errors
-from insalign_ros.core.imu_sim import Disturbances, simulate_static_imu, Site
+from insalign_ros.core.nav import imu_errors
+from insalign_ros.core.noise import allan, allan_fit, allan_theory
+from insalign_ros.core.sim.imu_sim import Disturbances, simulate_static_imu, Site
 
 RATE_HZ = 100.0
 DT = 1.0 / RATE_HZ

@@ -20,7 +20,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from helpers import perfect_measurements
-from insalign_ros.core import coarse, earth, frames, units
+from insalign_ros.core.alignment import coarse
+from insalign_ros.core.nav import earth, frames, units
 
 ATTITUDES_DEG = [(0.0, 0.0, 0.0),        # level, north
                  (0.0, 0.0, 90.0),       # level, east

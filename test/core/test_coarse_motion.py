@@ -18,9 +18,11 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import coarse, frames, imu_errors, imu_sim
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment import coarse
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.nav import frames, imu_errors
+from insalign_ros.core.sim import imu_sim
 
 L = math.radians(35.7)
 RPH = np.radians([1.0, -2.0, 137.0])

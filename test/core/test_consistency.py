@@ -34,8 +34,9 @@ import pytest
 from helpers import (initial_rot_with_errors, mean_nees_band, nees, paper_config,
                      PAPER_LATITUDE_RAD, phi_errors, rest_motion_specific_force, rms_ratio_band,
                      rph_errors, solutions_at, stamps_ns)
-from insalign_ros.core import error_model, frames, imu_errors, imu_sim
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
+from insalign_ros.core.nav import error_model, frames, imu_errors
+from insalign_ros.core.sim import imu_sim
 
 RUNS = 25
 RATE_HZ = 20.0  # the filter sees 1 s increments; 20 Hz keeps the simulation small

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import earth
+from insalign_ros.core.nav import earth
 
 A = 6378137.0
 B = 6356752.3142  # WGS-84 semi-minor axis [m], TR8350.2 table 3.3

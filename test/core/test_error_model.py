@@ -20,7 +20,7 @@ import pytest
 from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, error_model, frames, strapdown, units
+from insalign_ros.core.nav import earth, error_model, frames, strapdown, units
 
 LAT = math.radians(35.7)
 

@@ -27,8 +27,10 @@ from scipy.spatial.transform import Rotation
 from helpers import (DEG, DEG_PER_HOUR, initial_rot_with_errors, MICRO_G, paper_config,
                      PAPER_LATITUDE_RAD, perfect_filter_run, perfect_imu, perfect_measurements,
                      rms_ratio_band, rph_errors, run_aligner, solutions_at, stamps_ns)
-from insalign_ros.core import earth, error_model, fine_filter, frames, imu_errors, imu_sim
-from insalign_ros.core.fine_filter import FineAlignmentFilter
+from insalign_ros.core.ekf import fine_filter
+from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
+from insalign_ros.core.nav import earth, error_model, frames, imu_errors
+from insalign_ros.core.sim import imu_sim
 
 L = PAPER_LATITUDE_RAD
 TIMES_S = [10, 60, 120, 300, 600]

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-Hand-worked cases for every function of insalign_ros.core.frames.
+Hand-worked cases for every function of insalign_ros.core.nav.frames.
 
 Expected values are written out from the geometry (which way each body axis points), not
 computed with the functions under test.
@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import frames
+from insalign_ros.core.nav import frames
 
 D = math.radians
 S45 = math.sqrt(0.5)

@@ -21,8 +21,9 @@ import pytest
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames, imu_errors, units
-from insalign_ros.core.imu_sim import Disturbances, simulate_static_imu, Site, StaticImuSimulator
+from insalign_ros.core.nav import earth, frames, imu_errors, units
+from insalign_ros.core.sim.imu_sim import (Disturbances, simulate_static_imu, Site,
+                                           StaticImuSimulator)
 from insalign_ros.options import sim as sim_config
 
 D = math.radians

@@ -16,8 +16,8 @@
 import numpy as np
 import pytest
 
-from insalign_ros.core import input_gate
-from insalign_ros.core.input_gate import GateCounters, InputGate
+from insalign_ros.core.alignment import input_gate
+from insalign_ros.core.alignment.input_gate import GateCounters, InputGate
 
 S = 1_000_000_000  # one second in ns
 MS = 1_000_000

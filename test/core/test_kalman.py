@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import kalman
+from insalign_ros.core.nav import kalman
 
 
 @pytest.mark.parametrize('q, T', [(2.5, 1.0), (1e-8, 0.01), (3.0, 7.5)])

@@ -26,7 +26,7 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import montecarlo as mc
+from insalign_ros.core.studies import montecarlo as mc
 
 SMALL = {'runs': 10, 'duration_s': 150.0, 'seed': 4}
 

@@ -26,9 +26,10 @@ import numpy as np
 import pytest
 
 from helpers import mean_nees_band, rms_ratio_band, T0_NS
-from insalign_ros.core import fine_filter, frames
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.ekf import fine_filter
+from insalign_ros.core.nav import frames
 
 CONFIG = dataclasses.replace(AlignmentConfig(latitude_rad=ms.L).with_sensor(ms.PAPER),
                              stationarity_detector=True, stationarity_false_alarm=1e-4,

@@ -20,8 +20,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from helpers import PAPER_LATITUDE_RAD
-from insalign_ros.core import earth, frames, imu_errors, imu_sim, motion_profile as mp
-from insalign_ros.core import strapdown
+from insalign_ros.core.nav import earth, frames, imu_errors
+from insalign_ros.core.nav import strapdown
+from insalign_ros.core.sim import imu_sim, motion_profile as mp
 
 L = PAPER_LATITUDE_RAD
 PERFECT = imu_errors.ImuErrorSpec(0.0, 0.0, 0.0, 0.0)

@@ -19,10 +19,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from insalign_ros.core import earth, frames, imu_errors, imu_sim, plausibility
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.nis_monitor import NisMonitor
+from insalign_ros.core.nav import earth, frames, imu_errors
+from insalign_ros.core.noise import plausibility
+from insalign_ros.core.noise.nis_monitor import NisMonitor
+from insalign_ros.core.sim import imu_sim
 
 LAT = math.radians(35.7)
 

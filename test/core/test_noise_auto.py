@@ -24,11 +24,13 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import frames, imu_errors, imu_sim, mismatch_study, units
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.montecarlo import ratio_band
-from insalign_ros.core.noise_online import NoiseIdentifier
+from insalign_ros.core.nav import frames, imu_errors, units
+from insalign_ros.core.noise.online import NoiseIdentifier
+from insalign_ros.core.sim import imu_sim
+from insalign_ros.core.studies import mismatch_study
+from insalign_ros.core.studies.montecarlo import ratio_band
 
 LAT = math.radians(35.7)
 SITE = imu_sim.Site(LAT)

@@ -18,8 +18,9 @@ import math
 
 import pytest
 
-from insalign_ros.core import imu_errors, noise_classes, units
-from insalign_ros.core.noise_classes import BOUNDARIES, classify, NOISE_CLASSES, priors
+from insalign_ros.core.nav import imu_errors, units
+from insalign_ros.core.noise import classes as noise_classes
+from insalign_ros.core.noise.classes import BOUNDARIES, classify, NOISE_CLASSES, priors
 
 DSQH = units.DEG_PER_SQRT_HOUR
 

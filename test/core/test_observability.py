@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import earth, error_model, frames, observability
+from insalign_ros.core.nav import earth, error_model, frames, observability
 
 LATITUDES_DEG = [0.0, 35.7, 60.0, -60.0, 80.0]
 

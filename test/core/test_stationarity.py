@@ -20,7 +20,9 @@ import pytest
 from scipy import stats
 
 from helpers import PAPER_LATITUDE_RAD
-from insalign_ros.core import imu_errors, imu_sim, motion_profile as mp, stationarity
+from insalign_ros.core.motion import stationarity
+from insalign_ros.core.nav import imu_errors
+from insalign_ros.core.sim import imu_sim, motion_profile as mp
 
 L = PAPER_LATITUDE_RAD
 RATE = 100

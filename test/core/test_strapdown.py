@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames, imu_errors, imu_sim, strapdown
+from insalign_ros.core.nav import earth, frames, imu_errors, strapdown
+from insalign_ros.core.sim import imu_sim
 
 LAT = math.radians(35.7)
 PERFECT = imu_errors.ImuErrorSpec(0.0, 0.0, 0.0, 0.0)

@@ -28,10 +28,12 @@ from scipy.spatial.transform import Rotation
 
 from helpers import (DEG, paper_config, PAPER_LATITUDE_RAD, perfect_filter_run,
                      perfect_measurements, stamps_ns)
-from insalign_ros.core import error_model, frames, imu_errors, imu_sim, kalman, zero_rate
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.fine_filter import FineAlignmentFilter
+from insalign_ros.core.ekf import zero_rate
+from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
+from insalign_ros.core.nav import error_model, frames, imu_errors, kalman
+from insalign_ros.core.sim import imu_sim
 
 L = PAPER_LATITUDE_RAD
 TIMES_S = [10, 30, 60, 120, 300, 600]

@@ -14,7 +14,7 @@
 """
 Monte Carlo consistency of the zero-angular-rate aid (``zero_rate: auto``).
 
-Still and disturbed bodies (issue 9); the paper's set-up otherwise (core/montecarlo.py).
+Still and disturbed bodies (issue 9); the paper's set-up otherwise (core/studies/montecarlo.py).
 """
 
 import math
@@ -22,8 +22,8 @@ import math
 import numpy as np
 import pytest
 
-from insalign_ros.core import montecarlo as mc
-from insalign_ros.core.imu_errors import GRADES
+from insalign_ros.core.nav.imu_errors import GRADES
+from insalign_ros.core.studies import montecarlo as mc
 
 
 def _all_consistent(res):

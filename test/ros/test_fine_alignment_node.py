@@ -45,7 +45,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 from insalign_ros.bag import iter_bag, read_imu  # noqa: E402
 from insalign_ros.cli import main as cli_main  # noqa: E402
 from insalign_ros.cli.align import align_arrays  # noqa: E402
-from insalign_ros.core import earth, frames  # noqa: E402
+from insalign_ros.core.nav import earth, frames  # noqa: E402
 from insalign_ros.messages import imu as messages  # noqa: E402
 from insalign_ros.node.fine_alignment import FineAlignmentNode, StartupError  # noqa: E402
 from insalign_ros.options import align as align_config  # noqa: E402

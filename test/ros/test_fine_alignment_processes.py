@@ -39,7 +39,7 @@ from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
 from insalign_ros.bag.reader import bag_summary  # noqa: E402
-from insalign_ros.core import frames  # noqa: E402
+from insalign_ros.core.nav import frames  # noqa: E402
 from insalign_ros.messages import imu_wire  # noqa: E402
 
 SIM, NODE = 'sim_node.imu_sim_node', 'insalign_ros.node.fine_alignment'

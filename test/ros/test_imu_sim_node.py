@@ -31,7 +31,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from insalign_ros.core import earth, units  # noqa: E402
+from insalign_ros.core.nav import earth, units  # noqa: E402
 
 MODULE = 'sim_node.imu_sim_node'
 # Sensor-data QoS (best effort, volatile) with a deeper queue, so that the test never drops.

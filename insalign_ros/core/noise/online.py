@@ -33,7 +33,7 @@ not noise.
 
 All runs of a batch are taken as the same IMU model (a Monte Carlo study) and pooled; the
 noisiest axis sets the isotropic density of the filter (the safe side). The turn-on bias priors
-cannot come from static data; they come from :mod:`insalign_ros.core.noise_classes`, keyed by the
+cannot come from static data; they come from :mod:`insalign_ros.core.noise.classes`, keyed by the
 identified class, and :class:`NoiseReport` states them.
 """
 
@@ -44,8 +44,9 @@ import math
 import numpy as np
 from scipy import stats
 
-from insalign_ros.core import bias_instability, noise_classes, units
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.nav import units
+from insalign_ros.core.noise import bias_instability, classes as noise_classes
 
 GYRO_RW_UNIT = units.DEG_PER_HOUR / 60.0
 """One deg/h/sqrt(h) in rad/s/sqrt(s)."""

@@ -16,7 +16,7 @@ Vectorized simulation of a static (or swaying) strapdown IMU on the rotating Ear
 
 The output is what a REP-145 IMU measures, in the core's FRD body frame: specific force
 ``f_b`` (gravity reaction included, about (0, 0, -g) when level) and angular rate w.r.t.
-inertial space ``omega_ib_b`` (Earth rate included). :mod:`insalign_ros.core.frames` turns
+inertial space ``omega_ib_b`` (Earth rate included). :mod:`insalign_ros.core.nav.frames` turns
 them into FLU at the ROS edge.
 
 Two forms share one implementation:
@@ -37,9 +37,9 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames, strapdown
-from insalign_ros.core.imu_errors import ImuErrorSpec
-from insalign_ros.core.motion_profile import MotionProfile
+from insalign_ros.core.nav import earth, frames, strapdown
+from insalign_ros.core.nav.imu_errors import ImuErrorSpec
+from insalign_ros.core.sim.motion_profile import MotionProfile
 
 DRAW_COLUMNS = 18
 """Standard normals per sample: accel noise, gyro noise, accel and gyro Gauss-Markov driving
@@ -224,7 +224,7 @@ class StaticImuSimulator:
     runs : int, optional
         Number of independent runs sharing the true attitude (a leading axis on the arrays).
     motion : MotionProfile, optional
-        A motion scenario (:mod:`insalign_ros.core.motion_profile`) on top of the rest
+        A motion scenario (:mod:`insalign_ros.core.sim.motion_profile`) on top of the rest
         attitude and the sway; None (the default) keeps the static model unchanged.
 
     Notes

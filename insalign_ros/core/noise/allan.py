@@ -16,7 +16,7 @@ Noise identification of an IMU at rest: Allan deviation and the IEEE-952-style f
 
 Per axis, the overlapping Allan deviation (``allantools.oadev``) on log-spaced cluster times,
 read the way IEEE Std 952 Annex C, allan_variance_ros, imu_utils and kalibr_allan read it
-(:mod:`insalign_ros.core.allan_fit`): white noise ``N`` (ARW [rad/sqrt(s)], VRW
+(:mod:`insalign_ros.core.noise.allan_fit`): white noise ``N`` (ARW [rad/sqrt(s)], VRW
 [m/s/sqrt(s)]) from the -1/2 line at tau = 1 s, bias instability ``B`` ([rad/s], [m/s^2]) from
 the floor / 0.664, rate random walk ``K`` ([rad/s/sqrt(s)], [m/s^2/sqrt(s)]) from the +1/2
 line at tau = 3 s; a term the record does not show is a 2-sigma upper bound.
@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-from insalign_ros.core.allan_fit import (  # noqa: F401 (AxisNoise, FLICKER_FLOOR: public here too)
+from insalign_ros.core.noise.allan_fit import (  # noqa: F401 (public here too)
     AxisNoise, fit_axis, FLICKER_FLOOR, relative_sigma, RRW_READ_TAU_S, WHITE_READ_TAU_S)
 
 POINTS_PER_DECADE = 10
@@ -83,8 +83,8 @@ class ImuNoise:
         return max(axis.white_noise for axis in self.accel)
 
     def noise_class(self):
-        """Return the :class:`~insalign_ros.core.noise_classes.NoiseClass` of the gyro ARW."""
-        from insalign_ros.core import noise_classes
+        """Return the :class:`~insalign_ros.core.noise.classes.NoiseClass` of the gyro ARW."""
+        from insalign_ros.core.noise import classes as noise_classes
         return noise_classes.classify(self.gyro_arw, self.accel_vrw)
 
 

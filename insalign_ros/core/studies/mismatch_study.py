@@ -17,26 +17,27 @@ The mismatch Monte Carlo: honest alignment on an IMU it was not told about.
 For each simulated IMU (:data:`CASES`: every grade, and the paper's IMU under random and
 sinusoidal vibration and under sway), ``runs`` seeded runs with a random attitude (roll and
 pitch uniform in +-5 deg, heading uniform in [0, 360)) are aligned by one batched
-:class:`~insalign_ros.core.aligner.StaticAligner` with **no grade given** (``noise_auto``) and
+:class:`~insalign_ros.core.alignment.aligner.StaticAligner` with **no grade given**
+(``noise_auto``) and
 the defaults of ``insalign align`` (10 s coarse window, 1 s filter period). At the end, per
 angle: RMS(error / sigma) over the runs against the chi-square 95 % band for that many runs
-(:func:`~insalign_ros.core.montecarlo.ratio_band`), the largest ``|error| / sigma``, and the
-alignment restarts. A heading the class cannot resolve is reported unknown (sigma pi); it
+(:func:`~insalign_ros.core.studies.montecarlo.ratio_band`), the largest ``|error| / sigma``, and
+the alignment restarts. A heading the class cannot resolve is reported unknown (sigma pi); it
 counts as honest and only roll and pitch are tested.
 
-``python -m insalign_ros.core.mismatch_study [--runs 50]`` prints the table of the README.
+``insalign mismatch [--runs 50]`` prints the table of the README.
 """
 
-import argparse
 import dataclasses
 import math
 
 import numpy as np
 
-from insalign_ros.core import frames, imu_errors, imu_sim, units
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.montecarlo import ratio_band
+from insalign_ros.core.nav import frames, imu_errors
+from insalign_ros.core.sim import imu_sim
+from insalign_ros.core.studies.montecarlo import ratio_band
 
 LATITUDE_DEG = 35.7
 """Latitude of the study (the paper's) [deg]."""
@@ -177,31 +178,3 @@ def table(results) -> str:
                      f'{heading} | {r.band[0]:.2f}-{r.band[1]:.2f} | {mx} | {hsd} | {r.resets} '
                      f'| {cls} |')
     return '\n'.join(lines)
-
-
-def main(argv=None):
-    """Print the study's table."""
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--runs', type=int, default=50)
-    parser.add_argument('--duration-s', type=float, default=600.0)
-    parser.add_argument('--rate-hz', type=float, default=100.0)
-    parser.add_argument('--seed', type=int, default=1)
-    parser.add_argument('--zero-rate', default='off', choices=('off', 'auto', 'on'),
-                        help='the zero-rate aid (default: off, pinned)')
-    parser.add_argument('--given-paper', action='store_true',
-                        help='align with the old default (Table 1 as given) instead of auto')
-    args = parser.parse_args(argv)
-    config = given_paper_config() if args.given_paper else None
-    results = []
-    for name in CASES:
-        results.append(run_case(name, args.runs, args.duration_s, args.rate_hz, args.seed,
-                                config, args.zero_rate))
-        print(f'{name}: done', flush=True)
-    print(table(results))
-    print(f'latitude {LATITUDE_DEG} deg, {args.duration_s:g} s at {args.rate_hz:g} Hz, '
-          f'seed {args.seed}, zero_rate {args.zero_rate}; gyro ARW unit '
-          f'{units.DEG_PER_SQRT_HOUR:.3g} rad/sqrt(s)')
-
-
-if __name__ == '__main__':
-    main()

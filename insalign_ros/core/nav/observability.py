@@ -28,7 +28,7 @@ import itertools
 
 import numpy as np
 
-from insalign_ros.core import earth, error_model
+from insalign_ros.core.nav import earth, error_model
 
 _RANK_TOL = 1e-9
 

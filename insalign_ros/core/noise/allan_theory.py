@@ -14,10 +14,10 @@
 """
 Closed-form Allan variances of the simulator's error processes (IEEE Std 952, Annex C).
 
-These say what :mod:`insalign_ros.core.allan` must find on simulated data, and define the
+These say what :mod:`insalign_ros.core.noise.allan` must find on simulated data, and define the
 reference "bias instability" of a simulated sensor. The simulator has no flicker noise: its
 bias instability is a first-order Gauss-Markov bias of steady-state sigma ``s`` and
-correlation time ``T`` (:class:`insalign_ros.core.imu_errors.ImuErrorSpec`). Its Allan
+correlation time ``T`` (:class:`insalign_ros.core.nav.imu_errors.ImuErrorSpec`). Its Allan
 variance (driving-noise density ``q = 2 s^2 / T``) is::
 
     AVAR_GM(tau) = (q T^2 / tau) [1 - (T / 2 tau) (3 - 4 exp(-tau/T) + exp(-2 tau/T))]
@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from insalign_ros.core.allan_fit import FLICKER_FLOOR
+from insalign_ros.core.noise.allan_fit import FLICKER_FLOOR
 
 
 def white_avar(density: float, tau_s) -> np.ndarray:

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-The IEEE-952-style reading of one axis's Allan deviation (see :mod:`insalign_ros.core.allan`).
+The IEEE-952-style reading of one axis's Allan deviation (see :mod:`.allan`).
 
 - white noise ``N``: the line of slope -1/2 through the longest run (at least :data:`MIN_RUN`
   points) whose local slope is -1/2 +- :data:`SLOPE_TOLERANCE`, read at tau = 1 s;

@@ -14,8 +14,8 @@
 """
 The paper's Monte Carlo study (section "Simulation Results", Figs. 1-8), vectorized over runs.
 
-One :class:`~insalign_ros.core.aligner.StaticAligner` with ``runs`` independent alignments is
-fed a static IMU simulated in chunks (memory stays bounded for long records)::
+One :class:`~insalign_ros.core.alignment.aligner.StaticAligner` with ``runs`` independent
+alignments is fed a static IMU simulated in chunks (memory stays bounded for long records)::
 
     result = run_study(2, runs=25, duration_s=600.0, seed=1)
     for row in result.statistics():
@@ -48,12 +48,12 @@ import numpy as np
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import error_model, frames
-from insalign_ros.core.aligner import StaticAligner
+from insalign_ros.core.alignment.aligner import StaticAligner
+from insalign_ros.core.alignment.solution import PHASE_FINE, Solution
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
-from insalign_ros.core.imu_errors import GRADES, ImuErrorSpec
-from insalign_ros.core.imu_sim import Disturbances, Site, StaticImuSimulator
-from insalign_ros.core.solution import PHASE_FINE, Solution
+from insalign_ros.core.nav import error_model, frames
+from insalign_ros.core.nav.imu_errors import GRADES, ImuErrorSpec
+from insalign_ros.core.sim.imu_sim import Disturbances, Site, StaticImuSimulator
 
 CASES = {1: 'zupt', 2: 'zupt_heading'}
 """The paper's two cases: ZUPT (eq. 31), ZUPT and a known heading (eq. 32)."""
@@ -302,10 +302,10 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
         bias at 10-30 s; with it every ratio is 0.95-1.07).
     zero_rate : str
         The filter's zero-angular-rate aid, ``off`` (the paper's filter, the committed
-        study), ``on`` or ``auto`` (:mod:`insalign_ros.core.zero_rate`).
+        study), ``on`` or ``auto`` (:mod:`insalign_ros.core.ekf.zero_rate`).
     disturbances : Disturbances or str, optional
         Sway or vibration of the body (a name of :data:`DISTURBANCE_PRESETS` or the
-        simulator's :class:`~insalign_ros.core.imu_sim.Disturbances`); errors are then taken
+        simulator's :class:`~insalign_ros.core.sim.imu_sim.Disturbances`); errors are then taken
         against the true attitude at each step's end.
     progress : callable, optional
         Called as ``progress(done_s, duration_s)`` after each chunk.
@@ -317,8 +317,8 @@ def run_study(case: int, runs: int = 25, duration_s: float = 600.0,
                              f'got {disturbances!r}')
         disturbances = DISTURBANCE_PRESETS[disturbances]
     # Explicit figures, no noise identification and no adaptation: the study checks the
-    # filter's own consistency with its true model (core/mismatch_study.py checks noise auto).
-    # The paper's study: the body is at rest by construction, so no stationarity detector
+    # filter's own consistency with its true model (core/studies/mismatch_study.py checks noise
+    # auto). The paper's study: the body is at rest by construction, so no stationarity detector
     # (its false alarms on the rest motion of eq. 34 would drop ZUPTs the study assumes).
     config = AlignmentConfig(latitude_rad=math.radians(latitude_deg), coarse_duration_s=0.0,
                              heading_model=heading_model, zero_rate=zero_rate,

@@ -32,16 +32,18 @@ import dataclasses
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import coarse, earth, frames, strapdown, zero_rate
-from insalign_ros.core.aligner_detector import DetectorUse
+from insalign_ros.core.alignment import coarse
+from insalign_ros.core.alignment.input_gate import InputGate
+from insalign_ros.core.alignment.rest_decisions import DetectorUse
+from insalign_ros.core.alignment.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
+                                                  PHASE_WAITING_FOR_DATA, Solution)
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
-from insalign_ros.core.fine_filter import FineAlignmentFilter
-from insalign_ros.core.input_gate import InputGate
-from insalign_ros.core.motion_monitor import MotionMonitor
-from insalign_ros.core.noise_classes import NOISE_CLASSES
-from insalign_ros.core.noise_supervisor import NoiseSupervisor
-from insalign_ros.core.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
-                                        PHASE_WAITING_FOR_DATA, Solution)
+from insalign_ros.core.ekf import zero_rate
+from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
+from insalign_ros.core.motion.motion_monitor import MotionMonitor
+from insalign_ros.core.nav import earth, frames, strapdown
+from insalign_ros.core.noise.classes import NOISE_CLASSES
+from insalign_ros.core.noise.supervisor import NoiseSupervisor
 
 _GRAVITY_TOLERANCE = 0.05  # relative: |mean f| must be within 5 % of normal gravity
 _MAX_REST_RATE = 0.05  # rad/s: mean rate above this is motion (or not rad/s)

@@ -19,7 +19,7 @@ its turn-on bias: a constant bias is indistinguishable from the Earth-rate and g
 components it adds to (D_E goes one-to-one into heading, D_E / (Omega cos L)). The priors of
 the turn-on biases therefore come from a table of IMU classes, chosen by the identified noise.
 
-The table is built from :data:`insalign_ros.core.imu_errors.GRADES` (the simulator's grades),
+The table is built from :data:`insalign_ros.core.nav.imu_errors.GRADES` (the simulator's grades),
 so a class and the grade of the same name can never disagree. All figures are 1-sigma and SI:
 ARW [rad/sqrt(s)], VRW [m/s/sqrt(s)], gyro bias [rad/s], accelerometer bias [m/s^2].
 
@@ -45,8 +45,8 @@ noisier than every class is ``mems``; one quieter than every class is the quiete
 import dataclasses
 import math
 
-from insalign_ros.core import units
-from insalign_ros.core.imu_errors import GRADES, ImuErrorSpec
+from insalign_ros.core.nav import units
+from insalign_ros.core.nav.imu_errors import GRADES, ImuErrorSpec
 
 _SOURCES = {
     'paper': 'Fathi et al., Table 1 (the seed paper)',

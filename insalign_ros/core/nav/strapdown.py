@@ -24,7 +24,7 @@ interval this is the plain per-sample integration, which the tests compare again
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth
+from insalign_ros.core.nav import earth
 
 
 def segment_increments(omega_ib_b, f_b, dt_s, starts):

@@ -14,8 +14,8 @@
 """
 The aligner's noise model over time: identified (``noise: auto``), monitored, adapted.
 
-:class:`NoiseSupervisor` is the one object :class:`~insalign_ros.core.aligner.StaticAligner`
-calls at three points:
+:class:`NoiseSupervisor` is the one object
+:class:`~insalign_ros.core.alignment.aligner.StaticAligner` calls at three points:
 
 1. the end of the coarse window (:meth:`~NoiseSupervisor.coarse_config`): with ``noise_auto``
    the white noise is identified from the window (:mod:`noise_online`) and the configuration of
@@ -31,8 +31,9 @@ import dataclasses
 
 import numpy as np
 
-from insalign_ros.core import noise_online, plausibility, units
-from insalign_ros.core.nis_monitor import NisMonitor
+from insalign_ros.core.nav import units
+from insalign_ros.core.noise import online as noise_online, plausibility
+from insalign_ros.core.noise.nis_monitor import NisMonitor
 
 REFINE_STEPS = 60
 """Filter steps between refinements of the identified white noise."""

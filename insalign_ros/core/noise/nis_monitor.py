@@ -22,7 +22,7 @@ full, then starts the next window.
 
 Above the upper bound the filter is overconfident: its sigmas no longer cover its errors. The
 remedy (:meth:`NisMonitor.matched_inflation`; the aligner applies it with
-:meth:`~insalign_ros.core.fine_filter.FineAlignmentFilter.inflate_noise`) is covariance
+:meth:`~insalign_ros.core.ekf.fine_filter.FineAlignmentFilter.inflate_noise`) is covariance
 matching of Q: the excess of the measured innovation variance over the predicted one,
 ``(ratio - 1) S``, is attributed to the white process noise of one interval, ``H Qd H^T``, so
 the white process noise (VRW and ARW together) is scaled by ``1 + (ratio - 1) S / (H Qd H^T)``.

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, frames, strapdown
+from insalign_ros.core.nav import earth, frames, strapdown
 
 
 def _triad(primary, secondary):

@@ -14,19 +14,19 @@
 """
 The aligner's use of the stationarity detector: building it, and its decisions.
 
-A mixin of :class:`~insalign_ros.core.aligner.StaticAligner`: the detector on the coarse
+A mixin of :class:`~insalign_ros.core.alignment.aligner.StaticAligner`: the detector on the coarse
 window (coarse alignment waits for rest) and on the fine intervals (no ZUPT while moving),
 a bag's intervals decided in one call.
 """
 
 import numpy as np
 
-from insalign_ros.core.solution import PHASE_WAITING_FOR_DATA
-from insalign_ros.core.stationarity import StationarityDetector
+from insalign_ros.core.alignment.solution import PHASE_WAITING_FOR_DATA
+from insalign_ros.core.motion.stationarity import StationarityDetector
 
 
 class DetectorUse:
-    """Stationarity decisions for :class:`~insalign_ros.core.aligner.StaticAligner`."""
+    """Stationarity decisions for :class:`~insalign_ros.core.alignment.aligner.StaticAligner`."""
 
     def _make_detector(self, cfg):
         if not cfg.stationarity_detector:

@@ -14,7 +14,7 @@
 """
 Heading-reference aiding of the fine filter: the reference state, set/replace/clear, reset.
 
-A mixin of :class:`~insalign_ros.core.fine_filter.FineAlignmentFilter` (it works on the
+A mixin of :class:`~insalign_ros.core.ekf.fine_filter.FineAlignmentFilter` (it works on the
 filter's ``x``, ``P``, ``C_nb`` and ``config``); the heading measurement rows themselves are
 built with the ZUPT's in the filter step.
 """
@@ -22,13 +22,10 @@ built with the ZUPT's in the filter step.
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import error_model, frames
 from insalign_ros.core.config import HEADING_MODELS
+from insalign_ros.core.ekf import HEADING_REF, N_STATES
+from insalign_ros.core.nav import error_model, frames
 
-N_STATES = error_model.N_STATES + 1
-"""12 paper states plus the heading-reference error."""
-HEADING_REF = error_model.N_STATES
-"""Index of the heading-reference error state."""
 _PHI_D = error_model.PHI_D
 
 

@@ -14,17 +14,17 @@
 """
 Noise adaptation of the fine filter: new white noise, bias noise and priors, inflation.
 
-A mixin of :class:`~insalign_ros.core.fine_filter.FineAlignmentFilter`, the methods noise
-auto (:mod:`insalign_ros.core.noise_supervisor`) and the consistency monitor
-(:mod:`insalign_ros.core.nis_monitor`) call on the running filter.
+A mixin of :class:`~insalign_ros.core.ekf.fine_filter.FineAlignmentFilter`, the methods noise
+auto (:mod:`insalign_ros.core.noise.supervisor`) and the consistency monitor
+(:mod:`insalign_ros.core.noise.nis_monitor`) call on the running filter.
 """
 
 import math
 
 import numpy as np
 
-from insalign_ros.core import earth, error_model
-from insalign_ros.core.heading_aiding import N_STATES
+from insalign_ros.core.ekf import N_STATES
+from insalign_ros.core.nav import earth, error_model
 
 _PHI_D = error_model.PHI_D
 

@@ -41,11 +41,8 @@ import math
 
 import numpy as np
 
-from insalign_ros.core import error_model
+from insalign_ros.core.nav import error_model
 
-ZERO_RATE_MODES = ('auto', 'on', 'off')
-"""``on``: always, noise ``zero_rate_sigma_rad``; ``auto``: noise identified from the data
-(at least ``zero_rate_sigma_rad``); ``off``: the paper's filter (ZUPT only)."""
 MIN_SAMPLES = 5
 """Intervals per axis before ``auto`` trusts its identified noise."""
 BOUND_SIGMAS = 0.0

@@ -27,7 +27,7 @@ eq. 9-14 term by term (``F12 = [f_n x]`` is eq. 24, ``F22 = F11 / 2`` is eq. 26)
 
 import numpy as np
 
-from insalign_ros.core import earth
+from insalign_ros.core.nav import earth
 
 N_STATES = 12
 """The paper's 12 error states."""

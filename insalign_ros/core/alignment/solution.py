@@ -23,7 +23,7 @@ import functools
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import error_model, frames
+from insalign_ros.core.nav import error_model, frames
 
 PHASE_WAITING_FOR_DATA = 0
 PHASE_COARSE = 1

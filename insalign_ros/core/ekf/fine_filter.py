@@ -21,7 +21,7 @@ increments of one filter interval and does: mechanization, prediction (Van Loan)
 optional heading update (Joseph form), and feedback of velocity and attitude (the paper's
 closed loop; bias feedback is optional and off by default).
 
-States: the paper's 12 (:mod:`insalign_ros.core.error_model`, biases in the body frame) plus
+States: the paper's 12 (:mod:`insalign_ros.core.nav.error_model`, biases in the body frame) plus
 a 13th, the fixed error of a ``constant``-model heading reference (inert otherwise).
 """
 
@@ -30,10 +30,11 @@ import dataclasses
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, error_model, frames, kalman, strapdown, zero_rate
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.heading_aiding import HEADING_REF, HeadingAiding, N_STATES
-from insalign_ros.core.noise_adaptation import NoiseAdaptation
+from insalign_ros.core.ekf import HEADING_REF, N_STATES, zero_rate
+from insalign_ros.core.ekf.heading_reference import HeadingAiding
+from insalign_ros.core.ekf.process_noise import NoiseAdaptation
+from insalign_ros.core.nav import earth, error_model, frames, kalman, strapdown
 
 _PHI_D = error_model.PHI_D
 _DIAG3 = np.arange(3)

@@ -22,7 +22,7 @@ steady-state sigma of a first-order Gauss-Markov process) in the bias unit, corr
 import dataclasses
 import math
 
-from insalign_ros.core import units
+from insalign_ros.core.nav import units
 
 
 @dataclasses.dataclass(frozen=True)

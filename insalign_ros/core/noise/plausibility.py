@@ -19,7 +19,7 @@ aligned at all: a mean specific force that is not gravity, a rate that is turnin
 ``StaticAligner._rest_check``). Each text names the likely mistake.
 
 - **Rest rate far above Earth rate** plus any plausible gyro bias (the largest turn-on bias of
-  the class table, :mod:`insalign_ros.core.noise_classes`, five times over): rates in deg/s
+  the class table, :mod:`insalign_ros.core.noise.classes`, five times over): rates in deg/s
   read as rad/s are 57 times Earth rate; an uncalibrated consumer gyro offset looks the same.
 - **Noise beyond any grade**: white noise ten times that of the noisiest class (rates in deg/s,
   accelerations in g, or strong vibration).
@@ -33,8 +33,8 @@ aligned at all: a mean specific force that is not gravity, a rate that is turnin
 
 import numpy as np
 
-from insalign_ros.core import earth, units
-from insalign_ros.core.noise_classes import NOISE_CLASSES
+from insalign_ros.core.nav import earth, units
+from insalign_ros.core.noise.classes import NOISE_CLASSES
 
 RATE_MARGIN = 5.0
 """Rest rates above Earth rate plus this many times the largest class gyro bias warn."""
@@ -92,7 +92,7 @@ def given_figures_warning(config, estimate) -> str:
     """Warn when the given ARW or VRW is far below what the data show ('' if not)."""
     if estimate is None:
         return ''
-    from insalign_ros.core import noise_classes  # the class of what the data show
+    from insalign_ros.core.noise import classes as noise_classes  # the class of what the data show
     found = []
     if estimate.gyro_arw > GIVEN_MISMATCH * config.gyro_arw:
         found.append(f'gyro ARW {estimate.gyro_arw / units.DEG_PER_SQRT_HOUR:.3g} deg/sqrt(h) '

@@ -56,7 +56,7 @@ import numpy as np
 from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core import earth, strapdown
+from insalign_ros.core.nav import earth, strapdown
 
 SUB_WINDOWS = 10
 """Sub-windows per window for the rotation test (0.1 s at a 1 s filter period)."""

@@ -1,0 +1,27 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The streaming aligner: coarse alignment, input gate, rest decisions, the solution.
+
+Modules:
+
+- ``aligner``: The static aligner: input gate, coarse alignment, then fine alignment.
+- ``coarse``: Analytic coarse alignment at rest, and the physical accuracy floors of static
+  alignment.
+- ``input_gate``: Defined reactions to bad IMU input, shared by the live node and offline
+  alignment.
+- ``rest_decisions``: The aligner's use of the stationarity detector: building it, and its
+  decisions.
+- ``solution``: A snapshot of the alignment after one filter step, with derived angles and sigmas.
+"""

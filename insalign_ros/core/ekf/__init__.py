@@ -1,0 +1,34 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The fine-alignment error-state EKF, its heading reference, process noise and zero-rate aid.
+
+The state layout (``N_STATES``, ``HEADING_REF``) is defined here, once.
+
+Modules:
+
+- ``fine_filter``: The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs.
+- ``heading_reference``: Heading-reference aiding of the fine filter: the reference state,
+  set/replace/clear, reset.
+- ``process_noise``: Noise adaptation of the fine filter: new white noise, bias noise and priors,
+  inflation.
+- ``zero_rate``: The zero-angular-rate aid: at rest the true attitude is constant.
+"""
+
+from insalign_ros.core.nav import error_model
+
+N_STATES = error_model.N_STATES + 1
+"""State size of the fine filter: the paper's 12 states plus the heading-reference error."""
+HEADING_REF = error_model.N_STATES
+"""Index of the heading-reference error state (after ``error_model``'s DV, PHI, BA, BG)."""

@@ -1,0 +1,23 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Is the IMU still? The stationarity detector and the motion-event monitor.
+
+Modules:
+
+- ``motion_monitor``: Motion events of the aligner: when the IMU moves, for how long, and when that
+  is too long.
+- ``stationarity``: Stationarity detection on the raw IMU: a window-level GLRT after Skog et al.
+  (2010).
+"""
