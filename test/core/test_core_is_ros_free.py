@@ -22,10 +22,13 @@ import sys
 import insalign_ros.core
 
 CORE_DIR = pathlib.Path(insalign_ros.core.__file__).parent
-MODULES = sorted(p.stem for p in CORE_DIR.glob('*.py') if p.stem != '__init__')
-EXPECTED = {'aligner', 'coarse', 'config', 'earth', 'error_model', 'fine_filter', 'frames',
-            'imu_errors', 'imu_sim', 'input_gate', 'kalman', 'observability', 'solution',
-            'strapdown', 'units'}
+MODULES = sorted('.'.join(p.relative_to(CORE_DIR).with_suffix('').parts)
+                 for p in CORE_DIR.rglob('*.py') if p.stem != '__init__')
+"""Every core module, dotted below ``insalign_ros.core`` (``nav.earth``, ``config``, ...)."""
+EXPECTED = {'alignment.aligner', 'alignment.coarse', 'config', 'nav.earth', 'nav.error_model',
+            'ekf.fine_filter', 'nav.frames', 'nav.imu_errors', 'sim.imu_sim',
+            'alignment.input_gate', 'nav.kalman', 'nav.observability', 'alignment.solution',
+            'nav.strapdown', 'nav.units'}
 
 _PROBE = ('import importlib, json, sys\n'
           'for name in {modules!r}:\n'
