@@ -75,3 +75,16 @@ def test_console_script():
     assert bad.returncode == 2
     assert bad.stdout == ''
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_positions_print_the_multi_position_rank(capsys):
+    assert main(['observability', '--positions', '0,180', '--json']) == 0
+    cases = json.loads(capsys.readouterr().out)['cases']
+    assert cases[-1] == {'name': 'positions 0,180', 'rank': 12, 'unobservable': []}
+
+
+def test_bad_positions_are_one_line_and_exit_2(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(['observability', '--positions', 'north'])
+    assert exit_info.value.code == 2
+    assert 'headings in degrees' in capsys.readouterr().err

@@ -38,8 +38,24 @@ def add_parser(subparsers, name, help_text):
     parser.add_argument('--json', action='store_true',
                         help='print one JSON object: {"cases": [{"name", "rank", '
                              '"unobservable"}, ...]}')
+    parser.add_argument('--positions', metavar='DEG,DEG,...', type=_parse_positions,
+                        help='also analyse ZUPT over level rests at these headings [deg] '
+                             '(multi-position alignment, e.g. 0,180 or 0,90,180,270)')
     parser.set_defaults(func=run)
     return parser
+
+
+def _parse_positions(text: str):
+    """Return the headings [deg] of ``--positions`` (comma-separated, at least one)."""
+    import argparse
+    try:
+        headings = [float(v) for v in text.split(',') if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f'--positions takes headings in degrees separated by commas, got {text!r}')
+    if not headings or not all(math.isfinite(h) for h in headings):
+        raise argparse.ArgumentTypeError(f'--positions needs finite headings, got {text!r}')
+    return headings
 
 
 def check_latitude_deg(latitude_deg: float) -> str:
@@ -70,7 +86,12 @@ def run(args) -> int:
         print(f'insalign observability: error: {problem}', file=sys.stderr)
         return 2
     from insalign_ros.core.nav import observability
-    results = observability.paper_cases(math.radians(args.latitude_deg))
+    latitude_rad = math.radians(args.latitude_deg)
+    results = observability.paper_cases(latitude_rad)
+    if args.positions:
+        from insalign_ros.core.nav import multi_position
+        rests = multi_position.sequence(args.positions, rest_s=1.0)
+        results.append(multi_position.sequence_observability(rests, latitude_rad))
     if args.json:
         print(json.dumps({'cases': [result.as_dict() for result in results]}))
     else:

@@ -25,6 +25,8 @@ Modules:
 - ``frames``: The one place where NED/FRD (the core) meets ENU/FLU (REP-103), plus attitude angles.
 - ``imu_errors``: IMU error specifications and the named sensor grades.
 - ``kalman``: Kalman-filter building blocks, batched over any leading axes (filterpy vocabulary).
+- ``multi_position``: Multi-position alignment: what turning about the vertical between rests
+  buys.
 - ``observability``: Observability of the alignment error model (the paper's section "Observability
   Analyses").
 - ``strapdown``: Strapdown mechanization (the paper's eq. 1-5) in a two-speed form for numpy.
