@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-``insalign mismatch``: the mismatch Monte Carlo (no grade given) and its README table.
+``insalign mismatch``: the mismatch Monte Carlo (no grade given) and its table in docs/noise.md.
 
 See :mod:`insalign_ros.core.studies.mismatch_study`.
 """

@@ -94,7 +94,7 @@ def per_second_of_data(runs, seed):
 
 
 def make_figure(path, runs=100, seed=montecarlo.DEFAULT_SEED):
-    """Compute every curve and write the PNG; return the figures quoted in the README."""
+    """Compute every curve and write the PNG; return the figures quoted in docs/method.md."""
     t = np.arange(1.0, DURATION_S + 1.0)
     zupt, aided = covariance_curve('off'), covariance_curve('on')
     mc_t, mc_off, _ = monte_carlo_rms('off', runs, seed)

@@ -25,7 +25,7 @@ angle: RMS(error / sigma) over the runs against the chi-square 95 % band for tha
 the alignment restarts. A heading the class cannot resolve is reported unknown (sigma pi); it
 counts as honest and only roll and pitch are tested.
 
-``insalign mismatch [--runs 50]`` prints the table of the README.
+``insalign mismatch [--runs 50]`` prints the table of docs/noise.md.
 """
 
 import dataclasses
@@ -165,7 +165,7 @@ def given_paper_config() -> AlignmentConfig:
 
 
 def table(results) -> str:
-    """Format the results as the markdown table of the README."""
+    """Format the results as the markdown table of docs/noise.md."""
     lines = ['| IMU (simulated) | runs | RMS err/sigma roll, pitch, heading | 95 % band '
              '| max abs err/sigma | heading sigma [deg] | restarts | noise auto identified |',
              '|---|---|---|---|---|---|---|---|']
