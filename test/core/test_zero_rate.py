@@ -106,7 +106,7 @@ def test_delayed_state_update_is_the_exact_posterior():
     n = error_model.N_STATES
     C = np.eye(3)[None]
     F = error_model.system_matrix(C, -filt._g_n, L)[0]
-    Phi, Qd = kalman.van_loan(F, filt._Qc[:n, :n], 1.0)
+    Phi, Qd = kalman.van_loan(F, filt.process_noise.Qc[:n, :n], 1.0)
     P0 = filt.P[0, :n, :n] * 0.0
     p0 = np.concatenate([np.ones(3), np.full(3, DEG), np.full(3, cfg.accel_bias_sd),
                          np.full(3, cfg.gyro_bias_sd)]) ** 2
@@ -338,3 +338,39 @@ def test_chunking_with_the_aid_does_not_change_the_solutions():
     for a, b in zip(*out):
         np.testing.assert_allclose(a.P, b.P, rtol=0, atol=1e-15)
         np.testing.assert_allclose(a.C_nb, b.C_nb, rtol=0, atol=1e-12)
+
+
+def test_zero_rate_aid_modes_and_the_gap_flag():
+    aid = zero_rate.ZeroRateAid(2, 'on', 2e-7, 0.0, 1e-12)
+    np.testing.assert_allclose(aid.variance(True), np.full((2, 3), 4e-14), rtol=1e-15)
+    assert np.isinf(aid.variance(False)).all()  # unknown heading: no aid
+    aid.ready = False
+    assert aid.step_variance(True) is None and aid.ready  # one step skipped after a gap
+    assert aid.step_variance(True) is not None
+    assert zero_rate.ZeroRateAid(2, 'off', 2e-7, 0.0, 1e-12).step_variance(True) is None
+    auto = zero_rate.ZeroRateAid(2, 'auto', 2e-7, 0.0, 1e-12)
+    assert np.isinf(auto.variance(True)).all()  # not identified yet
+
+
+def test_zero_rate_aid_rows_and_inactive_runs():
+    n = 13
+    aid = zero_rate.ZeroRateAid(2, 'on', 1e-6, 0.0, 1e-12)
+    x_a, P_a = np.zeros((2, n + 3)), np.broadcast_to(np.eye(n + 3) * 1e-10, (2, n + 3, n + 3))
+    H = np.zeros((3, n))
+    H[:, :3] = np.eye(3)
+    R = np.eye(3) * 1e-4
+    C = np.broadcast_to(np.eye(3), (2, 3, 3))
+    variance = np.full((2, 3), 1e-12)
+    H_a, R_a, nu, active = aid.augment(H, R, np.zeros((2, 3)), (x_a, P_a), C, C, variance,
+                                       np.array([True, False]))
+    np.testing.assert_array_equal(active, [True, False])
+    assert H_a.shape == (6, n + 3)
+    np.testing.assert_array_equal(H_a[3:, 3:6], np.eye(3))
+    np.testing.assert_array_equal(H_a[3:, n:], -np.eye(3))
+    np.testing.assert_array_equal(R_a[0, 3:, 3:], np.eye(3) * 1e-12)
+    np.testing.assert_array_equal(R_a[1, 3:, 3:], np.eye(3) * zero_rate.INACTIVE_VARIANCE)
+    np.testing.assert_array_equal(R_a[:, :3, :3], np.broadcast_to(R, (2, 3, 3)))
+    assert nu.shape == (2, 6) and not nu.any()
+    none = aid.augment(H, R, np.zeros((2, 3)), (x_a, P_a), C, C, variance,
+                       np.array([False, False]))
+    assert none[0] is None and not none[3].any()

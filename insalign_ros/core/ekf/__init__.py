@@ -18,11 +18,12 @@ The state layout (``N_STATES``, ``HEADING_REF``) is defined here, once.
 
 Modules:
 
-- ``fine_filter``: The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs.
-- ``heading_reference``: Heading-reference aiding of the fine filter: the reference state,
-  set/replace/clear, reset.
-- ``process_noise``: Noise adaptation of the fine filter: new white noise, bias noise and priors,
-  inflation.
+- ``fine_filter``: The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs;
+  composed of the parts below.
+- ``discretization``: Phi and Qd of an interval (Van Loan), reused while F barely moves.
+- ``heading_reference``: The heading reference (case 2) and its measurement row; the heading
+  reset and the heading-state functions on the filter's explicit state.
+- ``process_noise``: Qc, its inflation and version; inflation and wider bias priors of P.
 - ``zero_rate``: The zero-angular-rate aid: at rest the true attitude is constant.
 """
 

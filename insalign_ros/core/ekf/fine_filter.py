@@ -23,6 +23,11 @@ closed loop; bias feedback is optional and off by default).
 
 States: the paper's 12 (:mod:`insalign_ros.core.nav.error_model`, biases in the body frame) plus
 a 13th, the fixed error of a ``constant``-model heading reference (inert otherwise).
+
+The filter is composed of a :class:`~insalign_ros.core.ekf.process_noise.ProcessNoise` (Qc and
+its inflation) and, while heading aiding is on, a
+:class:`~insalign_ros.core.ekf.heading_reference.HeadingReference` (the reference and its
+measurement row); its own public methods delegate to them.
 """
 
 import dataclasses
@@ -31,19 +36,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.ekf import discretization, heading_reference, process_noise
 from insalign_ros.core.ekf import HEADING_REF, N_STATES, zero_rate
-from insalign_ros.core.ekf.heading_reference import HeadingAiding
-from insalign_ros.core.ekf.process_noise import NoiseAdaptation
+from insalign_ros.core.ekf.heading_reference import HeadingReference
+from insalign_ros.core.ekf.process_noise import ProcessNoise
 from insalign_ros.core.nav import earth, error_model, frames, kalman, strapdown
-
-_PHI_D = error_model.PHI_D
-_DIAG3 = np.arange(3)
-# Discretization is reused while F moves less than this. At rest F changes only through C_nb
-# (the body-frame bias coupling), so this is a 1e-3 rad (0.06 deg) change of the directions in
-# which the bias states act: a relative covariance error of order 1e-3. While moving F also
-# holds the interval's specific force; it is reused while that moves less than the same
-# fraction of g.
-_F_REUSE_TOL = 1e-3
 
 
 @dataclasses.dataclass
@@ -66,7 +63,7 @@ class StepResult:
     """Its noise variance per run and NED axis [rad^2], shape (runs, 3); None when off."""
 
 
-class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
+class FineAlignmentFilter:
     """Error-state EKF with ZUPT and optional known heading for ``runs`` alignments."""
 
     def __init__(self, config: AlignmentConfig, rot_nb: Rotation, heading_known=True):
@@ -94,66 +91,44 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
             extra = (earth.OMEGA_IE * np.cos(config.latitude_rad)) ** 2
             idx = np.arange(9, 12)
             self.P[:, idx, idx] += extra
-            self._freeze_heading()
-        self.heading_ref_rad = None
-        self.heading_sigma_rad = None
-        self.heading_model = None
+            heading_reference.freeze_heading(self.x, self.P)
+        self.heading_reference: HeadingReference | None = None
+        """The heading reference in use (case 2), None without heading aiding (case 1)."""
         self._g_n = earth.gravity_n(config.latitude_rad, config.height_m)
         self._omega_ie_n = earth.omega_ie_n(config.latitude_rad)
-        self._Qc = np.zeros((N_STATES, N_STATES))
-        self._Qc[:12, :12] = error_model.process_noise_density(
-            config.accel_vrw, config.gyro_arw, config.accel_bias_rw, config.gyro_bias_rw)
-        self._cache = None  # (C_nb, T, f_n or None, Phi, Qd[, Phi, Qd with the clone])
+        self.process_noise = ProcessNoise(config.accel_vrw, config.gyro_arw,
+                                          config.accel_bias_rw, config.gyro_bias_rw)
+        """Qc and its inflation."""
+        self._discretizer = discretization.Discretizer(runs, self._g_n, config.latitude_rad,
+                                                       config.height_m)
         self._no_runs = np.zeros(runs, dtype=bool)
         self._no_runs.flags.writeable = False
-        self._augmented_rows = {}
-        self._augmented_R = {}  # constant H with the zero-rate rows, by row count
         self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
         self._H_zupt = np.zeros((3, N_STATES))
         self._H_zupt[:, error_model.DV] = np.eye(3)
         self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
-        self._noise_inflation = 1.0
-        T = config.filter_period_s
-        self.zero_rate_estimator = zero_rate.DisturbanceEstimator(
-            runs, config.zero_rate_sigma_rad, config.gyro_arw ** 2 * T)
+        self.zero_rate_aid = zero_rate.ZeroRateAid(
+            runs, config.zero_rate, config.zero_rate_sigma_rad, config.zupt_gate_nis,
+            config.gyro_arw ** 2 * config.filter_period_s)
+        """The zero-angular-rate aid (its mode, identified noise and rows)."""
         self.zero_rate_active = np.zeros(runs, dtype=bool)
         """Runs whose last step had the zero-rate update, shape (runs,)."""
-        self._zero_rate_ready = True  # False after a gap: no interval to difference over
 
     # -- the filter step ----------------------------------------------------------------
-    def _discretize(self, C_nb, T, f_n=None):
-        """
-        Return Phi and Qd over ``T`` [s].
-
-        At rest (``f_n`` None) F depends on the attitude only, so they are reused while no DCM
-        element moved by more than ``_F_REUSE_TOL``; a moving interval's specific force ``f_n``
-        (runs, 3) [m/s^2] must match too.
-        """
-        cache = self._cache
-        if (cache is not None and cache[1] == T
-                and np.max(np.abs(cache[0] - C_nb)) < _F_REUSE_TOL
-                and ((f_n is None and cache[2] is None)
-                     or (f_n is not None and cache[2] is not None and np.max(
-                         np.abs(cache[2] - f_n)) < _F_REUSE_TOL * np.abs(self._g_n[2])))):
-            return cache[3], cache[4]
-        Phi, Qd = kalman.van_loan(self._system_matrix(C_nb, f_n), self._Qc, T)
-        self._cache = (C_nb, T, f_n, Phi, Qd)
-        return Phi, Qd
-
     def zero_rate_variance(self):
         """
         Return the zero-rate aid's measurement variance per run and NED axis [rad^2].
 
         Shape (runs, 3): inf when off or not yet identified.
         """
-        mode = self.config.zero_rate
-        if mode == 'off' or not self.heading_known:
-            return np.full((self.runs, 3), np.inf)
-        if mode == 'on':
-            return np.full((self.runs, 3), self.config.zero_rate_sigma_rad ** 2)
-        return self.zero_rate_estimator.variance()
+        return self.zero_rate_aid.variance(self.heading_known)
+
+    @property
+    def zero_rate_estimator(self) -> zero_rate.DisturbanceEstimator:
+        """Return the zero-rate aid's identification of the body's angular disturbance."""
+        return self.zero_rate_aid.estimator
 
     def step(self, rotvec_b, dv_b, duration_s, C_bb=None, at_rest=None) -> StepResult:
         """
@@ -172,7 +147,7 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
         cfg = self.config
         T = float(duration_s)
         C_start = self.C_nb
-        zr_variance = self._zero_rate_prior_variance()
+        zr_variance = self.zero_rate_aid.step_variance(self.heading_known)
         f_n = None
         if at_rest is not None:
             at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
@@ -206,15 +181,16 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
             self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
         C_nb = self.C_nb
-        Phi, Qd = self._discretize(C_nb, T, f_n)
+        Phi, Qd = self._discretizer.transition(C_nb, T, f_n, self.process_noise)
         augmented = None
         if zr_variance is None:
             self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         else:
-            augmented = zero_rate.predict_with_clone(self.x, self.P, *self._clone_transition())
+            augmented = zero_rate.predict_with_clone(
+                self.x, self.P, *self._discretizer.clone_transition())
             self.x, self.P = augmented[0][:, :N_STATES], augmented[1][:, :N_STATES, :N_STATES]
         if not self.heading_known:
-            self._freeze_heading()
+            heading_reference.freeze_heading(self.x, self.P)
 
         rest = at_rest
         velocity_n = self.v_n.copy()
@@ -222,8 +198,10 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
         x, P = self.x, self.P
         zr_active = self._no_runs
         if augmented is not None:
-            H, R, innovation, x, P, zr_active = self._add_zero_rate(
+            H_a, R_a, nu_a, zr_active = self.zero_rate_aid.augment(
                 H, R, innovation, augmented, C_start, C_nb, zr_variance, rest)
+            if H_a is not None:
+                H, R, innovation, (x, P) = H_a, R_a, nu_a, augmented
         new_x, new_P, nis = kalman.update(x, P, innovation, H, R)
         accepted = np.ones(self.runs, dtype=bool)
         if cfg.zupt_gate_nis > 0.0:
@@ -242,7 +220,7 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
             new_x = np.ascontiguousarray(new_x[:, :N_STATES])
             new_P = np.ascontiguousarray(new_P[:, :N_STATES, :N_STATES])
         self.x, self.P = new_x, new_P
-        if self.heading_ref_rad is not None and rest is not None and not rest.all():
+        if self.heading_reference is not None and rest is not None and not rest.all():
             self._heading_only_update(C_nb, ~rest)
         self.zero_rate_active = zr_active if gain is accepted and accepted.all() \
             else zr_active & gain
@@ -252,77 +230,10 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
                           zero_rate_active=self.zero_rate_active,
                           zero_rate_variance=zr_variance)
 
-    def _zero_rate_prior_variance(self):
-        """Return the aid's variance for this step (runs, 3), or None when no run can use it."""
-        if self.config.zero_rate == 'off' or not self.heading_known:
-            return None
-        if not self._zero_rate_ready:
-            self._zero_rate_ready = True
-            return None
-        return self.zero_rate_variance()
-
-    def _clone_transition(self):
-        """Phi and Qd of the state with the clone appended, cached with the discretization."""
-        cache = self._cache
-        if len(cache) == 5:
-            self._cache = cache = cache + zero_rate.clone_transition(cache[3], cache[4])
-        return cache[5], cache[6]
-
-    def _add_zero_rate(self, H, R, innovation, augmented, C_start, C_end, variance, rest):
-        """
-        Append the delayed-state rows ``phi(k+1) - phi(k)`` to the update.
-
-        The update then works on the state augmented with the clone. ``auto`` learns from
-        every innovation at rest first.
-        """
-        x_a, P_a = augmented
-        z = zero_rate.attitude_increment_n(C_start, C_end)
-        nu, s0 = zero_rate.innovation_and_prior(z, x_a, P_a)
-        estimator = self.zero_rate_estimator
-        # Predicted innovation variance per axis (the floor until the noise is identified).
-        total = s0 + np.minimum(variance, estimator.inactive_above)
-        if self.config.zero_rate == 'auto':
-            active = estimator.active(variance)
-            if rest is not None:
-                active = active & rest
-            estimator.add(nu, s0, rest, zero_rate.CLIP_SIGMAS ** 2 * total)
-        else:
-            active = np.ones(self.runs, dtype=bool) if rest is None else rest
-        if self.config.zupt_gate_nis > 0.0:
-            # The aid's own motion gate: a rotation the detector and the ZUPT gate missed
-            # (a motion edge) must not pull the attitude.
-            active = active & (np.sum(nu * nu / total, axis=-1) <= self.config.zupt_gate_nis)
-        if not active.any():
-            return H, R, innovation, self.x, self.P, active
-        m = H.shape[-2]
-        H_a = self._augmented_rows.get(m) if H.ndim == 2 else None
-        if H_a is None:
-            H_a = np.zeros(H.shape[:-2] + (m + 3, N_STATES + 3))
-            H_a[..., :m, :N_STATES] = H
-            H_a[..., m:, :] = zero_rate.measurement_rows(N_STATES)
-            if H.ndim == 2:
-                self._augmented_rows[m] = H_a
-        var = variance
-        if not active.all():
-            var = np.where(active[:, None], variance, zero_rate.INACTIVE_VARIANCE)
-        R_a = self._augmented_noise(R, m)
-        R_a[:, m + _DIAG3, m + _DIAG3] = var
-        return H_a, R_a, np.concatenate([innovation, nu], axis=1), x_a, P_a, active
-
-    def _augmented_noise(self, R, m):
-        """Return a fresh (runs, m + 3, m + 3) R with ``R`` in the corner (from a template)."""
-        template = self._augmented_R.get(m)
-        if template is None or not np.array_equal(template[0, :m, :m], R):
-            template = np.zeros((self.runs, m + 3, m + 3))
-            template[:, :m, :m] = R
-            self._augmented_R[m] = template
-        return template.copy()
-
     def _heading_only_update(self, C_nb, runs):
         """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""
-        H, R, innovation = self._measurements(C_nb, self.v_n)
-        self.x, self.P, _ = kalman.update(self.x, self.P, innovation[:, 3:], H[:, 3:],
-                                          R[3:, 3:], runs)
+        H, R, innovation = self.heading_reference.rows(self.x, C_nb, self.heading_rad)
+        self.x, self.P, _ = kalman.update(self.x, self.P, innovation, H, R, runs)
 
     def _nav_rotation(self, omega_en_n, T):
         """
@@ -339,23 +250,15 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
         """Stacked H, R and innovations of ZUPT (eq. 28, 31) and heading (eq. 29, 32)."""
         x_dv = self.x[:, error_model.DV]
         innovation = velocity_n - x_dv
-        if self.heading_ref_rad is None:
+        if self.heading_reference is None:
             return self._H_zupt, self._R_zupt, innovation
-        H = np.zeros((self.runs, 4, N_STATES))
-        H[:, :3] = self._H_zupt
-        H[:, 3, error_model.PHI] = error_model.heading_jacobian(C_nb)
-        sigma = self.heading_sigma_rad
+        H_psi, R_psi, nu_psi = self.heading_reference.rows(self.x, C_nb, self.heading_rad)
+        H = np.concatenate([np.broadcast_to(self._H_zupt, (self.runs, 3, N_STATES)), H_psi],
+                           axis=1)
         R = np.zeros((4, 4))
         R[:3, :3] = self._R_zupt
-        if self.heading_model == 'constant':
-            H[:, 3, HEADING_REF] = 1.0
-            R[3, 3] = (self.config.heading_white_fraction * sigma) ** 2
-        else:
-            R[3, 3] = sigma ** 2
-        psi_ins = self.heading_rad
-        predicted = np.einsum('ri,ri->r', H[:, 3], self.x)
-        heading_innovation = frames.wrap_to_pi(psi_ins - self.heading_ref_rad - predicted)
-        return H, R, np.concatenate([innovation, heading_innovation[:, None]], axis=1)
+        R[3:, 3:] = R_psi
+        return H, R, np.concatenate([innovation, nu_psi], axis=1)
 
     def _feed_back(self):
         """Feed back (closed loop): correct velocity and attitude, zero those states."""
@@ -369,6 +272,124 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
             self.accel_bias_feedback_b += self.x[:, error_model.BA]
             self.gyro_bias_feedback_b += self.x[:, error_model.BG]
             self.x[:, 6:12] = 0.0
+
+    # -- heading reference (delegates to HeadingReference) --------------------------------
+    def set_heading(self, heading_rad, sigma_rad, model=None):
+        """
+        Start (or replace) heading aiding with a reference heading [rad] and its sigma.
+
+        Returns the runs whose INS heading was re-initialized to the reference because it
+        was unknown or outside the linear range (more than 3 sigma off or over 5 deg).
+        """
+        model = self.config.heading_model if model is None else model
+        heading_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float), (self.runs,))
+        reference = HeadingReference(heading_rad, sigma_rad, model,
+                                     self.config.heading_white_fraction)
+        sigma = reference.sigma_rad
+        heading_reference.drop_reference_state(self.x, self.P)
+        innovation = frames.wrap_to_pi(self.heading_rad - heading_rad)
+        reset = heading_reference.needs_reset(innovation, self.heading_variance(), sigma)
+        if not self.heading_known:
+            reset[:] = True
+        if np.any(reset):
+            self.C_nb, self.v_n, self.x, self.P = heading_reference.reset_heading(
+                self.C_nb, self.v_n, self.x, self.P, reset, innovation, sigma, model)
+        if model == 'constant':
+            self.P[~reset, HEADING_REF, HEADING_REF] = sigma ** 2
+        self.heading_reference = reference
+        self.heading_known = True
+        return reset
+
+    def update_reference(self, heading_rad, sigma_rad=None):
+        """
+        Apply a new reading of the same heading source [rad].
+
+        Only the measured value (and optionally its sigma) changes; a ``constant``-model reference
+        error state is kept.
+        """
+        if self.heading_reference is None:
+            raise ValueError('no heading reference is set: call set_heading first')
+        self.heading_reference.replace(heading_rad, sigma_rad)
+
+    def clear_heading(self):
+        """Stop heading aiding (the heading estimate and its covariance stay)."""
+        heading_reference.drop_reference_state(self.x, self.P)
+        self.heading_reference = None
+
+    def heading_variance(self):
+        """Variance of the INS heading error [rad^2], shape (runs,); inf when unknown."""
+        if not self.heading_known:
+            return np.full(self.runs, np.inf)
+        return heading_reference.heading_variance(self.C_nb, self.P)
+
+    @property
+    def heading_ref_rad(self):
+        """Return the reference heading per run [rad] (runs,); None without heading aiding."""
+        return None if self.heading_reference is None else self.heading_reference.heading_rad
+
+    @property
+    def heading_sigma_rad(self):
+        """Return the 1-sigma of the reference [rad]; None without heading aiding."""
+        return None if self.heading_reference is None else self.heading_reference.sigma_rad
+
+    @property
+    def heading_model(self):
+        """Return the reference's error model (``HEADING_MODELS``); None without aiding."""
+        return None if self.heading_reference is None else self.heading_reference.model
+
+    # -- process noise (delegates to ProcessNoise) ----------------------------------------
+    def set_white_noise(self, accel_vrw, gyro_arw):
+        """
+        Use new white-noise densities from the next step on.
+
+        Use new white-noise densities (VRW [m/s/sqrt(s)], ARW [rad/sqrt(s)]) from the next
+        step on; any inflation applied by :meth:`inflate_noise` is kept on top.
+        """
+        self.process_noise.set_white_noise(accel_vrw, gyro_arw)
+
+    def set_bias_noise(self, accel_bias_rw, gyro_bias_rw):
+        """Use new bias random walks [m/s^2/sqrt(s), rad/s/sqrt(s)] from the next step on."""
+        self.process_noise.set_bias_noise(accel_bias_rw, gyro_bias_rw)
+
+    def add_bias_variance(self, accel_var, gyro_var):
+        """
+        Widen the bias priors (bias instability found late).
+
+        Widen them by ``accel_var`` [m^2/s^4] and ``gyro_var`` [rad^2/s^2] per axis, along the
+        directions ZUPTs cannot see (see :func:`process_noise.add_bias_variance`).
+        """
+        self.P = process_noise.add_bias_variance(
+            self.P, self.C_nb, float(np.linalg.norm(self._g_n)), self.config.latitude_rad,
+            self.heading_known, accel_var, gyro_var)
+
+    def inflate_noise(self, factor):
+        """
+        Scale the white process noise and the velocity/attitude covariance.
+
+        Scale the white process noise (VRW, ARW) and the velocity/attitude covariance by
+        ``factor`` (variances): the remedy of the consistency monitor (core/nis_monitor).
+        """
+        self.process_noise.inflate(factor)
+        self.P = process_noise.inflate_covariance(self.P, factor)
+
+    def zupt_innovation_parts(self):
+        """
+        Return the ZUPT innovation variance and its white-process-noise share.
+
+        Per-axis variances [m^2/s^2] of a ZUPT innovation, averaged over runs and axes:
+        the whole predicted one ``H P H^T + R`` and the share of the last interval's white
+        process noise (for covariance matching of Q, core/nis_monitor); 0 before a step with
+        the current noise.
+        """
+        cache = self._discretizer.current(self.process_noise)
+        # NOTE: the velocity block of Phi is read, not Qd's (so since the moving-interval
+        # work put f_n into the cache tuple); kept for unchanged outputs, reported.
+        qd = 0.0 if cache is None else float(np.mean(np.trace(np.broadcast_to(
+                cache.Phi, (self.runs, N_STATES, N_STATES))[:, :3, :3],
+                axis1=-2, axis2=-1))) / 3.0
+        s = (float(np.mean(np.trace(self.P[:, :3, :3], axis1=-2, axis2=-1)))
+             + float(np.trace(self._R_zupt))) / 3.0 + qd
+        return s, qd
 
     # -- outputs ------------------------------------------------------------------------
     @property
@@ -391,24 +412,12 @@ class FineAlignmentFilter(HeadingAiding, NoiseAdaptation):
         """Estimated gyro drift, FRD [rad/s], shape (runs, 3)."""
         return self.gyro_bias_feedback_b + self.x[:, error_model.BG]
 
-    def _system_matrix(self, C_nb, f_n=None):
-        """
-        Return F of eq. 22 with the specific force ``f_n`` (runs, 3) [m/s^2] NED.
-
-        By default ``f_n`` is the rest one, ``-g_n`` (the mean of any vibration).
-        """
-        F = np.zeros((self.runs, N_STATES, N_STATES))
-        F[:, :12, :12] = error_model.system_matrix(C_nb, -self._g_n if f_n is None else f_n,
-                                                   self.config.latitude_rad,
-                                                   self.config.height_m)
-        return F
-
     def propagate_covariance(self, duration_s):
         """Grow the covariance over a data gap [s] without mechanizing (the INS is static)."""
-        F = self._system_matrix(self.C_nb)
-        Phi, Qd = kalman.van_loan(F, self._Qc, float(duration_s))
+        F = self._discretizer.system_matrix(self.C_nb)
+        Phi, Qd = kalman.van_loan(F, self.process_noise.Qc, float(duration_s))
         self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         if not self.heading_known:
-            self._freeze_heading()
+            heading_reference.freeze_heading(self.x, self.P)
         # The INS did not mechanize over the gap: no attitude change to compare next step.
-        self._zero_rate_ready = False
+        self.zero_rate_aid.ready = False

@@ -12,11 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-Heading-reference aiding of the fine filter: the reference state, set/replace/clear, reset.
+The heading reference of the fine filter (case 2): the reference and its measurement row.
 
-A mixin of :class:`~insalign_ros.core.ekf.fine_filter.FineAlignmentFilter` (it works on the
-filter's ``x``, ``P``, ``C_nb`` and ``config``); the heading measurement rows themselves are
-built with the ZUPT's in the filter step.
+:class:`HeadingReference` owns what a heading source says (the reading per run, its sigma, its
+error model) and turns it into a measurement row of the filter (eq. 29, 32), the way a pyins
+``Measurement`` returns its ``H``, ``R`` and innovation. What a new reference does to the INS
+itself (turning it about down to the reference, dropping or freezing heading states) are
+functions on the filter's explicit state arrays, so that nothing here reaches into the filter.
+
+The state is the fine filter's (:mod:`insalign_ros.core.ekf`): ``x`` (runs, N_STATES),
+``P`` (runs, N_STATES, N_STATES), ``C_nb`` FRD -> NED (runs, 3, 3), ``v_n`` NED [m/s] (runs, 3).
 """
 
 import numpy as np
@@ -27,107 +32,127 @@ from insalign_ros.core.ekf import HEADING_REF, N_STATES
 from insalign_ros.core.nav import error_model, frames
 
 _PHI_D = error_model.PHI_D
+_LINEAR_RANGE_RAD = np.radians(5.0)
 
 
-class HeadingAiding:
-    """Known-heading aiding (case 2) of the fine filter."""
+class HeadingReference:
+    """A heading source: its reading per run [rad], its sigma [rad] and its error model."""
 
-    def set_heading(self, heading_rad, sigma_rad, model=None):
+    def __init__(self, heading_rad, sigma_rad, model, white_fraction):
         """
-        Start (or replace) heading aiding with a reference heading [rad] and its sigma.
+        Hold a reference of ``model`` (one of ``HEADING_MODELS``).
 
-        Returns the runs whose INS heading was re-initialized to the reference because it
-        was unknown or outside the linear range (more than 3 sigma off or over 5 deg).
+        ``heading_rad`` (runs,) is the measured heading, ``sigma_rad`` its 1-sigma error;
+        ``white_fraction`` is the share of that sigma that is fresh at every update when the
+        error is ``constant`` (the rest is the reference-error state ``HEADING_REF``).
         """
-        model = self.config.heading_model if model is None else model
         if model not in HEADING_MODELS:
             raise ValueError(f'`model` must be one of {HEADING_MODELS}, got {model!r}')
-        heading_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float), (self.runs,))
-        sigma = float(sigma_rad)
-        self._drop_reference_state()
-        innovation = frames.wrap_to_pi(self.heading_rad - heading_rad)
-        P_psi = self.heading_variance()
-        reset = (~np.isfinite(P_psi) | (np.abs(innovation) > 3.0 * np.sqrt(P_psi + sigma ** 2))
-                 | (np.abs(innovation) > np.radians(5.0)))
-        if not self.heading_known:
-            reset[:] = True
-        if np.any(reset):
-            self._reset_heading(reset, innovation, sigma, model)
-        if model == 'constant':
-            self.P[~reset, HEADING_REF, HEADING_REF] = sigma ** 2
-        self.heading_ref_rad = heading_rad.copy()
-        self.heading_sigma_rad = sigma
-        self.heading_model = model
-        self.heading_known = True
-        return reset
+        self.heading_rad = np.array(heading_rad, dtype=float)
+        self.sigma_rad = float(sigma_rad)
+        self.model = model
+        self.white_fraction = float(white_fraction)
 
-    def update_reference(self, heading_rad, sigma_rad=None):
-        """
-        Apply a new reading of the same heading source [rad].
-
-        Only the measured value (and optionally its sigma) changes; a ``constant``-model reference
-        error state is kept.
-        """
-        if self.heading_ref_rad is None:
-            raise ValueError('no heading reference is set: call set_heading first')
-        self.heading_ref_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float),
-                                               (self.runs,)).copy()
+    def replace(self, heading_rad, sigma_rad=None):
+        """Take a new reading of the same source [rad] (and optionally a new sigma)."""
+        self.heading_rad = np.broadcast_to(np.asarray(heading_rad, dtype=float),
+                                           self.heading_rad.shape).copy()
         if sigma_rad is not None:
-            self.heading_sigma_rad = float(sigma_rad)
+            self.sigma_rad = float(sigma_rad)
 
-    def clear_heading(self):
-        """Stop heading aiding (the heading estimate and its covariance stay)."""
-        self._drop_reference_state()
-        self.heading_ref_rad = None
-        self.heading_sigma_rad = None
-        self.heading_model = None
+    @property
+    def variance(self) -> float:
+        """Noise variance of one reading in the update [rad^2]."""
+        if self.model == 'constant':
+            return (self.white_fraction * self.sigma_rad) ** 2
+        return self.sigma_rad ** 2
 
-    def _drop_reference_state(self):
-        # Marginalizing a state: delete its row and column; the other states are unchanged.
-        self.x[:, HEADING_REF] = 0.0
-        self.P[:, HEADING_REF, :] = 0.0
-        self.P[:, :, HEADING_REF] = 0.0
-
-    def _freeze_heading(self):
-        self.x[:, _PHI_D] = 0.0
-        self.P[:, _PHI_D, :] = 0.0
-        self.P[:, :, _PHI_D] = 0.0
-
-    def _reset_heading(self, runs, innovation, sigma, model):
+    def rows(self, x, C_nb, heading_ins_rad):
         """
-        Rotate the INS about down so its heading equals the reference (selected runs).
+        Return the measurement row: ``H`` (runs, 1, N_STATES), ``R`` (1, 1), innovation (runs, 1).
 
-        The velocity and attitude errors live on the INS's own NED axes, which turn with it:
-        they and their covariance rotate too (``T P T^T``), so the learnt tilt/accelerometer-
-        bias correlation (``g phi_E + (C_nb B)_N`` is what ZUPTs see) stays consistent.
+        ``H`` is the heading Jacobian of the INS attitude ``C_nb`` (eq. 32 for any tilt) plus
+        1 on ``HEADING_REF`` for a ``constant`` reference; the innovation is the INS heading
+        ``heading_ins_rad`` (runs,) less the reading and the predicted error ``H x``, wrapped.
         """
-        rotvec = np.zeros((self.runs, 3))
-        rotvec[runs, 2] = -innovation[runs]
-        C_turn = Rotation.from_rotvec(rotvec).as_matrix()
-        self.C_nb = C_turn @ self.C_nb
-        T = np.broadcast_to(np.eye(N_STATES), self.P.shape).copy()
-        T[:, error_model.DV, error_model.DV] = C_turn
-        T[:, error_model.PHI, error_model.PHI] = C_turn
-        self.P = T @ self.P @ np.swapaxes(T, -1, -2)
-        self.x = (T @ self.x[..., None])[..., 0]
-        self.v_n = (C_turn @ self.v_n[..., None])[..., 0]
-        sel = np.flatnonzero(runs)
-        self.P[sel, _PHI_D, :] = 0.0
-        self.P[sel, :, _PHI_D] = 0.0
-        self.P[sel, _PHI_D, _PHI_D] = sigma ** 2
-        self.x[sel, _PHI_D] = 0.0
-        if model == 'constant':
-            # The INS heading now carries the reference's own error: fully correlated, so that
-            # H_psi phi + b has (almost) no variance right after the reset.
-            h_d = error_model.heading_jacobian(self.C_nb[sel])[:, 2]
-            self.P[sel, HEADING_REF, HEADING_REF] = sigma ** 2
-            self.P[sel, _PHI_D, HEADING_REF] = -h_d * sigma ** 2
-            self.P[sel, HEADING_REF, _PHI_D] = -h_d * sigma ** 2
+        runs = x.shape[0]
+        H = np.zeros((runs, 1, N_STATES))
+        H[:, 0, error_model.PHI] = error_model.heading_jacobian(C_nb)
+        if self.model == 'constant':
+            H[:, 0, HEADING_REF] = 1.0
+        predicted = np.einsum('ri,ri->r', H[:, 0], x)
+        innovation = frames.wrap_to_pi(heading_ins_rad - self.heading_rad - predicted)
+        return H, np.array([[self.variance]]), innovation[:, None]
 
-    def heading_variance(self):
-        """Variance of the INS heading error [rad^2], shape (runs,); inf when unknown."""
-        if not self.heading_known:
-            return np.full(self.runs, np.inf)
-        h = error_model.heading_jacobian(self.C_nb)
-        P_phi = self.P[:, error_model.PHI, error_model.PHI]
-        return np.einsum('ri,rij,rj->r', h, P_phi, h)
+
+def needs_reset(innovation_rad, heading_variance, sigma_rad):
+    """
+    Return the runs whose INS heading must be re-initialized to a new reference.
+
+    Those whose heading is unknown (``heading_variance`` inf) or whose ``innovation_rad``
+    (INS less reference, (runs,)) is outside the linear range: more than 3 sigma of the sum of
+    both variances or more than 5 deg.
+    """
+    magnitude = np.abs(innovation_rad)
+    return (~np.isfinite(heading_variance)
+            | (magnitude > 3.0 * np.sqrt(heading_variance + sigma_rad ** 2))
+            | (magnitude > _LINEAR_RANGE_RAD))
+
+
+def heading_variance(C_nb, P):
+    """Variance of the INS heading error [rad^2], shape (runs,) (the heading must be known)."""
+    h = error_model.heading_jacobian(C_nb)
+    P_phi = P[:, error_model.PHI, error_model.PHI]
+    return np.einsum('ri,rij,rj->r', h, P_phi, h)
+
+
+def drop_reference_state(x, P):
+    """Marginalize the reference-error state in place: zero its entries, keep the others."""
+    x[:, HEADING_REF] = 0.0
+    P[:, HEADING_REF, :] = 0.0
+    P[:, :, HEADING_REF] = 0.0
+
+
+def freeze_heading(x, P):
+    """Freeze the heading error in place (no information: its row and column are zero)."""
+    x[:, _PHI_D] = 0.0
+    P[:, _PHI_D, :] = 0.0
+    P[:, :, _PHI_D] = 0.0
+
+
+def reset_heading(C_nb, v_n, x, P, runs, innovation_rad, sigma_rad, model):
+    """
+    Turn the INS of ``runs`` (bool (runs,)) about down so that its heading is the reference.
+
+    ``innovation_rad`` (runs,) is the INS heading less the reference. The velocity and attitude
+    errors live on the INS's own NED axes, which turn with it: they and their covariance rotate
+    too (``T P T^T``), so the learnt tilt/accelerometer-bias correlation (``g phi_E + (C_nb
+    B)_N`` is what ZUPTs see) stays consistent. The heading error of those runs becomes the
+    reference's, ``sigma_rad``; with a ``constant`` reference it is fully correlated with the
+    reference-error state. Returns new ``C_nb, v_n, x, P``.
+    """
+    n_runs = C_nb.shape[0]
+    rotvec = np.zeros((n_runs, 3))
+    rotvec[runs, 2] = -innovation_rad[runs]
+    C_turn = Rotation.from_rotvec(rotvec).as_matrix()
+    C_nb = C_turn @ C_nb
+    T = np.broadcast_to(np.eye(N_STATES), P.shape).copy()
+    T[:, error_model.DV, error_model.DV] = C_turn
+    T[:, error_model.PHI, error_model.PHI] = C_turn
+    P = T @ P @ np.swapaxes(T, -1, -2)
+    x = (T @ x[..., None])[..., 0]
+    v_n = (C_turn @ v_n[..., None])[..., 0]
+    sel = np.flatnonzero(runs)
+    variance = sigma_rad ** 2
+    P[sel, _PHI_D, :] = 0.0
+    P[sel, :, _PHI_D] = 0.0
+    P[sel, _PHI_D, _PHI_D] = variance
+    x[sel, _PHI_D] = 0.0
+    if model == 'constant':
+        # The INS heading now carries the reference's own error: fully correlated, so that
+        # H_psi phi + b has (almost) no variance right after the reset.
+        h_d = error_model.heading_jacobian(C_nb[sel])[:, 2]
+        P[sel, HEADING_REF, HEADING_REF] = variance
+        P[sel, _PHI_D, HEADING_REF] = -h_d * variance
+        P[sel, HEADING_REF, _PHI_D] = -h_d * variance
+    return C_nb, v_n, x, P

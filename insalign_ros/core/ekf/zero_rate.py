@@ -63,6 +63,7 @@ INACTIVE_VARIANCE = 1e6
 
 _PHI = error_model.PHI
 _PHI_IDX = np.arange(3, 6)
+_DIAG3 = np.arange(3)
 _VEE_ROW, _VEE_COL = np.array([2, 0, 1]), np.array([1, 2, 0])  # vee of [a x]: a_i = M[r, c]
 
 
@@ -227,3 +228,92 @@ class DisturbanceEstimator:
         """Return the runs for which the aid is worth applying, shape (runs,)."""
         var = self.variance() if variance is None else variance
         return (var <= self.inactive_above).all(axis=-1)
+
+
+class ZeroRateAid:
+    """
+    The aid as the fine filter uses it: mode, identified noise, the delayed-state rows.
+
+    ``mode`` is one of ``ZERO_RATE_MODES`` (``off``, ``on`` with ``sigma_rad``, ``auto``);
+    ``gate_nis`` (> 0) rejects a run whose innovation NIS exceeds it (a motion edge);
+    ``interval_gyro_var`` [rad^2] is the gyro noise of one filter interval.
+    """
+
+    def __init__(self, runs, mode, sigma_rad, gate_nis, interval_gyro_var):
+        self.runs = runs
+        self.mode = mode
+        self.sigma_rad = float(sigma_rad)
+        self.gate_nis = float(gate_nis)
+        self.estimator = DisturbanceEstimator(runs, sigma_rad, interval_gyro_var)
+        self.ready = True
+        """False after a gap: no interval to difference over at the next step."""
+        self._rows = {}  # constant H with the zero-rate rows, by row count
+        self._noise = {}  # R templates with the zero-rate block, by row count
+
+    def variance(self, heading_known):
+        """Measurement variance per run and NED axis [rad^2], (runs, 3): inf when off."""
+        if self.mode == 'off' or not heading_known:
+            return np.full((self.runs, 3), np.inf)
+        if self.mode == 'on':
+            return np.full((self.runs, 3), self.sigma_rad ** 2)
+        return self.estimator.variance()
+
+    def step_variance(self, heading_known):
+        """Return the variance for this step (runs, 3), or None when no run can use the aid."""
+        if self.mode == 'off' or not heading_known:
+            return None
+        if not self.ready:
+            self.ready = True
+            return None
+        return self.variance(heading_known)
+
+    def augment(self, H, R, innovation, augmented, C_start, C_end, variance, rest):
+        """
+        Append the delayed-state rows ``phi(k+1) - phi(k)`` to an update (H, R, innovation).
+
+        ``augmented`` is ``(x_a, P_a)`` of :func:`predict_with_clone`; ``rest`` (bool (runs,)
+        or None = all) the runs at rest. ``auto`` learns from every innovation at rest first.
+        Returns ``H_a, R_a, innovation_a, active`` on the augmented state, or ``None, None,
+        None, active`` when no run is active.
+        """
+        x_a, P_a = augmented
+        nu, s0 = innovation_and_prior(attitude_increment_n(C_start, C_end), x_a, P_a)
+        estimator = self.estimator
+        # Predicted innovation variance per axis (the floor until the noise is identified).
+        total = s0 + np.minimum(variance, estimator.inactive_above)
+        if self.mode == 'auto':
+            active = estimator.active(variance)
+            if rest is not None:
+                active = active & rest
+            estimator.add(nu, s0, rest, CLIP_SIGMAS ** 2 * total)
+        else:
+            active = np.ones(self.runs, dtype=bool) if rest is None else rest
+        if self.gate_nis > 0.0:
+            # The aid's own motion gate: a rotation the detector and the ZUPT gate missed
+            # (a motion edge) must not pull the attitude.
+            active = active & (np.sum(nu * nu / total, axis=-1) <= self.gate_nis)
+        if not active.any():
+            return None, None, None, active
+        m, n = H.shape[-2], H.shape[-1]
+        H_a = self._rows.get(m) if H.ndim == 2 else None
+        if H_a is None:
+            H_a = np.zeros(H.shape[:-2] + (m + 3, n + 3))
+            H_a[..., :m, :n] = H
+            H_a[..., m:, :] = measurement_rows(n)
+            if H.ndim == 2:
+                self._rows[m] = H_a
+        var = variance
+        if not active.all():
+            var = np.where(active[:, None], variance, INACTIVE_VARIANCE)
+        R_a = self._augmented_noise(R, m)
+        R_a[:, m + _DIAG3, m + _DIAG3] = var
+        return H_a, R_a, np.concatenate([innovation, nu], axis=1), active
+
+    def _augmented_noise(self, R, m):
+        """Return a fresh (runs, m + 3, m + 3) R with ``R`` in the corner (from a template)."""
+        template = self._noise.get(m)
+        if template is None or not np.array_equal(template[0, :m, :m], R):
+            template = np.zeros((self.runs, m + 3, m + 3))
+            template[:, :m, :m] = R
+            self._noise[m] = template
+        return template.copy()
