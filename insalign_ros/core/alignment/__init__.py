@@ -19,9 +19,11 @@ Modules:
 - ``aligner``: The static aligner: input gate, coarse alignment, then fine alignment.
 - ``coarse``: Analytic coarse alignment at rest, and the physical accuracy floors of static
   alignment.
+- ``coarse_window``: The coarse-window buffer: the samples collected for coarse alignment and
+  their cursors.
 - ``input_gate``: Defined reactions to bad IMU input, shared by the live node and offline
   alignment.
-- ``rest_decisions``: The aligner's use of the stationarity detector: building it, and its
-  decisions.
+- ``rest_decisions``: The aligner's rest decisions: the stationarity detector, and the rest
+  checks of the means.
 - ``solution``: A snapshot of the alignment after one filter step, with derived angles and sigmas.
 """

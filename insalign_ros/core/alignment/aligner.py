@@ -33,23 +33,21 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment import coarse
+from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.input_gate import InputGate
-from insalign_ros.core.alignment.rest_decisions import DetectorUse
+from insalign_ros.core.alignment.rest_decisions import RestDecider
 from insalign_ros.core.alignment.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
                                                   PHASE_WAITING_FOR_DATA, Solution)
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.ekf import zero_rate
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
 from insalign_ros.core.motion.motion_monitor import MotionMonitor
-from insalign_ros.core.nav import earth, frames, strapdown
+from insalign_ros.core.nav import frames, strapdown
 from insalign_ros.core.noise.classes import NOISE_CLASSES
 from insalign_ros.core.noise.supervisor import NoiseSupervisor
 
-_GRAVITY_TOLERANCE = 0.05  # relative: |mean f| must be within 5 % of normal gravity
-_MAX_REST_RATE = 0.05  # rad/s: mean rate above this is motion (or not rad/s)
 
-
-class StaticAligner(DetectorUse):
+class StaticAligner:
     """Coarse-then-fine static alignment of ``runs`` IMUs sharing one time base."""
 
     def __init__(self, config: AlignmentConfig, runs: int | None = None,
@@ -84,9 +82,12 @@ class StaticAligner(DetectorUse):
         # noise auto: until the coarse window is identified, the detector assumes the noisiest
         # class (it then flags only what is motion for any IMU); fine alignment rebuilds it with
         # the identified figures (_start_fine).
-        self.detector = self._make_detector(
+        self.rest = RestDecider(
+            self.config, self.runs, self._period_ns, self.motion,
             config.with_sensor(max(NOISE_CLASSES.values(), key=lambda c: c.gyro_arw).spec)
             if self.noise.auto else config)
+        """Rest decisions: the stationarity detector and the rest checks."""
+        self._coarse_buffer = CoarseBuffer(config.coarse_duration_s)
         self._restart()
 
     # -- public API -----------------------------------------------------------------------
@@ -104,6 +105,11 @@ class StaticAligner(DetectorUse):
     def solution(self) -> Solution | None:
         """Return the newest filter solution, or None before the first filter step."""
         return self._solution
+
+    @property
+    def detector(self):
+        """Return the stationarity detector, or None when it is off."""
+        return self.rest.detector
 
     @property
     def moving(self) -> bool:
@@ -200,8 +206,7 @@ class StaticAligner(DetectorUse):
         solutions = []
         for segment in self.gate.split(t_ns, f_b, omega_ib_b):
             if segment.kind == 'reset':
-                if self.detector is not None:
-                    self.detector.reset()
+                self.rest.reset()
                 self.reset('time jumped backwards: alignment restarted')
             elif segment.kind == 'gap':
                 self._on_gap(segment.gap_ns)
@@ -221,7 +226,7 @@ class StaticAligner(DetectorUse):
         self._filter = None
         self._solution = None
         self._t_prev_ns = None
-        self._coarse_data = None
+        self._coarse_buffer.clear()
         self.coarse_window = None
         self._pending = []  # (t_ns, f_b, omega_ib_b, dt_s) chunks not yet in a full interval
         self._motion_count = 0
@@ -248,26 +253,26 @@ class StaticAligner(DetectorUse):
         if cfg.coarse_duration_s == 0.0:
             self._start_fine(t_ns[0], None)
             return self._fine(t_ns[1:], f_b[:, 1:], omega_ib_b[:, 1:])
-        if self._coarse_data is None:
+        buffer = self._coarse_buffer
+        if not buffer.active:
             self._phase = PHASE_COARSE
-            self._coarse_data = []
-            self._coarse_t0_ns = int(t_ns[0])
-            self._coarse_end_ns = self._coarse_t0_ns + int(round(cfg.coarse_duration_s * 1e9))
-            self._coarse_check_ns = self._coarse_t0_ns
-        n_in = min(int(np.searchsorted(t_ns, self._coarse_end_ns, side='left')) + 1,
-                   t_ns.size)
-        self._coarse_data.append((t_ns[:n_in], f_b[:, :n_in], omega_ib_b[:, :n_in]))
+            buffer.start(t_ns[0])
+        n_in = buffer.take(t_ns, f_b, omega_ib_b)
         rest = (t_ns[n_in:], f_b[:, n_in:], omega_ib_b[:, n_in:])
-        if self.detector is not None and self._coarse_motion_check():
+        moved = self.rest.coarse_motion(buffer)
+        if moved:
+            self.last_error = moved
+            if not buffer.active:
+                self._phase = PHASE_WAITING_FOR_DATA
             return self._coarse(*rest) if rest[0].size else []
-        if t_ns[n_in - 1] < self._coarse_end_ns:
+        if t_ns[n_in - 1] < buffer.end_ns:
             return []
-        t_all, f_all, w_all = self._coarse_joined()
+        t_all, f_all, w_all = buffer.joined()
         f_mean, omega_mean = f_all.mean(axis=1), w_all.mean(axis=1)
-        problem = self._rest_check(f_mean, omega_mean)
+        problem = self.rest.rest_check(f_mean, omega_mean)
         if problem:
             self.last_error = problem
-            self._coarse_data = None
+            buffer.clear()
             return self._coarse(*rest) if rest[0].size else []
         dt_all = np.diff(t_all, prepend=t_all[0]) * 1e-9
         dt_all[0] = dt_all[1:].mean() if t_all.size > 1 else cfg.filter_period_s
@@ -277,33 +282,13 @@ class StaticAligner(DetectorUse):
         if window.angular_motion and window.heading_sd > sway_target:
             needed_s = min(window.duration_needed_s(sway_target),
                            cfg.coarse_max_duration_s)
-            end_ns = self._coarse_t0_ns + int(round(needed_s * 1e9))
+            end_ns = buffer.t0_ns + int(round(needed_s * 1e9))
             if end_ns > int(t_all[-1]):
-                self._coarse_end_ns = end_ns
+                buffer.end_ns = end_ns
                 return self._coarse(*rest) if rest[0].size else []
         self.coarse_window = window
         self._start_fine(t_all[-1], window)
         return self._fine(*rest)
-
-    def _coarse_joined(self):
-        """Join the coarse window's chunks, kept so: stamps (n,), f_b, omega_ib_b (runs, n, 3)."""
-        data = self._coarse_data
-        if len(data) > 1:
-            data[:] = [(np.concatenate([c[0] for c in data]),
-                        np.concatenate([c[1] for c in data], axis=1),
-                        np.concatenate([c[2] for c in data], axis=1))]
-        return data[0]
-
-    def _rest_check(self, f_mean, omega_mean) -> str:
-        g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)
-        f_norm = float(np.max(np.abs(np.linalg.norm(f_mean, axis=-1) - g)))
-        if f_norm > _GRAVITY_TOLERANCE * g:
-            return (f'mean specific force is {np.linalg.norm(f_mean[0]):.3f} m/s^2, not gravity '
-                    f'({g:.3f}): accelerations must be m/s^2 with gravity included (REP-145)')
-        if float(np.max(np.linalg.norm(omega_mean, axis=-1))) > _MAX_REST_RATE:
-            return (f'mean angular rate is {np.linalg.norm(omega_mean[0]):.4f} rad/s: the IMU '
-                    'is turning, or rates are not in rad/s')
-        return ''
 
     def _start_fine(self, t_ns, window):
         cfg = self._run_config
@@ -327,7 +312,7 @@ class StaticAligner(DetectorUse):
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
         self.noise.start_filter(self._filter)
         if self.noise.auto and self.detector is not None:
-            self.detector = self._make_detector(cfg)  # with the identified noise and priors
+            self.rest.rebuild(cfg)  # with the identified noise and priors
         if window is not None and cfg.zero_rate == 'auto' and not window.angular_motion:
             # The coarse window's gyro scatter is the first evidence of the body's stillness.
             dt_s = window.duration_s / max(window.t_ns.size - 1, 1)
@@ -375,12 +360,12 @@ class StaticAligner(DetectorUse):
         # Every interval's body rotation in one Rotation call (they cost ~20 us each).
         C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
             rotvec.shape + (3,))
-        snapshot = None if self.detector is None else self.detector.snapshot()
-        at_rest_all = self._detect_all(f_all, w_all, dt_all, starts, ends, dv, C_bb)
+        snapshot = self.rest.snapshot()
+        at_rest_all = self.rest.intervals(f_all, w_all, dt_all, starts, ends, dv, C_bb)
         solutions = []
         for k in range(starts.size):
-            at_rest = (self._detect(f_all, w_all, dt_all, starts[k], ends[k] + 1,
-                                    (dv[:, k], C_bb[:, k]))
+            at_rest = (self.rest.interval(f_all, w_all, dt_all, starts[k], ends[k] + 1,
+                                          (dv[:, k], C_bb[:, k]))
                        if at_rest_all is None else at_rest_all[:, k])
             solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]],
                                         C_bb[:, k], at_rest))
@@ -389,10 +374,10 @@ class StaticAligner(DetectorUse):
                 # exactly as if it had arrived in later calls. The detector decided the whole
                 # batch ahead: take it back to where the sequence stopped.
                 if at_rest_all is not None:
-                    self.detector.restore(snapshot)
+                    self.rest.restore(snapshot)
                     for j in range(k + 1):
-                        self._detect(f_all, w_all, dt_all, starts[j], ends[j] + 1,
-                                     (dv[:, j], C_bb[:, j]))
+                        self.rest.interval(f_all, w_all, dt_all, starts[j], ends[j] + 1,
+                                           (dv[:, j], C_bb[:, j]))
                 rest = slice(ends[k] + 1, None)
                 return solutions + self._route(t_all[rest], f_all[:, rest], w_all[:, rest])
         return solutions
@@ -458,7 +443,7 @@ class StaticAligner(DetectorUse):
     def _on_gap(self, gap_ns):
         """Handle a long gap: finish the partial interval, grow the covariance, restart."""
         if self._filter is None:
-            self._coarse_data = None
+            self._coarse_buffer.clear()
             self._phase = PHASE_WAITING_FOR_DATA
             return
         self._flush_pending()
@@ -482,7 +467,7 @@ class StaticAligner(DetectorUse):
         self._pending = []
         rotvec, dv, duration = strapdown.segment_increments(w_all, f_all, dt_all,
                                                             np.array([0]))
-        at_rest = self._detect(f_all, w_all, dt_all, 0, t_all.size)
+        at_rest = self.rest.interval(f_all, w_all, dt_all, 0, t_all.size)
         self.noise.unqueued_step()
         self._step(rotvec[:, 0], dv[:, 0], duration[0], t_all[-1], at_rest=at_rest)
 

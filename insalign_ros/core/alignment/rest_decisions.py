@@ -12,49 +12,87 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-The aligner's use of the stationarity detector: building it, and its decisions.
+The aligner's rest decisions: the stationarity detector, and the rest checks of the means.
 
-A mixin of :class:`~insalign_ros.core.alignment.aligner.StaticAligner`: the detector on the coarse
-window (coarse alignment waits for rest) and on the fine intervals (no ZUPT while moving),
-a bag's intervals decided in one call.
+:class:`RestDecider` owns the detector and decides, for
+:class:`~insalign_ros.core.alignment.aligner.StaticAligner`, whether the coarse window moved
+(coarse alignment waits for rest), whether fine intervals are at rest (no ZUPT while moving;
+a bag's intervals in one call), and whether a window's mean force and rate can be rest at all.
 """
 
 import numpy as np
 
-from insalign_ros.core.alignment.solution import PHASE_WAITING_FOR_DATA
 from insalign_ros.core.motion.stationarity import StationarityDetector
+from insalign_ros.core.nav import earth
+
+GRAVITY_TOLERANCE = 0.05
+"""Relative: the mean specific force must be within 5 % of normal gravity."""
+MAX_REST_RATE = 0.05
+"""Mean angular rate above which the window is motion, or not in rad/s [rad/s]."""
 
 
-class DetectorUse:
-    """Stationarity decisions for :class:`~insalign_ros.core.alignment.aligner.StaticAligner`."""
+class RestDecider:
+    """
+    Rest decisions of ``runs`` IMUs over filter periods of ``period_ns``.
 
-    def _make_detector(self, cfg):
-        if not cfg.stationarity_detector:
-            return None
-        return StationarityDetector(
+    ``config`` gives the site (latitude, height) of the rest checks; ``motion`` (a
+    :class:`~insalign_ros.core.motion.motion_monitor.MotionMonitor`) records the coarse
+    window's detector windows.
+    """
+
+    def __init__(self, config, runs: int, period_ns: int, motion, detector_config=None):
+        """Create the decider; the detector is built from ``detector_config`` (else config)."""
+        self.config = config
+        self.runs = int(runs)
+        self.period_ns = int(period_ns)
+        self.motion = motion
+        self.detector = None
+        self.rebuild(config if detector_config is None else detector_config)
+
+    def rebuild(self, cfg):
+        """Build the detector with the noise and priors of ``cfg`` (None when it is off)."""
+        self.detector = None if not cfg.stationarity_detector else StationarityDetector(
             cfg.accel_vrw, cfg.gyro_arw, cfg.accel_bias_sd, cfg.gyro_bias_sd, cfg.latitude_rad,
             cfg.height_m, cfg.stationarity_false_alarm, cfg.rest_max_rate_radps,
             cfg.zupt_sigma_mps, self.runs)
 
-    def _coarse_motion_check(self) -> bool:
+    def rest_check(self, f_mean, omega_mean) -> str:
         """
-        Run the detector over the coarse window's newly complete periods.
+        Return why mean force and rate (runs, 3) cannot be rest, or '' when they can.
 
-        If one moves, drop the window up to its end (coarse alignment needs rest) and return
-        True.
+        ``f_mean`` FRD [m/s^2] must be gravity, ``omega_mean`` FRD [rad/s] below MAX_REST_RATE.
         """
-        t_all, f_all, w_all = self._coarse_joined()
+        g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)
+        f_norm = float(np.max(np.abs(np.linalg.norm(f_mean, axis=-1) - g)))
+        if f_norm > GRAVITY_TOLERANCE * g:
+            return (f'mean specific force is {np.linalg.norm(f_mean[0]):.3f} m/s^2, not gravity '
+                    f'({g:.3f}): accelerations must be m/s^2 with gravity included (REP-145)')
+        if float(np.max(np.linalg.norm(omega_mean, axis=-1))) > MAX_REST_RATE:
+            return (f'mean angular rate is {np.linalg.norm(omega_mean[0]):.4f} rad/s: the IMU '
+                    'is turning, or rates are not in rad/s')
+        return ''
+
+    def coarse_motion(self, buffer) -> str:
+        """
+        Run the detector over the newly complete periods of the coarse window ``buffer``.
+
+        If one moves, drop the window through that period (coarse alignment needs rest) and
+        return why; '' when it stays at rest (or the detector is off).
+        """
+        if self.detector is None:
+            return ''
+        t_all, f_all, w_all = buffer.joined()
         moved_until = None
-        while self._coarse_check_ns + self._period_ns <= int(t_all[-1]):
-            lo = int(np.searchsorted(t_all, self._coarse_check_ns, side='right'))
-            end_ns = self._coarse_check_ns + self._period_ns
+        while buffer.check_ns + self.period_ns <= int(t_all[-1]):
+            lo = int(np.searchsorted(t_all, buffer.check_ns, side='right'))
+            end_ns = buffer.check_ns + self.period_ns
             hi = int(np.searchsorted(t_all, end_ns, side='right'))
-            self._coarse_check_ns = end_ns
+            buffer.check_ns = end_ns
             if hi - lo < 2:
                 continue
             dt = np.diff(t_all[lo - 1:hi]) * 1e-9
-            if self._rest_check(f_all[:, lo:hi].mean(axis=1), np.zeros((self.runs, 3))):
-                continue  # not gravity at all (units): the rest check below says so
+            if self.rest_check(f_all[:, lo:hi].mean(axis=1), np.zeros((self.runs, 3))):
+                continue  # not gravity at all (units): the rest check of the window says so
             decision = self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt)
             moving = not decision.at_rest.all()
             self.motion.coarse_window(t_all[lo - 1], t_all[hi - 1], moving)
@@ -64,28 +102,21 @@ class DetectorUse:
                 # The next window starts at the first sample after this period, however the
                 # data arrive (in one bag or message by message): its periods count from there.
                 if hi < t_all.size:
-                    self._coarse_check_ns = int(t_all[hi])
+                    buffer.check_ns = int(t_all[hi])
         if moved_until is None:
-            return False
-        self.last_error = (f'moving (stationarity detector; rate up to {rate:.3g} rad/s): '
-                           'coarse alignment waits for rest')
-        keep = t_all > moved_until
-        if not keep.any():
-            self._coarse_data = None
-            self._phase = PHASE_WAITING_FOR_DATA
-            return True
-        self._coarse_data = [(t_all[keep], f_all[:, keep], w_all[:, keep])]
-        self._coarse_t0_ns = int(t_all[keep][0])
-        duration_ns = int(round(self.config.coarse_duration_s * 1e9))
-        self._coarse_end_ns = self._coarse_t0_ns + duration_ns
-        return True
+            return ''
+        buffer.drop_through(moved_until)
+        return (f'moving (stationarity detector; rate up to {rate:.3g} rad/s): '
+                'coarse alignment waits for rest')
 
-    def _detect_all(self, f_all, w_all, dt_all, starts, ends, dv, C_bb):
+    def intervals(self, f_all, w_all, dt_all, starts, ends, dv, C_bb):
         """
         Return the rest decisions (runs, k) of ``k`` intervals of equal length at once.
 
-        None when the detector is off, or the intervals differ in length (then
-        :meth:`_detect` decides them one by one, with the same result).
+        Samples ``f_all``, ``w_all`` FRD (runs, n, 3), ``dt_all`` (n,) [s]; interval j is
+        samples ``starts[j]..ends[j]``, with increments ``dv`` (runs, k, 3) and ``C_bb``
+        (runs, k, 3, 3). None when the detector is off, or the intervals differ in length (then
+        :meth:`interval` decides them one by one, with the same result).
         """
         if self.detector is None or starts.size < 2:
             return None
@@ -98,9 +129,23 @@ class DetectorUse:
                                      w_all[:, lo:hi].reshape(shape),
                                      dt_all[lo:hi].reshape(starts.size, n), (dv, C_bb)).at_rest
 
-    def _detect(self, f_all, w_all, dt_all, lo, hi, increments=None):
+    def interval(self, f_all, w_all, dt_all, lo, hi, increments=None):
         """Return the detector's rest decision (runs,) on samples lo:hi (None without it)."""
         if self.detector is None:
             return None
         return self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt_all[lo:hi],
                                     increments).at_rest
+
+    def snapshot(self):
+        """Return the detector's learnt state (None without it), for :meth:`restore`."""
+        return None if self.detector is None else self.detector.snapshot()
+
+    def restore(self, snapshot):
+        """Take the detector back to ``snapshot``."""
+        if self.detector is not None:
+            self.detector.restore(snapshot)
+
+    def reset(self):
+        """Forget what the detector learnt (time jumped backwards)."""
+        if self.detector is not None:
+            self.detector.reset()
