@@ -37,10 +37,13 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf import discretization, heading_reference, process_noise
-from insalign_ros.core.ekf import HEADING_REF, N_STATES, zero_rate
+from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, zero_rate
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
 from insalign_ros.core.nav import earth, error_model, frames, kalman, strapdown
+
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
 
 
 @dataclasses.dataclass
@@ -150,19 +153,27 @@ class FineAlignmentFilter:
         zr_variance = self.zero_rate_aid.step_variance(self.heading_known)
         f_n = None
         if at_rest is not None:
-            at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
+            if not (type(at_rest) is np.ndarray and at_rest.dtype == bool
+                    and at_rest.shape == (self.runs,)):  # the aligner's own: as it is
+                at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
             # The interval's mean specific force in NED (dv_b is in the start-of-interval
             # frame). It replaces the rest value -g_n in F where the body moved: the runs not
             # at rest, and those whose mean acceleration is beyond the rest motion a ZUPT
             # allows (a constant acceleration the detector may not see; the gate rejects it).
             # The INS's own tilt error shows up as g phi in f_meas: it is budgeted too.
-            f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
             tilt_var = self.P[:, 3, 3] + self.P[:, 4, 4]
             rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2
                               + self._g_n[2] ** 2 * tilt_var)
-            accelerating = np.linalg.norm(f_meas + self._g_n, axis=-1) > 5.0 * rest_sd
-            moved = ~at_rest | accelerating
+            if self.runs == 1 and at_rest[0]:
+                moved = np.array([single_run.accelerating(
+                    self.C_nb[0].tolist(), dv_b[0].tolist(), T, self._g_n.tolist(),
+                    5.0 * float(rest_sd[0]))])
+            else:
+                f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
+                accelerating = np.linalg.norm(f_meas + self._g_n, axis=-1) > 5.0 * rest_sd
+                moved = ~at_rest | accelerating
             if moved.any():
+                f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
                 f_n = np.where(moved[:, None], f_meas, -self._g_n)
             if at_rest.all():
                 at_rest = None
@@ -208,7 +219,10 @@ class FineAlignmentFilter:
             # The motion gate looks at the ZUPT part alone; without other aiding that is
             # the update's own NIS. Gated runs keep their prior (zero gain).
             zupt_nis = nis
-            if H.shape[-2] > 3:
+            if H.shape[-2] > 3 and self.runs == 1:
+                zupt_nis = np.array([single_run.zupt_nis(
+                    (self.P[0, :3, :3] + self._R_zupt).tolist(), innovation[0, :3].tolist())])
+            elif H.shape[-2] > 3:
                 zupt_S_inv = np.linalg.inv(self.P[:, :3, :3] + self._R_zupt)
                 zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
                                      innovation[:, :3])
@@ -244,7 +258,7 @@ class FineAlignmentFilter:
         """
         if self._nav_cache is None or self._nav_cache[0] != T:
             self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
-        return self._nav_cache[1] @ (np.eye(3) - error_model.skew(omega_en_n * T))
+        return self._nav_cache[1] @ (_EYE3 - error_model.skew(omega_en_n * T))
 
     def _measurements(self, C_nb, velocity_n):
         """Stacked H, R and innovations of ZUPT (eq. 28, 31) and heading (eq. 29, 32)."""
@@ -263,7 +277,12 @@ class FineAlignmentFilter:
     def _feed_back(self):
         """Feed back (closed loop): correct velocity and attitude, zero those states."""
         self.v_n = self.v_n - self.x[:, error_model.DV]
-        self.C_nb = Rotation.from_rotvec(self.x[:, error_model.PHI]).as_matrix() @ self.C_nb
+        phi = self.x[:, error_model.PHI]
+        if self.runs == 1:  # scipy's algorithm on floats: the same bits, a tenth of the time
+            C_phi = np.array([single_run.rotvec_to_dcm(*phi[0].tolist())])
+        else:
+            C_phi = Rotation.from_rotvec(phi).as_matrix()
+        self.C_nb = C_phi @ self.C_nb
         self.x[:, :6] = 0.0
         self._steps += 1
         if self._steps % 100 == 0:  # keep the DCM orthonormal against round-off
@@ -320,6 +339,10 @@ class FineAlignmentFilter:
         """Variance of the INS heading error [rad^2], shape (runs,); inf when unknown."""
         if not self.heading_known:
             return np.full(self.runs, np.inf)
+        if self.runs == 1:
+            h = np.array([single_run.heading_jacobian(self.C_nb[0].tolist())])
+            P_phi = self.P[:, error_model.PHI, error_model.PHI]
+            return np.einsum('ri,rij,rj->r', h, P_phi, h)
         return heading_reference.heading_variance(self.C_nb, self.P)
 
     @property

@@ -248,7 +248,7 @@ class ZeroRateAid:
         self.ready = True
         """False after a gap: no interval to difference over at the next step."""
         self._rows = {}  # constant H with the zero-rate rows, by row count
-        self._noise = {}  # R templates with the zero-rate block, by row count
+        self._noise = {}  # by row count: (the R it holds, the augmented R buffer)
 
     def variance(self, heading_known):
         """Measurement variance per run and NED axis [rad^2], (runs, 3): inf when off."""
@@ -310,10 +310,15 @@ class ZeroRateAid:
         return H_a, R_a, np.concatenate([innovation, nu], axis=1), active
 
     def _augmented_noise(self, R, m):
-        """Return a fresh (runs, m + 3, m + 3) R with ``R`` in the corner (from a template)."""
-        template = self._noise.get(m)
-        if template is None or not np.array_equal(template[0, :m, :m], R):
-            template = np.zeros((self.runs, m + 3, m + 3))
-            template[:, :m, :m] = R
-            self._noise[m] = template
-        return template.copy()
+        """
+        Return the (runs, m + 3, m + 3) R buffer with ``R`` in its corner.
+
+        The zero-rate block is the caller's to fill; the buffer is reused from step to step
+        (the update only reads it), and rebuilt when ``R`` is another array of other values.
+        """
+        entry = self._noise.get(m)
+        if entry is None or (entry[0] is not R and not np.array_equal(entry[0], R)):
+            buffer = np.zeros((self.runs, m + 3, m + 3))
+            buffer[:, :m, :m] = R
+            entry = self._noise[m] = (R, buffer)
+        return entry[1]

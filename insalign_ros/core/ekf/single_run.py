@@ -1,0 +1,81 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The fine filter's single-run fast paths: small 3-D maths on Python floats.
+
+With one run, a numpy call on a 3-vector costs 1-2 us and scipy's ``Rotation`` 20-30 us, far
+more than the arithmetic. Each function here does the same arithmetic on floats:
+
+- :func:`rotvec_to_dcm` and :func:`heading_jacobian` are bit for bit what scipy and
+  :mod:`insalign_ros.core.nav.error_model` compute (the same element-wise operations in the
+  same order; ``test/core/test_single_run.py`` compares the bits on random inputs);
+- :func:`accelerating` and :func:`zupt_nis` feed only yes/no decisions (a threshold): they
+  sum in their own order, which can move a result by an ulp, so a decision could differ only
+  when a value ties its threshold to 1e-16.
+"""
+
+import math
+
+
+def rotvec_to_dcm(x, y, z):
+    """
+    Return the DCM of the rotation vector ``(x, y, z)`` [rad] as nested lists (3 x 3).
+
+    Active rotation, the same convention as ``Rotation.from_rotvec(...).as_matrix()``.
+    """
+    angle = math.sqrt(x * x + y * y + z * z)
+    if angle <= 1e-3:
+        angle2 = angle * angle
+        scale = 0.5 - angle2 / 48 + angle2 * angle2 / 3840
+    else:
+        scale = math.sin(angle / 2) / angle
+    qx, qy, qz, w = scale * x, scale * y, scale * z, math.cos(angle / 2)
+    x2, y2, z2, w2 = qx * qx, qy * qy, qz * qz, w * w
+    xy, zw, xz, yw, yz, xw = qx * qy, qz * w, qx * qz, qy * w, qy * qz, qx * w
+    return [[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+            [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
+            [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]]
+
+
+def heading_jacobian(C_nb):
+    """Return ``error_model.heading_jacobian`` of one DCM (nested lists or array) as a list."""
+    c00, c10, c20 = float(C_nb[0][0]), float(C_nb[1][0]), float(C_nb[2][0])
+    scale = c20 / (c00 * c00 + c10 * c10)
+    return [c00 * scale, c10 * scale, -1.0]
+
+
+def accelerating(C_nb, dv_b, T, g_n, threshold_mps2):
+    """
+    Return whether ``|C_nb dv_b / T + g_n|`` exceeds ``threshold_mps2``.
+
+    ``C_nb`` (3, 3) and ``dv_b`` (3,) [m/s] over ``T`` [s]: the interval's mean specific force
+    in NED against gravity ``g_n`` [m/s^2].
+    """
+    total = 0.0
+    for row, g in zip(C_nb, g_n):
+        e = (row[0] * dv_b[0] + row[1] * dv_b[1] + row[2] * dv_b[2]) / T + g
+        total += e * e
+    return math.sqrt(total) > threshold_mps2
+
+
+def zupt_nis(S, nu):
+    """Return ``nu^T S^-1 nu`` of a symmetric 3 x 3 ``S`` (nested lists) and a 3-vector."""
+    (a, b, c), (_, d, e), (_, _, f) = S
+    # The adjugate of a symmetric matrix: S^-1 = adj / det.
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+    det = a * A + b * B + c * C
+    x, y, z = nu
+    return (x * (A * x + B * y + C * z) + y * (B * x + D * y + E * z)
+            + z * (C * x + E * y + F * z)) / det
