@@ -24,6 +24,7 @@ Modules:
 - ``heading_reference``: The heading reference (case 2) and its measurement row; the heading
   reset and the heading-state functions on the filter's explicit state.
 - ``process_noise``: Qc, its inflation and version; inflation and wider bias priors of P.
+- ``single_run``: The filter step's single-run fast paths (3-D maths on floats).
 - ``zero_rate``: The zero-angular-rate aid: at rest the true attitude is constant.
 """
 

@@ -112,6 +112,8 @@ class FineAlignmentFilter:
         self._H_zupt = np.zeros((3, N_STATES))
         self._H_zupt[:, error_model.DV] = np.eye(3)
         self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
+        self._H_zupt_runs = np.broadcast_to(self._H_zupt, (runs, 3, N_STATES))
+        self._R_stacked = None  # ZUPT and heading R (4, 4), while the reference keeps its sigma
         self.zero_rate_aid = zero_rate.ZeroRateAid(
             runs, config.zero_rate, config.zero_rate_sigma_rad, config.zupt_gate_nis,
             config.gyro_arw ** 2 * config.filter_period_s)
@@ -267,11 +269,12 @@ class FineAlignmentFilter:
         if self.heading_reference is None:
             return self._H_zupt, self._R_zupt, innovation
         H_psi, R_psi, nu_psi = self.heading_reference.rows(self.x, C_nb, self.heading_rad)
-        H = np.concatenate([np.broadcast_to(self._H_zupt, (self.runs, 3, N_STATES)), H_psi],
-                           axis=1)
-        R = np.zeros((4, 4))
-        R[:3, :3] = self._R_zupt
-        R[3:, 3:] = R_psi
+        H = np.concatenate([self._H_zupt_runs, H_psi], axis=1)
+        R = self._R_stacked
+        if R is None or R[3, 3] != R_psi[0, 0]:  # the reference's variance is fixed mostly
+            R = self._R_stacked = np.zeros((4, 4))
+            R[:3, :3] = self._R_zupt
+            R[3:, 3:] = R_psi
         return H, R, np.concatenate([innovation, nu_psi], axis=1)
 
     def _feed_back(self):

@@ -291,7 +291,7 @@ class ZeroRateAid:
         if self.gate_nis > 0.0:
             # The aid's own motion gate: a rotation the detector and the ZUPT gate missed
             # (a motion edge) must not pull the attitude.
-            active = active & (np.sum(nu * nu / total, axis=-1) <= self.gate_nis)
+            active = active & (np.add.reduce(nu * nu / total, axis=-1) <= self.gate_nis)
         if not active.any():
             return None, None, None, active
         m, n = H.shape[-2], H.shape[-1]
