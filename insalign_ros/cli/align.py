@@ -33,6 +33,7 @@ from insalign_ros.core.config import HEADING_MODELS
 from insalign_ros.core.nav import frames
 from insalign_ros.options import align as align_config
 from insalign_ros.options import ConfigError
+from insalign_ros.options import position as fix_position
 from insalign_ros.reporting import report
 
 NODE_NAME = 'fine_alignment'
@@ -46,7 +47,18 @@ def add_parser(subparsers, name, help_text):
         name, help=help_text, description=__doc__.split('\n\n')[0],
         epilog='Angles are degrees, aerospace convention (FRD body in NED): heading clockwise '
                'from true north. JSON orientation and covariance are REP-103 (ENU, FLU).')
-    parser.add_argument('bag', metavar='BAG', help='input bag (.mcap)')
+    parser.add_argument('bag', metavar='BAG', nargs='+',
+                        help='input bag (.mcap); several bags, directories or globs: '
+                             'aligned in parallel, one JSON line each (--json-lines)')
+    parser.add_argument('--fix-topic', default=None,
+                        help='sensor_msgs/NavSatFix topic giving the site when --latitude-deg '
+                             'is not given (default: the only NavSatFix topic)')
+    parser.add_argument('--plot', default=None, metavar='OUT.png',
+                        help='draw roll, pitch and heading with their sigmas to this PNG')
+    parser.add_argument('--json-lines', action='store_true',
+                        help='one JSON object per bag (implied by several bags)')
+    parser.add_argument('--jobs', '-j', type=int, default=None, metavar='N',
+                        help='bags aligned at once (default: the number of cores)')
     parser.add_argument('--topic', default=None,
                         help='sensor_msgs/Imu topic (default: the only Imu topic, or '
                              '/imu/data_raw)')
@@ -75,10 +87,20 @@ def _fail(text, code=1):
 
 def run(args) -> int:
     """Align the bag; print the result; exit code (0 ok, 1 data problem, 2 bad options)."""
-    try:
-        config = align_config.alignment_config(align_config.values_from_args(args))
+    if isinstance(args.bag, list):  # BAG...: several go to insalign_ros.cli.batch
+        from insalign_ros.cli import batch
+        if batch.is_batch(args):
+            return batch.run(args)
+        args.bag = args.bag[0]
+    from insalign_ros.bag import BagReadError
+    try:  # the site: the options, or the bag's NavSatFix (insalign_ros.options.position)
+        values, position, position_warnings = fix_position.from_bag(
+            args.bag, align_config.values_from_args(args), getattr(args, 'fix_topic', None))
+        config = align_config.alignment_config(values)
     except ConfigError as err:
         return _fail(str(err), 2)
+    except (BagReadError, OSError) as err:
+        return _fail(str(err).splitlines()[0] if str(err) else repr(err))
     model = args.heading_model or config.heading_model
     if args.heading_deg is not None:
         try:
@@ -87,7 +109,7 @@ def run(args) -> int:
             return _fail(f'--heading-deg/--heading-sigma-deg: {err}', 2)
         if model not in HEADING_MODELS:
             return _fail(f'--heading-model must be one of {HEADING_MODELS}', 2)
-    from insalign_ros.bag import BagReadError, read_imu
+    from insalign_ros.bag import read_imu
     try:
         data, bag_report = read_imu(args.bag, args.topic)
     except (BagReadError, OSError) as err:
@@ -100,14 +122,26 @@ def run(args) -> int:
     summary = result['summary']
     summary.update({'bag': os.fspath(args.bag), 'topic': bag_report.topic,
                     'truncated': bag_report.truncated,
-                    'warnings': list(bag_report.warnings) + summary['warnings'],
-                    'latitude_deg': math.degrees(config.latitude_rad)})
+                    'warnings': position_warnings + list(bag_report.warnings)
+                    + summary['warnings'], 'latitude_deg': math.degrees(config.latitude_rad),
+                    'longitude_deg': math.degrees(config.longitude_rad),
+                    'height_m': config.height_m, **position.as_dict()})
+    for text in position_warnings:
+        print(f'insalign align: warning: {text}', file=sys.stderr)
     if args.output:
         try:
             write_output(args.output, data, result, config, args.world_frame, args.overwrite)
         except OSError as err:
             return _fail(f'cannot write {args.output}: {err}')
         summary['output'] = os.fspath(args.output)
+    if getattr(args, 'plot', None):
+        from insalign_ros.reporting import alignment_plot  # matplotlib only with --plot
+        try:
+            alignment_plot.plot_solutions(args.plot, result['solutions'], config, summary,
+                                         int(data['stamp_ns'][0]))
+        except OSError as err:
+            return _fail(f'cannot write {args.plot}: {err}')
+        summary['plot'] = os.fspath(args.plot)
     print_summary(summary, args.json)
     return 0
 
@@ -164,8 +198,12 @@ def print_summary(summary: dict, as_json: bool) -> None:
         print(f'noise     {s["noise_text"]}')
     for text in s.get('warnings', []):
         print(f'warning   {text}')
+    if s.get('position_text'):
+        print(f'position  {s["position_text"]}')
     if s.get('output'):
         print(f'output    {s["output"]}')
+    if s.get('plot'):
+        print(f'plot      {s["plot"]}')
     print(s['message'])
 
 
