@@ -9,8 +9,9 @@
 # apply at once; (read-only) ones are fixed at start-up.
 fine_alignment:
   ros__parameters:
-    # geodetic latitude of the IMU (required) [deg] [-90, 90]
-    # latitude_deg: 45.0  # REQUIRED, no default: the node does not start without it
+    # geodetic latitude of the IMU (required, unless a sensor_msgs/NavSatFix gives the site)
+    # [deg] [-90, 90]
+    # latitude_deg: 45.0  # unset: the first valid NavSatFix on `fix` gives the site (wait_for_fix)
     # longitude, east positive [deg] [-180, 180]
     longitude_deg: 0.0
     # height above the WGS-84 ellipsoid [m] (-10000, 100000)
@@ -108,6 +109,9 @@ fine_alignment:
     # IMU rate the input diagnostics expect (0 = estimated from the stamps) [Hz] [0, 100000]
     # (live)
     expected_rate_hz: 0.0
+    # without latitude_deg: wait for the first valid sensor_msgs/NavSatFix on `fix` and align at
+    # its latitude, longitude and height (false: latitude_deg is required) (read-only)
+    wait_for_fix: true
     # events: rclpy's EventsExecutor (about 10x the message rate), single: SingleThreadedExecutor
     # (read-only)
     executor: 'events'

@@ -17,11 +17,13 @@
 Messages -> :mod:`insalign_ros.messages.imu_wire` ->
 :class:`~insalign_ros.node.live_alignment.LiveAlignment` (the core aligner ``insalign align``
 runs, fed the message stamps) -> messages. Parameters:
-:mod:`insalign_ros.node.params` (``config/fine_alignment.yaml``); ``latitude_deg`` is required.
+:mod:`insalign_ros.node.params` (``config/fine_alignment.yaml``); without ``latitude_deg`` the
+site is the first valid ``fix`` (:mod:`insalign_ros.node.fix_input`).
 
 - Subscribes ``imu/data_raw`` (sensor_msgs/Imu, sensor-data QoS, depth 100, ``qos_overrides``)
   and ``heading`` (geometry_msgs/PoseWithCovarianceStamped: yaw of the orientation in ENU,
-  variance ``covariance[35]`` > 0).
+  variance ``covariance[35]`` > 0) and ``fix`` (sensor_msgs/NavSatFix, sensor-data QoS: the
+  site when ``latitude_deg`` is not set, else a check of it).
 - Publishes, reliable: ``imu/data`` (sensor_msgs/Imu: every accepted sample from the first
   fine-alignment filter step on, nothing before; depth 10, ``qos_overrides``), ``~/status``
   (insalign_interfaces/AlignmentStatus at the filter rate, and at 1 Hz before fine alignment;
@@ -55,7 +57,7 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.qos_overriding_options import QoSOverridingOptions  # noqa: E402
-from sensor_msgs.msg import Imu  # noqa: E402
+from sensor_msgs.msg import Imu, NavSatFix  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from insalign_ros.messages import diagnostics  # noqa: E402
@@ -63,6 +65,7 @@ from insalign_ros.messages import imu as messages  # noqa: E402
 from insalign_ros.messages import imu_wire  # noqa: E402
 from insalign_ros.messages import status as alignment_msgs  # noqa: E402
 from insalign_ros.node import params as node_params  # noqa: E402
+from insalign_ros.node.fix_input import FixInput  # noqa: E402
 from insalign_ros.node import recorder  # noqa: E402
 from insalign_ros.node import support as node_support  # noqa: E402
 from insalign_ros.node.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
@@ -84,7 +87,9 @@ class FineAlignmentNode(Node):
         self.stop_requested = False
         """Set when a signal interrupted a callback: main() then stops as after spin()."""
         try:
-            self._settings = node_params.check(node_params.declare(self))
+            values = node_params.declare(self)
+            self._fix = FixInput(values)  # no latitude_deg: the site of the first valid fix
+            self._settings = node_params.check(self._fix.start_values(values))
         except (ConfigError, ParameterException) as err:
             self.get_logger().error(f'invalid parameters, not starting: {err}')
             self.destroy_node()
@@ -99,6 +104,9 @@ class FineAlignmentNode(Node):
                                                  qos_overriding_options=overrides, raw=True)
         self._heading_sub = self.create_subscription(
             PoseWithCovarianceStamped, 'heading', self._on_heading, qos_profile_sensor_data)
+        self._fix_sub = self.create_subscription(NavSatFix, 'fix', self._on_fix,
+                                                 qos_profile_sensor_data)
+        self._fix.topic = self._fix_sub.topic_name
         self._imu_pub = self.create_publisher(Imu, 'imu/data', 10,
                                               qos_overriding_options=overrides)
         self._status_pub = self.create_publisher(AlignmentStatus, '~/status', STATUS_QOS)
@@ -114,7 +122,7 @@ class FineAlignmentNode(Node):
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
             f'aligning {self._imu_sub.topic_name} -> {self._imu_pub.topic_name} '
-            f'({s.world_frame.upper()}) at latitude {s.latitude_deg:g} deg, filter period '
+            f'({s.world_frame.upper()}) at {self._fix.site_text(s.latitude_deg)}, filter period '
             f'{s.filter_period_s:g} s; heading via {self.get_fully_qualified_name()}/set_heading '
             f'or {self._heading_sub.topic_name}')
 
@@ -149,6 +157,8 @@ class FineAlignmentNode(Node):
             rec.write(self._imu_sub.topic_name, data, t_ns)
         if frame_id != self._frame_id:
             self._frame_changed(frame_id)
+        if self._fix.waiting:  # no site yet: the sample is recorded, not aligned
+            return
         accepted, solutions, event = self._live.feed(t_ns, doubles[25:28], doubles[13:16])
         if event is not None:
             self._on_event(*event)
@@ -204,6 +214,25 @@ class FineAlignmentNode(Node):
             self._recorder.write_message(self._heading_sub.topic_name, msg, self._log_time(
                 messages.ns_from_stamp(msg.header.stamp)))
 
+    def _on_fix(self, msg: NavSatFix) -> None:
+        try:
+            event = self._fix.reading(msg.status.status, msg.latitude, msg.longitude,
+                                      msg.altitude, self._settings.values)
+            if event is None:
+                return
+            kind, text, values = event
+            if kind == 'far':
+                self.get_logger().warn(text)
+                return
+            old, self._settings = self._live, node_params.check(values)
+            self._live = LiveAlignment(self._settings.config, self._settings.world_frame)
+            if old._heading is not None:  # a heading given while waiting stays
+                self._live._apply(*old._heading)
+            self.get_logger().info(f'{text}: aligning')
+            self._publish_status(self._last_stamp_ns)
+        except Exception as err:  # noqa: B902
+            self._callback_failed('fix', err)
+
     def _callback_failed(self, what: str, err: Exception) -> None:
         if not self.context.ok():  # SIGTERM shut the context down mid-callback: a normal stop
             self.stop_requested = True
@@ -218,7 +247,7 @@ class FineAlignmentNode(Node):
         return self._last_stamp_ns if self._last_stamp_ns is not None else fallback_ns
 
     def _publish_status(self, stamp_ns) -> None:
-        summary = self._live.current_summary()
+        summary = self._fix.summary(self._live.current_summary())
         stamp_ns = stamp_ns if stamp_ns is not None else self.get_clock().now().nanoseconds
         msg = alignment_msgs.status_msg(summary, stamp_ns, self._frame_id or '')
         if self._recorder is not None and stamp_ns > 0:  # sim time before /clock is 0: skip
@@ -248,8 +277,8 @@ class FineAlignmentNode(Node):
         msg = DiagnosticArray()
         msg.header.stamp = messages.stamp_from_ns(now_ns)
         msg.status = [
-            diagnostics.alignment_status(name, self._live.current_summary(), frame_id,
-                                         self._live.aligner.last_error),
+            diagnostics.alignment_status(name, self._fix.summary(self._live.current_summary()),
+                                         frame_id, self._live.aligner.last_error),
             diagnostics.input_status(name, self._monitor, counts,
                                      self._monitor.window(counts), self._settings,
                                      self._imu_sub.topic_name, frame_id, lag),
@@ -309,6 +338,7 @@ class FineAlignmentNode(Node):
 
     def _after_set_parameters(self, parameters) -> None:
         old, self._settings = self._settings, node_params.changed(self._settings, parameters)
+        self._fix.parameters_set([p.name for p in parameters if p.value is not None])
         text = ', '.join(f'{p.name}={p.value}' for p in parameters)
         if node_params.restart_needed(old, self._settings):
             self._live.reconfigure(self._settings.config)

@@ -52,6 +52,9 @@ NODE_OPTIONS = (
            live=True),
     Option('expected_rate_hz', float, 0.0, 'Hz', 'IMU rate the input diagnostics expect '
            '(0 = estimated from the stamps)', 0.0, 1e5, live=True),
+    Option('wait_for_fix', bool, True, '', 'without latitude_deg: wait for the first valid '
+           'sensor_msgs/NavSatFix on `fix` and align at its latitude, longitude and height '
+           '(false: latitude_deg is required)'),
     Option('executor', str, 'events', '', "events: rclpy's EventsExecutor (about 10x the "
            'message rate), single: SingleThreadedExecutor'),
     Option('no_data_timeout_s', float, 5.0, 's', 'input diagnostics turn ERROR after this long '
@@ -168,8 +171,8 @@ def yaml_text() -> str:
             lines.append(f'    # {option.name}: {align_config.PAPER_FIGURES[option.name]:.6g}'
                          '  # unset: noise auto, see above')
         elif value is None:
-            lines.append(f'    # {option.name}: 45.0  # REQUIRED, no default: the node does '
-                         'not start without it')
+            lines.append(f'    # {option.name}: 45.0  # unset: the first valid NavSatFix on '
+                         '`fix` gives the site (wait_for_fix)')
         elif isinstance(value, bool):
             lines.append(f'    {option.name}: {str(value).lower()}')
         elif isinstance(value, str):

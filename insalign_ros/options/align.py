@@ -54,8 +54,8 @@ _FIGURE_UNSET = 'identified (noise: auto), else Table 1: '
 _PRIOR_UNSET = 'the class of the identified noise (noise: auto), else Table 1: '
 
 _TABLE = (
-    Option('latitude_deg', float, None, 'deg', 'geodetic latitude of the IMU (required)',
-           -90.0, 90.0, unset_means=''),
+    Option('latitude_deg', float, None, 'deg', 'geodetic latitude of the IMU (required, unless '
+           'a sensor_msgs/NavSatFix gives the site)', -90.0, 90.0, unset_means=''),
     Option('longitude_deg', float, 0.0, 'deg', 'longitude, east positive', -180.0, 180.0),
     Option('height_m', float, 0.0, 'm', 'height above the WGS-84 ellipsoid', -1e4, 1e5,
            exclusive_minimum=True, exclusive_maximum=True),
