@@ -35,7 +35,8 @@ REQUIREMENTS := requirements/ros.txt requirements/python.txt
 IFACE_SRCS := $(shell find insalign_interfaces -type f -not -name '*~' | sort)
 # A new top-level package (its __init__.py) needs a new editable install too.
 PKG_FILES := setup.py setup.cfg package.xml resource/insalign_ros \
-	$(wildcard */__init__.py config/*.yaml bags/paper_*.mcap bags/README.md bags/*/*)
+	$(wildcard */__init__.py config/*.yaml config/*.json launch/*.launch.py bags/paper_*.mcap \
+	bags/README.md bags/*/*)
 
 STAMP_REQ := $(VENV)/.stamp-requirements
 STAMP_IFACE := $(VENV)/.stamp-interfaces
@@ -135,6 +136,8 @@ colcon-check: setup $(COLCON_STAMP)
 		--cmake-args -DPython3_EXECUTABLE=$(VPY) -DBUILD_TESTING=OFF
 	@for f in lib/insalign_ros/insalign lib/insalign_ros/imu_sim \
 		lib/insalign_ros/fine_alignment share/insalign_ros/package.xml \
+		share/insalign_ros/launch/fine_alignment.launch.py \
+		share/insalign_ros/config/foxglove_layout.json \
 		share/ament_index/resource_index/packages/insalign_ros; do \
 		test -e $(COLCON_WS)/install/insalign_ros/$$f || { echo "missing install/insalign_ros/$$f" >&2; exit 1; }; done
 	@test -f $(COLCON_WS)/install/insalign_interfaces/share/insalign_interfaces/srv/SetHeading.srv

@@ -12,6 +12,9 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <!-- launch/fine_alignment.launch.py (ros2 launch; not on PyPI, so absent in the venv) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -30,8 +33,10 @@
   <exec_depend>python3-scipy</exec_depend>
   <!-- rosbag2 QoS profile YAML in bags. -->
   <exec_depend>python3-yaml</exec_depend>
-  <!-- Plots of the demo and of `insalign montecarlo`. -->
+  <!-- Plots: the demo, `insalign montecarlo`, `insalign align --plot`, `insalign plot`. -->
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- Progress bars of `insalign characterize` and `insalign align BAG...`. -->
+  <exec_depend>python3-tqdm</exec_depend>
   <!--
     Also needed, but not declared because rosdep has no key for them (no python3-mcap or
     python3-mcap-pip, no python3-zstandard, python3-lz4 or python3-rosbags key in

@@ -38,9 +38,12 @@ data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     (share_dir, ['package.xml']),
 ]
-config_files = sorted(glob('config/*.yaml'))
+config_files = sorted(glob('config/*.yaml') + glob('config/*.json'))  # + the Foxglove layout
 if config_files:
     data_files.append((os.path.join(share_dir, 'config'), config_files))
+launch_files = sorted(glob('launch/*.launch.py'))
+if launch_files:
+    data_files.append((os.path.join(share_dir, 'launch'), launch_files))
 data_files += bag_data_files()
 
 setup(

@@ -17,5 +17,5 @@ import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SOURCES = [str(ROOT / name) for name in ('insalign_ros', 'sim_node', 'test', 'bench', 'tools',
-                                         'setup.py')]
+                                         'launch', 'setup.py')]
 """The trees the linters read (never .venv, build/ or generated interfaces)."""

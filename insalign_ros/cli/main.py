@@ -28,7 +28,9 @@ import sys
 COMMANDS = (
     ('sim', 'sim', 'simulate a static IMU and write a ROS 2 MCAP bag'),
     ('info', 'info', 'print the topics, types, counts and duration of a bag'),
-    ('align', 'align', 'align a recorded bag offline'),
+    ('align', 'align', 'align recorded bags offline (one, or many in parallel)'),
+    ('plot', 'plot', 'draw roll, pitch and heading with their sigmas from a bag the node or '
+     '`align --output` wrote'),
     ('characterize', 'characterize', 'identify the noise of a bag recorded at rest (Allan '
      'deviation, Kalibr imu.yaml, fine_alignment parameters)'),
     ('observability', 'observability', 'observability rank of the alignment model'),

@@ -316,6 +316,9 @@ class Demo:
                    for v in pair):
             raise DemoError('the node reported a non-finite attitude or sigma')
         self.print_bag()
+        from insalign_ros.cli.plot import plot_bag  # the picture, beside the bag
+        print('  plot: ' + plot_bag(a.record, latitude_deg=SITE['latitude_deg'],
+                                    gyro_arw_dpsh=0.01))  # the paper grade's ARW
         print(f'\ndemo finished in {time.monotonic() - wall0:.0f} s')
 
     def wait_for_node(self):

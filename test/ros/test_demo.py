@@ -86,6 +86,8 @@ def test_quick_demo_case1_then_case2(tmp_path):
     for topic in ('/imu/data', '/fine_alignment/status', '/imu/data_raw'):
         assert topics.get(topic, 0) > 0, topics
     assert 'Topic: /fine_alignment/status' in out  # the insalign info summary
+    png = bag.with_suffix('.png')  # the alignment picture beside the bag
+    assert f'plot: {png}' in out and png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
 def test_bad_arguments_exit_2(capsys):
