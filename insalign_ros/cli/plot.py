@@ -123,6 +123,9 @@ def plot_bag(path, output=None, status_topic=None, latitude_deg=None, gyro_arw_d
         raise BagReadError(f'{path}: no AlignmentStatus of fine alignment (phase >= FINE)')
     output = output or os.path.splitext(os.fspath(path))[0] + '.png'
     coefficient = arw_coefficient(summaries[-1], values, latitude_deg, gyro_arw_dpsh)
+    if not math.isfinite(coefficient):
+        print('insalign plot: note: no ARW line (no identified ARW in a /diagnostics of the '
+              'bag: pass --gyro-arw-dpsh and --latitude-deg)', file=sys.stderr)
     alignment_plot.plot(output, alignment_plot.history(summaries, t0), summaries[-1],
                         os.path.basename(os.fspath(path)), coefficient)
     return output
