@@ -33,7 +33,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <!-- rosbag2 QoS profile YAML in bags. -->
   <exec_depend>python3-yaml</exec_depend>
-  <!-- Plots: the demo, `insalign montecarlo`, `insalign align --plot`, `insalign plot`. -->
+  <!-- Plots of the demo, `insalign montecarlo`, `insalign plot` and `align` with a PNG. -->
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- Progress bars of `insalign characterize` and `insalign align BAG...`. -->
   <exec_depend>python3-tqdm</exec_depend>

@@ -16,10 +16,10 @@
 import subprocess
 import sys
 
+import fix_bags
 import numpy as np
 import pytest
 
-import fix_bags
 from insalign_ros.cli.main import main
 from insalign_ros.reporting import alignment_plot
 

@@ -17,16 +17,16 @@ import json
 import os
 import shutil
 
+import fix_bags
 import pytest
 
-import fix_bags
 from insalign_ros.cli import batch
 from insalign_ros.cli.main import main
 
 
 @pytest.fixture(scope='module')
 def fleet(tmp_path_factory):
-    """A directory of the three sample bags, each with its 1-Hz /fix."""
+    """Return a directory of the three sample bags, each with its 1-Hz /fix."""
     folder = tmp_path_factory.mktemp('fleet')
     for seed, name in enumerate(sorted(fix_bags.SITES)):
         fix_bags.with_fix(name, folder / name, seed)

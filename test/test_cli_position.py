@@ -21,10 +21,10 @@ The codec against rclpy's own serialization, the median/spread/far-warning numbe
 import json
 import math
 
+import fix_bags
 import numpy as np
 import pytest
 
-import fix_bags
 from insalign_ros.bag.navsat import decode_navsat_fix, encode_navsat_fix, NavSatDecodeError
 from insalign_ros.cli.main import main
 from insalign_ros.core.nav import earth

@@ -148,4 +148,3 @@ def read_fixes(path, topic=None):
             'latitude_deg': np.array(cols[2], dtype=np.float64),
             'longitude_deg': np.array(cols[3], dtype=np.float64),
             'altitude_m': np.array(cols[4], dtype=np.float64)}
-

@@ -138,7 +138,7 @@ def run(args) -> int:
         from insalign_ros.reporting import alignment_plot  # matplotlib only with --plot
         try:
             alignment_plot.plot_solutions(args.plot, result['solutions'], config, summary,
-                                         int(data['stamp_ns'][0]))
+                                          int(data['stamp_ns'][0]))
         except OSError as err:
             return _fail(f'cannot write {args.plot}: {err}')
         summary['plot'] = os.fspath(args.plot)

@@ -65,9 +65,9 @@ from insalign_ros.messages import imu as messages  # noqa: E402
 from insalign_ros.messages import imu_wire  # noqa: E402
 from insalign_ros.messages import status as alignment_msgs  # noqa: E402
 from insalign_ros.node import params as node_params  # noqa: E402
-from insalign_ros.node.fix_input import FixInput  # noqa: E402
 from insalign_ros.node import recorder  # noqa: E402
 from insalign_ros.node import support as node_support  # noqa: E402
+from insalign_ros.node.fix_input import FixInput  # noqa: E402
 from insalign_ros.node.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
 from insalign_ros.node.support import StartupError  # noqa: E402
 from insalign_ros.options import ConfigError  # noqa: E402

@@ -55,7 +55,7 @@ class FixInput:
         return f'latitude {latitude_deg:g} deg'
 
     def parameters_set(self, names) -> None:
-        """An explicit latitude_deg set while waiting wins: stop waiting."""
+        """Stop waiting when latitude_deg is set: an explicit latitude wins over a fix."""
         if 'latitude_deg' in names:
             self.waiting = False
 

@@ -35,7 +35,7 @@ STATUS_FIX = 0
 FAR_DEG = 1.0
 """An explicit latitude this far from a fix [deg] is reported."""
 REQUIRED_TEXT = 'is required: heading from gyrocompassing needs it (cos L)'
-"""The error of a missing latitude (the text of :func:`insalign_ros.options.align.check_values`)."""
+"""The error of a missing latitude (as :func:`insalign_ros.options.align.check_values`)."""
 
 
 @dataclasses.dataclass(frozen=True)

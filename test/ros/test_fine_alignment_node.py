@@ -432,10 +432,11 @@ def test_parameters_validated_on_set(harness):
 def test_missing_latitude_does_not_start():
     context = rclpy.Context()
     rclpy.init(context=context)
-    try:
+    try:  # wait_for_fix false: no NavSatFix may give the site either (test_fix_node.py)
         with pytest.raises(StartupError, match='latitude_deg'):
             FineAlignmentNode(context=context,
-                              cli_args=['--ros-args', '-r', f'__node:=fa_{uuid.uuid4().hex[:6]}'])
+                              cli_args=['--ros-args', '-r', f'__node:=fa_{uuid.uuid4().hex[:6]}'],
+                              parameter_overrides=[Parameter('wait_for_fix', value=False)])
     finally:
         context.try_shutdown()
 

@@ -21,9 +21,24 @@ pytest.importorskip('rclpy')
 
 from insalign_interfaces.msg import AlignmentStatus  # noqa: E402, I100
 from sensor_msgs.msg import NavSatFix, NavSatStatus  # noqa: E402
-from test_fine_alignment_node import harness, ideal_imu, LAT_DEG, T0_NS  # noqa: E402, F401, I100
+import test_fine_alignment_node as nodes  # noqa: E402, I100
+from test_fine_alignment_node import ideal_imu, LAT_DEG, T0_NS  # noqa: E402
 
 SITE = {'latitude_deg': LAT_DEG, 'longitude_deg': 7.0, 'height_m': 250.0}
+
+
+@pytest.fixture
+def harness():
+    """Make nodes under test (the harness of test_fine_alignment_node); close them after."""
+    made = []
+
+    def make(**params):
+        made.append(nodes.Harness(params))
+        return made[-1]
+
+    yield make
+    for h in made:
+        h.close()
 
 
 def fix(status=NavSatStatus.STATUS_FIX, latitude=LAT_DEG, longitude=7.0, altitude=250.0):
