@@ -224,7 +224,15 @@ class FineAlignmentNode(Node):
             if kind == 'far':
                 self.get_logger().warn(text)
                 return
-            old, self._settings = self._live, node_params.check(values)
+            try:
+                settings = node_params.check(values)
+            except ConfigError as err:  # e.g. an altitude out of range: wait for another fix
+                self._fix.refuse()
+                self.get_logger().warn(f'NavSatFix not used: {err}',
+                                       throttle_duration_sec=THROTTLE_S)
+                return
+            self._fix.start()
+            old, self._settings = self._live, settings
             self._live = LiveAlignment(self._settings.config, self._settings.world_frame)
             if old._heading is not None:  # a heading given while waiting stays
                 self._live._apply(*old._heading)

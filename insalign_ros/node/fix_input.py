@@ -65,8 +65,8 @@ class FixInput:
         Take one fix; return None, ``('position', text, values)`` or ``('far', text, None)``.
 
         ``values``: the node's parameter values now; 'position' gives them with the site of
-        this fix (the node then starts aligning), 'far' is the warning about an explicit
-        latitude.
+        this fix (the node checks them, then calls :meth:`start`), 'far' is the warning about
+        an explicit latitude.
         """
         self.received += 1
         if not position.valid_fixes(status, latitude_deg, longitude_deg):
@@ -78,7 +78,6 @@ class FixInput:
             text = position.far_warning(values['latitude_deg'], latitude_deg, self.topic)
             self._far_warned = bool(text)
             return ('far', text, None) if text else None
-        self.waiting = False
         height = float(altitude_m) if math.isfinite(altitude_m) else values['height_m']
         self.position = position.Position(
             float(latitude_deg), float(longitude_deg), height, 'fix', self.topic, fixes=1,
@@ -88,6 +87,15 @@ class FixInput:
         site = dict(values, latitude_deg=self.position.latitude_deg,
                     longitude_deg=self.position.longitude_deg, height_m=height)
         return 'position', f'position from NavSatFix: {self.position.describe()}', site
+
+    def start(self) -> None:
+        """Stop waiting: the site of the fix passed the parameter checks."""
+        self.waiting = False
+
+    def refuse(self) -> None:
+        """Go on waiting: the site of that fix failed the parameter checks."""
+        self.invalid += 1
+        self.position = None
 
     def summary(self, summary: dict) -> dict:
         """Return the status summary: while waiting, say so (and no floors of the placeholder)."""

@@ -96,3 +96,12 @@ def test_no_latitude_and_no_waiting_is_todays_error(harness):
     from insalign_ros.node.support import StartupError
     with pytest.raises(StartupError, match='latitude_deg.*is required'):
         harness(latitude_deg=None, wait_for_fix=False)
+
+
+def test_a_fix_the_parameters_refuse_keeps_the_node_waiting(harness):
+    h = harness(latitude_deg=None)
+    publish_fix(h, fix(altitude=2e5))  # height_m must be below 100 km
+    assert h.node._fix.waiting and h.node._fix.invalid == 1
+    publish_fix(h, fix(altitude=math.nan))  # no altitude: height_m stays
+    assert not h.node._fix.waiting and h.node._settings.height_m == 0.0
+    assert h.node._settings.latitude_deg == LAT_DEG
