@@ -179,8 +179,8 @@ def test_params_file_and_missing_latitude(tmp_path):
     env = dict(os.environ, PYTHONPATH=repo)
     cmd = [sys.executable, '-m', NODE, '--ros-args',  # the file's node name: fine_alignment
            '--params-file', os.path.join(repo, 'config', 'fine_alignment.yaml')]
-    missing = subprocess.run(cmd, env=env, cwd=repo, capture_output=True, text=True,
-                             timeout=30)
+    missing = subprocess.run(cmd + ['-p', 'wait_for_fix:=false'], env=env, cwd=repo,
+                             capture_output=True, text=True, timeout=30)  # else: waits for a fix
     assert missing.returncode == 1 and '`latitude_deg` is required' in missing.stderr
     started = subprocess.Popen(cmd + ['-p', 'latitude_deg:=45'], env=env, cwd=repo,
                                stderr=subprocess.PIPE, text=True)
