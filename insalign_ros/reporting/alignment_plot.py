@@ -87,9 +87,12 @@ def _spans(t, mask, period):
     return spans
 
 
-def _limits(estimate, sigma, final, floor):
-    """Return a y half-range showing convergence: the last three quarters and the floor."""
-    late = slice(len(estimate) // 4, None)
+def _limits(estimate, sigma, final, floor, moving):
+    """Return a y half-range showing convergence: the last three quarters, the floor."""
+    index = np.arange(len(estimate))
+    late = index >= len(estimate) // 4
+    if moving.any() and np.count_nonzero(index > index[moving][-1]) >= 5:
+        late = index > index[moving][-1]  # after the last move: a turn is shaded, not scaled to
     with np.errstate(invalid='ignore'):
         deviation = np.nanmax(np.abs(estimate[late] - final) + sigma[late], initial=0.0)
     candidates = [1.3 * deviation, 3.0 * np.nanmin(sigma, initial=np.inf)]
@@ -150,7 +153,7 @@ def plot(path, hist: dict, summary: dict, name='', heading_arw=math.nan) -> Figu
                         label='ARW limit' if sign > 0 else None)
         for start, width in moving:
             ax.axvspan(start, start + width, color='tab:red', alpha=0.12, lw=0)
-        half = _limits(estimate, sigma, final, floor)
+        half = _limits(estimate, sigma, final, floor, hist['moving'])
         ax.set_ylim(final - half, final + half)
         ax.set_ylabel(f'{angle} [deg]')
         ax.ticklabel_format(axis='y', useOffset=False)
