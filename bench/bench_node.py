@@ -220,7 +220,7 @@ def callback_costs(n=20000):
         costs['decode'] += b - a
         costs['aligner (feed)'] += c - b
         costs['output + encode'] += e - c
-    assert math.isfinite(live.summary['heading_deg'])
+    assert math.isfinite(live.summary.heading_deg)
     return {k: v / n * 1e6 for k, v in costs.items()}
 
 

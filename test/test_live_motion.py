@@ -50,7 +50,7 @@ def test_imu_data_follows_a_drive_with_an_honest_covariance():
             continue
         assert out is not None  # never dropped once fine alignment runs
         outputs += 1
-        moving_summaries += bool(live.summary.get('moving'))
+        moving_summaries += bool(live.summary.moving)
         if not 59.0 <= data.t_s[k] <= 85.0:
             continue
         rot_true = frames.rot_enu_flu_from_rot_nb(frames.rot_nb_from_rph(*data.rph_true[k]))
@@ -61,4 +61,4 @@ def test_imu_data_follows_a_drive_with_an_honest_covariance():
     assert moving_summaries > 15 * RATE
     # NEES of 3 dof below its 99.99 % point (21.1) at every sample through the drive
     assert worst < 21.1, worst
-    assert live.summary['motion_events'] >= 1 and not live.summary['moving']
+    assert live.summary.motion_events >= 1 and not live.summary.moving

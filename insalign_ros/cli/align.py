@@ -206,6 +206,6 @@ def write_output(path, data: dict, result: dict, config, world_frame='enu',
         writer.add_topic(OUTPUT_STATUS_TOPIC, alignment_msgs.STATUS_TYPE, 'reliable')
         writer.write_many(OUTPUT_IMU_TOPIC, rows, t_ns[keep])
         for solution in solutions:
-            summary = report.summarize(solution, config)
+            summary = report.summary_of(solution, config)
             writer.write_message(OUTPUT_STATUS_TOPIC, alignment_msgs.status_msg(
                 summary, solution.t_ns, frame_id), solution.t_ns)

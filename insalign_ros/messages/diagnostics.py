@@ -30,6 +30,8 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
+from insalign_ros.core.alignment.solution import Phase
+
 PERIOD_S = 1.0
 """Diagnostics period [s of wall time]."""
 LOW_RATE = 0.9
@@ -134,22 +136,22 @@ def input_status(name, monitor, counts, window, settings, topic, frame_id, stamp
 
 
 def alignment_status(name, summary, frame_id, last_error):
-    """Build the alignment status from a report summary (or a waiting one)."""
-    aligned = summary['phase'] == 'aligned' and summary['stationary']
-    keys = ('phase', 'roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg',
+    """Build the alignment status from an AlignmentSummary (of a solution, or waiting)."""
+    aligned = summary.phase == Phase.ALIGNED and summary.stationary
+    keys = ('roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg',
             'pitch_sigma_deg', 'heading_sigma_deg', 'heading_floor_deg', 'tilt_floor_deg',
             'heading_aided', 'heading_observable', 'stationary', 'last_nis', 'last_nis_dof',
             'elapsed_s', 'zero_rate', 'zero_rate_active')
-    values = [(k, summary[k]) for k in keys]
-    sigma = summary['zero_rate_sigma_urad']
+    values = [('phase', summary.phase_name)] + [(k, getattr(summary, k)) for k in keys]
+    sigma = summary.zero_rate_sigma_urad
     values.append(('zero_rate_sigma_urad', '' if sigma is None else sigma))
-    values += [(k, summary.get(k, '')) for k in ('moving', 'motion_events', 'motion_s')]
-    values += [('gyro_bias_flu_radps', ' '.join(_text(v) for v in summary['gyro_bias_radps'])),
-               ('accel_bias_flu_mps2', ' '.join(_text(v) for v in summary['accel_bias_mps2'])),
+    values += [(k, getattr(summary, k)) for k in ('moving', 'motion_events', 'motion_s')]
+    values += [('gyro_bias_flu_radps', ' '.join(_text(v) for v in summary.gyro_bias_radps)),
+               ('accel_bias_flu_mps2', ' '.join(_text(v) for v in summary.accel_bias_mps2)),
                ('last_restart_reason', last_error)]
     values += noise_values(summary)
-    warnings = summary.get('warnings') or []
-    message = summary['message']
+    warnings = summary.warnings
+    message = summary.message
     if warnings:  # a mismatch or implausible data: WARN even when aligned, the text first
         message = f'{warnings[-1]}; {message}'
     return status(f'{name}: alignment', OK if aligned and not warnings else WARN, message,
@@ -158,15 +160,12 @@ def alignment_status(name, summary, frame_id, last_error):
 
 def noise_values(summary) -> list:
     """Key/values of the noise model: what was identified, what is assumed, the monitor."""
-    identified = summary.get('noise_identified') or {}
-    assumptions = summary.get('assumptions') or {}
-    consistency = summary.get('consistency') or {}
-    values = [('noise_mode', summary.get('noise_mode', '')),
-              ('noise', summary.get('noise_text', ''))]
-    values += [(f'identified_{k}', v) for k, v in identified.items()]
-    values += [(f'assumed_{k}', v) for k, v in assumptions.items()]
-    values += [(f'consistency_{k}', '' if v is None else v) for k, v in consistency.items()]
-    values += [(f'warning_{i}', text) for i, text in enumerate(summary.get('warnings') or [])]
+    values = [('noise_mode', summary.noise_mode), ('noise', summary.noise_text)]
+    values += [(f'identified_{k}', v) for k, v in summary.noise_identified.items()]
+    values += [(f'assumed_{k}', v) for k, v in summary.assumptions.items()]
+    values += [(f'consistency_{k}', '' if v is None else v)
+               for k, v in summary.consistency.items()]
+    values += [(f'warning_{i}', text) for i, text in enumerate(summary.warnings)]
     return values
 
 

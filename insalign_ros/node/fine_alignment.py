@@ -149,7 +149,8 @@ class FineAlignmentNode(Node):
             rec.write(self._imu_sub.topic_name, data, t_ns)
         if frame_id != self._frame_id:
             self._frame_changed(frame_id)
-        accepted, solutions, event = self._live.feed(t_ns, doubles[25:28], doubles[13:16])
+        accepted, solutions, event = self._live.feed(t_ns, doubles[imu_wire.ACCEL],
+                                                  doubles[imu_wire.GYRO])
         if event is not None:
             self._on_event(*event)
         if not accepted:
@@ -224,9 +225,9 @@ class FineAlignmentNode(Node):
         if self._recorder is not None and stamp_ns > 0:  # sim time before /clock is 0: skip
             self._recorder.write_message(self._status_pub.topic_name, msg, stamp_ns)
         self._status_pub.publish(msg)
-        if summary['phase'] != self._last_phase:
-            self._last_phase = summary['phase']
-            self.get_logger().info(summary['message'])
+        if summary.phase != self._last_phase:
+            self._last_phase = summary.phase
+            self.get_logger().info(summary.message)
         if self._tf is not None and self._live.orientation is not None:
             self._tf.publish(msg.header.stamp, self._settings.tf_parent, self._encoder.frame_id,
                              self._live.orientation)

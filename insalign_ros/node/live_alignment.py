@@ -23,19 +23,44 @@ node publishes ready: the report summary of the latest solution and the constant
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment.aligner import StaticAligner
-from insalign_ros.core.alignment.solution import PHASE_NAMES, PHASE_WAITING_FOR_DATA
+from insalign_ros.core.alignment.solution import Phase
 from insalign_ros.core.nav import earth, frames, strapdown
+from insalign_ros.messages import imu_wire
 from insalign_ros.options.align import check_heading_request
 from insalign_ros.reporting import report
+from insalign_ros.reporting.summary import AlignmentSummary
 
 _COUNTER_NAMES = ('non_finite', 'zero_stamp', 'duplicate', 'out_of_order', 'implausible',
                   'time_jumps', 'gaps')
-_NAN3 = [math.nan] * 3
+
+
+class _Output(NamedTuple):
+    """The constant part of ``imu/data`` until the next filter step (world_frame axes)."""
+
+    orientation_xyzw: tuple
+    """Orientation of the sensor w.r.t. the world, (x, y, z, w), w >= 0."""
+    orientation_cov: tuple
+    """Its covariance about the world axes, 9 values [rad^2]."""
+    gyro_bias: tuple
+    """Biases in the output body frame [rad/s, m/s^2] and their variances, 3 values each."""
+    accel_bias: tuple
+    gyro_bias_var: tuple
+    accel_bias_var: tuple
+
+
+class _Attitude(NamedTuple):
+    """Attitude carried with the gyro between filter steps while moving."""
+
+    C_nb: np.ndarray
+    """Body (FRD) to NED DCM, (3, 3)."""
+    t_ns: int
+    """Its stamp [ns]."""
 
 
 def heading_from_pose(xyzw, variance: float, sigma_floor_rad: float = 0.0):
@@ -97,7 +122,7 @@ class LiveAlignment:
         self._seen = dict(now)
         return reason
 
-    def output_doubles(self, doubles, imu_offset=0):
+    def output_doubles(self, doubles):
         """
         Return the 37 doubles of ``imu/data`` for an input Imu's, or None before fine alignment.
 
@@ -107,9 +132,10 @@ class LiveAlignment:
         out = self._out
         if out is None:
             return None
-        head, bg, ba, vg, va = out
-        gyro, accel = doubles[13:16], doubles[25:28]
-        gyro_cov, accel_cov = list(doubles[16:25]), list(doubles[28:37])
+        bg, ba, vg, va = out.gyro_bias, out.accel_bias, out.gyro_bias_var, out.accel_bias_var
+        gyro, accel = doubles[imu_wire.GYRO], doubles[imu_wire.ACCEL]
+        gyro_cov = list(doubles[imu_wire.GYRO_COV])
+        accel_cov = list(doubles[imu_wire.ACCEL_COV])
         if self.world_frame == 'ned':  # the FRD sensor frame <frame_id>_ned
             gyro, accel = frames.frd_from_flu(gyro).tolist(), frames.frd_from_flu(accel).tolist()
             gyro_cov = frames.cov_flu_from_frd(np.reshape(gyro_cov, (3, 3))).ravel().tolist()
@@ -117,7 +143,8 @@ class LiveAlignment:
         for k in range(3):
             gyro_cov[4 * k] += vg[k]
             accel_cov[4 * k] += va[k]
-        return (head + (gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2]) + tuple(gyro_cov)
+        return (out.orientation_xyzw + out.orientation_cov
+                + (gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2]) + tuple(gyro_cov)
                 + (accel[0] - ba[0], accel[1] - ba[1], accel[2] - ba[2]) + tuple(accel_cov))
 
     # -- commands -----------------------------------------------------------------------------
@@ -157,14 +184,14 @@ class LiveAlignment:
 
     # -- state --------------------------------------------------------------------------------
     @property
-    def phase(self) -> int:
-        """Phase of the aligner (PHASE_* of :mod:`insalign_ros.core.alignment.solution`)."""
+    def phase(self) -> Phase:
+        """Phase of the aligner."""
         return self.aligner.phase
 
     @property
     def orientation(self):
         """Orientation (x, y, z, w) published on imu/data now (world_frame axes), or None."""
-        return None if self._out is None else self._out[0][:4]
+        return None if self._out is None else self._out.orientation_xyzw
 
     def counters(self) -> dict:
         """Return the input counters, resets and samples, cumulated across reconfigurations."""
@@ -173,13 +200,14 @@ class LiveAlignment:
                    rejected=al.samples_rejected, resets=al.resets)
         return {name: self._base[name] + now[name] for name in self._base}
 
-    def current_summary(self) -> dict:
+    def current_summary(self) -> AlignmentSummary:
         """Return the latest solution's report summary, or a waiting one before fine alignment."""
         if self.summary is not None:
             return self.summary
         al = self.aligner
-        waiting = al.phase == PHASE_WAITING_FOR_DATA
-        text = (f'{PHASE_NAMES[al.phase]}: '
+        phase = Phase(al.phase)
+        waiting = phase == Phase.WAITING_FOR_DATA
+        text = (f'{phase.word}: '
                 + ('waiting for IMU data' if waiting and not al.samples_processed else
                    f'MOVING for {al.motion.current_s:.0f} s: coarse alignment waits for '
                    'rest' if al.moving else
@@ -188,22 +216,10 @@ class LiveAlignment:
         if al.last_error:
             text += f'; last restart: {al.last_error}'
         counts = self.counters()
-        summary = {
-            'phase': PHASE_NAMES[al.phase], 'phase_id': al.phase,
-            'heading_aided': al.heading_aided, 'heading_observable': False,
-            'stationary': False, 'last_nis': 0.0, 'last_nis_dof': 0, 'elapsed_s': 0.0,
-            'zero_rate': self.config.zero_rate, 'zero_rate_active': False,
-            'zero_rate_sigma_urad': None,
-            'samples': counts['processed'], 'rejected_samples': counts['rejected'],
-            'accel_bias_mps2': _NAN3, 'accel_bias_sigma_mps2': _NAN3,
-            'gyro_bias_radps': _NAN3, 'gyro_bias_sigma_radps': _NAN3,
-            'velocity_error_enu_mps': _NAN3, 'message': text, 'moving': al.moving,
-            'motion_events': al.motion.events, 'motion_s': al.motion.current_s}
-        for name in ('roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg',
-                     'pitch_sigma_deg', 'heading_sigma_deg'):
-            summary[name] = math.nan  # not estimated yet
-        summary.update(self._floors)
-        return summary
+        return AlignmentSummary.waiting(
+            phase, text, heading_aided=al.heading_aided, zero_rate=self.config.zero_rate,
+            samples=counts['processed'], rejected_samples=counts['rejected'], moving=al.moving,
+            motion_events=al.motion.events, motion_s=al.motion.current_s, **self._floors)
 
     # -- internals ----------------------------------------------------------------------------
     def _start(self, config):
@@ -225,25 +241,24 @@ class LiveAlignment:
 
         The held attitude would lag a turn by up to a filter period; the next step replaces it.
         """
-        dt_s = (t_ns - self._live[1]) * 1e-9
+        dt_s = (t_ns - self._live.t_ns) * 1e-9
         if not 0.0 < dt_s <= self.config.max_gap_s:
             return
         omega_ib_b = frames.frd_from_flu(gyro_flu) - self.solution.gyro_bias_b[0]
-        C_nb = strapdown.propagate_attitude(self._live[0], omega_ib_b, dt_s, self._omega_ie_n)
-        self._live = (C_nb, t_ns)
+        C_nb = strapdown.propagate_attitude(self._live.C_nb, omega_ib_b, dt_s, self._omega_ie_n)
+        self._live = _Attitude(C_nb, t_ns)
         rot_nb = Rotation.from_matrix(C_nb)
         q = (frames.rot_enu_flu_from_rot_nb(rot_nb) if self.world_frame == 'enu'
              else rot_nb).as_quat()
         if q[3] < 0.0:
             q = -q
-        self._out = (tuple(q.tolist()) + self._out[0][4:],) + self._out[1:]
+        self._out = self._out._replace(orientation_xyzw=tuple(q.tolist()))
 
     def _use(self, solution):
         self.solution = solution
-        self._live = (solution.C_nb[0], solution.t_ns)
-        self.summary = report.summarize(solution, self.config)
+        self._live = _Attitude(solution.C_nb[0], solution.t_ns)
+        self.summary = report.summary_of(solution, self.config)
         arrays = report.output_arrays([solution], self.world_frame)
-        head = tuple(arrays['orientation_xyzw'][0].tolist()
-                     + arrays['orientation_covariance'][0].tolist())
-        self._out = (head,) + tuple(tuple(arrays[key][0].tolist()) for key in (
-            'gyro_bias', 'accel_bias', 'gyro_bias_var', 'accel_bias_var'))
+        self._out = _Output(*(tuple(arrays[key][0].tolist()) for key in (
+            'orientation_xyzw', 'orientation_covariance', 'gyro_bias', 'accel_bias',
+            'gyro_bias_var', 'accel_bias_var')))

@@ -14,21 +14,25 @@
 """
 What an alignment reports, in REP-103 terms and in people's units (ROS-free).
 
-:func:`summarize` turns a core :class:`~insalign_ros.core.alignment.solution.Solution` into one
-flat dict: the JSON of ``insalign align --json``, the fields of ``AlignmentStatus`` and the values
-of ``/diagnostics`` all come from it, so they cannot disagree. Frames are converted with
+:func:`summary_of` turns a core :class:`~insalign_ros.core.alignment.solution.Solution` into one
+:class:`~insalign_ros.reporting.summary.AlignmentSummary` (:func:`summarize`: its dict): the JSON
+of ``insalign align --json``, the fields of ``AlignmentStatus`` and the values of
+``/diagnostics`` all come from it, so they cannot disagree. Frames are converted with
 :mod:`insalign_ros.core.nav.frames` only: orientation of the FLU sensor w.r.t. ENU, covariance
 about the fixed ENU axes, biases in the FLU frame of the input message.
 """
 
+import dataclasses
 import math
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment import coarse, solution as solution_mod
+from insalign_ros.core.alignment.solution import Phase
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.nav import frames, units
+from insalign_ros.reporting.summary import AlignmentSummary
 
 
 def floors(config: AlignmentConfig) -> dict:
@@ -58,67 +62,69 @@ def orientation_covariance_enu(solution, run=0) -> np.ndarray:
 
 
 def summarize(solution, config: AlignmentConfig, run=0) -> dict:
-    """Flat dict of one run's solution; angles in degrees, everything else SI."""
+    """Flat dict of one run's solution (the JSON of ``insalign align``): :func:`summary_of`."""
+    return summary_of(solution, config, run).as_dict()
+
+
+def summary_of(solution, config: AlignmentConfig, run=0) -> AlignmentSummary:
+    """Return the :class:`AlignmentSummary` of one run's solution."""
     rph = np.degrees(solution.rph[run])
     rph_sd = np.degrees(solution.rph_sd[run])
     q = frames.rot_enu_flu_from_rot_nb(solution.rot_nb[run]).as_quat()
     if q[3] < 0.0:
         q = -q  # the same rotation; w >= 0 reads better
-    summary = {
-        'roll_deg': float(frames.wrap_to_pi(math.radians(rph[0])) * 180.0 / math.pi),
-        'pitch_deg': float(rph[1]),
-        'heading_deg': float(rph[2]) % 360.0,
-        'roll_sigma_deg': float(rph_sd[0]),
-        'pitch_sigma_deg': float(rph_sd[1]),
-        'heading_sigma_deg': float(rph_sd[2]),
-        'orientation_enu_xyzw': [float(v) for v in q],
-        'orientation_covariance_enu': [float(v) for v in
-                                       orientation_covariance_enu(solution, run).ravel()],
-        'accel_bias_mps2': frames.flu_from_frd(solution.accel_bias_b[run]).tolist(),
-        'accel_bias_sigma_mps2': solution.accel_bias_sd_b[run].tolist(),
-        'gyro_bias_radps': frames.flu_from_frd(solution.gyro_bias_b[run]).tolist(),
-        'gyro_bias_sigma_radps': solution.gyro_bias_sd_b[run].tolist(),
-        'velocity_error_enu_mps': frames.enu_from_ned(solution.velocity_n[run]).tolist(),
-        'phase': solution.phase_name,
-        'phase_id': solution.phase,
-        'heading_aided': solution.heading_aided,
-        'heading_observable': solution.heading_known,
-        'stationary': solution.stationary,
-        'last_nis': float(np.asarray(solution.nis).reshape(-1)[run]),
-        'last_nis_dof': solution.nis_dof,
-        'zero_rate': config.zero_rate,
-        'zero_rate_active': bool(solution.zero_rate_active is not None
-                                 and solution.zero_rate_active[run]),
-        'zero_rate_sigma_urad': _finite_or_none(solution.zero_rate_sigma_rad[run] * 1e6),
-        'elapsed_s': solution.elapsed_s,
-        'samples': solution.samples,
-        'rejected_samples': solution.rejected,
-        'stamp_ns': solution.t_ns,
-        'moving': solution.moving,
-        'motion_events': solution.motion_events,
-        'motion_s': solution.motion_s,
-    }
-    summary.update(floors(config))
-    summary.update(noise_fields(solution.noise))
-    if summary['assumptions']:
+    noise = noise_fields(solution.noise)
+    floor = floors(config)
+    if noise['assumptions']:
         # The floors of the bias priors the filter really runs with (auto: the class's).
-        summary['heading_floor_deg'] = math.degrees(coarse.heading_floor(
-            summary['assumptions']['gyro_bias_sigma_dph'] * units.DEG_PER_HOUR,
+        floor['heading_floor_deg'] = math.degrees(coarse.heading_floor(
+            noise['assumptions']['gyro_bias_sigma_dph'] * units.DEG_PER_HOUR,
             config.latitude_rad))
-        summary['tilt_floor_deg'] = math.degrees(coarse.tilt_floor(
-            summary['assumptions']['accel_bias_sigma_ug'] * units.MICRO_G,
+        floor['tilt_floor_deg'] = math.degrees(coarse.tilt_floor(
+            noise['assumptions']['accel_bias_sigma_ug'] * units.MICRO_G,
             config.latitude_rad, config.height_m))
-    summary['message'] = describe(summary)
-    return summary
+    summary = AlignmentSummary(
+        roll_deg=float(frames.wrap_to_pi(math.radians(rph[0])) * 180.0 / math.pi),
+        pitch_deg=float(rph[1]),
+        heading_deg=float(rph[2]) % 360.0,
+        roll_sigma_deg=float(rph_sd[0]),
+        pitch_sigma_deg=float(rph_sd[1]),
+        heading_sigma_deg=float(rph_sd[2]),
+        orientation_enu_xyzw=[float(v) for v in q],
+        orientation_covariance_enu=[float(v) for v in
+                                    orientation_covariance_enu(solution, run).ravel()],
+        accel_bias_mps2=frames.flu_from_frd(solution.accel_bias_b[run]).tolist(),
+        accel_bias_sigma_mps2=solution.accel_bias_sd_b[run].tolist(),
+        gyro_bias_radps=frames.flu_from_frd(solution.gyro_bias_b[run]).tolist(),
+        gyro_bias_sigma_radps=solution.gyro_bias_sd_b[run].tolist(),
+        velocity_error_enu_mps=frames.enu_from_ned(solution.velocity_n[run]).tolist(),
+        phase=Phase(solution.phase),
+        heading_aided=solution.heading_aided,
+        heading_observable=solution.heading_known,
+        stationary=solution.stationary,
+        last_nis=float(np.asarray(solution.nis).reshape(-1)[run]),
+        last_nis_dof=solution.nis_dof,
+        zero_rate=config.zero_rate,
+        zero_rate_active=bool(solution.zero_rate_active is not None
+                              and solution.zero_rate_active[run]),
+        zero_rate_sigma_urad=_finite_or_none(solution.zero_rate_sigma_rad[run] * 1e6),
+        elapsed_s=solution.elapsed_s,
+        samples=solution.samples,
+        rejected_samples=solution.rejected,
+        stamp_ns=solution.t_ns,
+        moving=solution.moving,
+        motion_events=solution.motion_events,
+        motion_s=solution.motion_s,
+        **floor, **noise, message='')
+    return dataclasses.replace(summary, message=describe(summary))
 
 
 def noise_fields(noise) -> dict:
     """
-    Return the noise model's part of a summary.
+    Return the noise model's part of a summary, by field name.
 
-    The noise model's part of a summary (``Solution.noise``, or None before fine
-    alignment): mode, what was identified, the assumed bias priors, the NIS monitor and the
-    data warnings.
+    From ``Solution.noise`` (None before fine alignment): mode, what was identified, the
+    assumed bias priors, the NIS monitor and the data warnings.
     """
     noise = noise or {}
     return {'noise_mode': noise.get('noise_mode', ''),
@@ -129,32 +135,32 @@ def noise_fields(noise) -> dict:
             'warnings': list(noise.get('noise_warnings', []))}
 
 
-def describe(summary: dict) -> str:
+def describe(summary: AlignmentSummary) -> str:
     """One human-readable line for a summary."""
-    phase = summary['phase']
-    if not summary['heading_observable']:
-        return (f'{phase}: roll/pitch sigma {summary["roll_sigma_deg"]:.3g}/'
-                f'{summary["pitch_sigma_deg"]:.3g} deg; heading unknown (the gyros cannot '
+    phase = summary.phase_name
+    if not summary.heading_observable:
+        return (f'{phase}: roll/pitch sigma {summary.roll_sigma_deg:.3g}/'
+                f'{summary.pitch_sigma_deg:.3g} deg; heading unknown (the gyros cannot '
                 'resolve Earth rate): call ~/set_heading' + _noise_suffix(summary))
-    source = 'reference' if summary['heading_aided'] else 'gyrocompass'
-    text = (f'{phase}: heading {summary["heading_deg"]:.3f} +- '
-            f'{summary["heading_sigma_deg"]:.3g} deg ({source}), roll/pitch sigma '
-            f'{summary["roll_sigma_deg"]:.3g}/{summary["pitch_sigma_deg"]:.3g} deg')
-    if summary.get('zero_rate_active'):
-        text += f'; zero-rate aid on ({summary["zero_rate_sigma_urad"]:.2g} urad)'
-    if summary.get('moving'):
-        text += (f'; MOVING for {summary["motion_s"]:.0f} s: no ZUPT, the INS coasts and the '
+    source = 'reference' if summary.heading_aided else 'gyrocompass'
+    text = (f'{phase}: heading {summary.heading_deg:.3f} +- '
+            f'{summary.heading_sigma_deg:.3g} deg ({source}), roll/pitch sigma '
+            f'{summary.roll_sigma_deg:.3g}/{summary.pitch_sigma_deg:.3g} deg')
+    if summary.zero_rate_active:
+        text += f'; zero-rate aid on ({summary.zero_rate_sigma_urad:.2g} urad)'
+    if summary.moving:
+        text += (f'; MOVING for {summary.motion_s:.0f} s: no ZUPT, the INS coasts and the '
                  'sigmas grow')
-    elif not summary['stationary']:
+    elif not summary.stationary:
         text += '; NOT STATIONARY: ZUPT rejected'
     return text + _noise_suffix(summary)
 
 
 def _noise_suffix(summary) -> str:
     """Say what the heading sigma assumes (stated wherever it is shown), and any warning."""
-    text = f'; {summary["noise_text"]}' if summary.get('noise_text') else ''
-    if summary.get('warnings'):
-        text += f'; WARNING: {summary["warnings"][-1]}'
+    text = f'; {summary.noise_text}' if summary.noise_text else ''
+    if summary.warnings:
+        text += f'; WARNING: {summary.warnings[-1]}'
     return text
 
 

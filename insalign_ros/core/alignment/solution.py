@@ -18,6 +18,7 @@ Derived quantities (Euler angles, their sigmas) are computed on first access onl
 offline alignment of long records pays for them only where they are used.
 """
 
+import enum
 import functools
 
 import numpy as np
@@ -25,11 +26,27 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.nav import error_model, frames
 
-PHASE_WAITING_FOR_DATA = 0
-PHASE_COARSE = 1
-PHASE_FINE = 2
-PHASE_ALIGNED = 3
-PHASE_NAMES = {0: 'waiting_for_data', 1: 'coarse', 2: 'fine', 3: 'aligned'}
+
+class Phase(enum.IntEnum):
+    """Phase of the streaming aligner; the values are AlignmentStatus.PHASE_*."""
+
+    WAITING_FOR_DATA = 0
+    COARSE = 1
+    FINE = 2
+    ALIGNED = 3
+
+    @property
+    def word(self) -> str:
+        """Return the phase as reported: 'waiting_for_data', 'coarse', 'fine', 'aligned'."""
+        return self.name.lower()
+
+
+# The names the aligner and its tests use.
+PHASE_WAITING_FOR_DATA = Phase.WAITING_FOR_DATA
+PHASE_COARSE = Phase.COARSE
+PHASE_FINE = Phase.FINE
+PHASE_ALIGNED = Phase.ALIGNED
+
 UNKNOWN_HEADING_SD = np.pi
 """Heading sigma reported while heading is unknown [rad]."""
 
@@ -148,4 +165,4 @@ class Solution:
     @property
     def phase_name(self) -> str:
         """Phase as a word."""
-        return PHASE_NAMES[self.phase]
+        return Phase(self.phase).word
