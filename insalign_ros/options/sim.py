@@ -137,66 +137,107 @@ DISTURBANCE_OPTIONS = ('sway_roll_deg', 'sway_pitch_deg', 'sway_heading_deg', 's
 _NAME_RE = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 
 
+class _OptionDefault:
+    """Sentinel of a :class:`SimConfig` field left out: the option's default for the target."""
+
+    def __repr__(self):
+        return '<option default>'
+
+
+OPTION_DEFAULT = _OptionDefault()
+
+
+@dataclasses.dataclass(frozen=True)
 class SimConfig:
     """
     Values of the simulator options (in the options' units), checked one by one.
 
     Build it with ``SimConfig(target, **values)`` where ``target`` is 'cli' or 'node' (which
-    options exist and their defaults); read values as attributes (``config.latitude_deg``).
-    Construction checks every value against its :class:`Option`; :meth:`validate` also checks
-    the combination by building the core objects. Both raise :class:`ConfigError`.
+    options exist and their defaults); a field left out takes its option's default, a field of
+    the other target stays None. Construction checks every value against its :class:`Option`;
+    :meth:`validate` also checks the combination by building the core objects. Both raise
+    :class:`ConfigError`. One field per entry of :data:`OPTIONS`, same name and order.
     """
 
-    def __init__(self, target: str = 'cli', **values):
-        if target not in ('cli', 'node'):
-            raise ValueError(f"`target` must be 'cli' or 'node', got {target!r}")
-        options = [o for o in OPTIONS if (o.in_cli if target == 'cli' else o.in_node)]
-        unknown = set(values) - {o.name for o in options}
+    target: str = 'cli'
+    duration_s: float = OPTION_DEFAULT
+    rate_hz: float = OPTION_DEFAULT
+    start_time_s: float = OPTION_DEFAULT
+    roll_deg: float = OPTION_DEFAULT
+    pitch_deg: float = OPTION_DEFAULT
+    heading_deg: float = OPTION_DEFAULT
+    latitude_deg: float = OPTION_DEFAULT
+    longitude_deg: float = OPTION_DEFAULT
+    height_m: float = OPTION_DEFAULT
+    grade: str = OPTION_DEFAULT
+    seed: int = OPTION_DEFAULT
+    accel_bias_ug: float | None = OPTION_DEFAULT
+    accel_vrw_mps_sqrth: float | None = OPTION_DEFAULT
+    gyro_bias_dph: float | None = OPTION_DEFAULT
+    gyro_arw_dpsh: float | None = OPTION_DEFAULT
+    accel_bias_instability_ug: float | None = OPTION_DEFAULT
+    gyro_bias_instability_dph: float | None = OPTION_DEFAULT
+    bias_correlation_time_s: float | None = OPTION_DEFAULT
+    sway_roll_deg: float = OPTION_DEFAULT
+    sway_pitch_deg: float = OPTION_DEFAULT
+    sway_heading_deg: float = OPTION_DEFAULT
+    sway_hz: float = OPTION_DEFAULT
+    vibration_hz: float = OPTION_DEFAULT
+    vibration_accel_mps2: float = OPTION_DEFAULT
+    vibration_angular_deg: float = OPTION_DEFAULT
+    vibration_accel_random_mps2: float = OPTION_DEFAULT
+    vibration_gyro_random_dps: float = OPTION_DEFAULT
+    motion: str = OPTION_DEFAULT
+    frame_id: str = OPTION_DEFAULT
+    topic: str | None = OPTION_DEFAULT
+    """CLI only (None in a node config)."""
+    time_scale: float | None = OPTION_DEFAULT
+    """Node only, like ``publish_clock`` and ``publish_truth`` (None in a CLI config)."""
+    publish_clock: bool | None = OPTION_DEFAULT
+    publish_truth: bool | None = OPTION_DEFAULT
+
+    def __post_init__(self):
+        if self.target not in ('cli', 'node'):
+            raise ValueError(f"`target` must be 'cli' or 'node', got {self.target!r}")
+        own = {o.name for o in self._options()}
+        unknown = sorted(o.name for o in OPTIONS if o.name not in own
+                         and getattr(self, o.name) not in (OPTION_DEFAULT, None))
         if unknown:
-            raise ConfigError(None, f'unknown {target} option(s): {sorted(unknown)}')
-        self._target = target
-        self._values = {o.name: o.check(values.get(o.name, o.default_for(target)))
-                        for o in options}
+            raise ConfigError(None, f'unknown {self.target} option(s): {unknown}')
+        for option in OPTIONS:  # frozen: fill in through object.__setattr__
+            value = getattr(self, option.name)
+            if option.name not in own:
+                value = None
+            elif value is OPTION_DEFAULT:
+                value = option.check(option.default_for(self.target))
+            else:
+                value = option.check(value)
+            object.__setattr__(self, option.name, value)
         self._check_strings()
 
+    def _options(self):
+        return [o for o in OPTIONS if (o.in_cli if self.target == 'cli' else o.in_node)]
+
     def _check_strings(self):
-        if self._values['grade'] not in imu_errors.GRADES:
+        if self.grade not in imu_errors.GRADES:
             raise ConfigError(OPTIONS_BY_NAME['grade'], f'must be one of '
-                              f'{sorted(imu_errors.GRADES)}, got {self._values["grade"]!r}')
-        frame_id = self._values['frame_id']
+                              f'{sorted(imu_errors.GRADES)}, got {self.grade!r}')
+        frame_id = self.frame_id
         if not frame_id or any(c.isspace() for c in frame_id):
             raise ConfigError(OPTIONS_BY_NAME['frame_id'],
                               f'must be a non-empty name without spaces, got {frame_id!r}')
-        topic = self._values.get('topic')
+        topic = self.topic
         if topic is not None and not _NAME_RE.match(topic):
             raise ConfigError(OPTIONS_BY_NAME['topic'], f'is not a valid ROS topic name: '
                                                         f'{topic!r}')
 
-    def __getattr__(self, name):
-        try:
-            return self.__dict__['_values'][name]
-        except KeyError:
-            raise AttributeError(name) from None
-
-    def __eq__(self, other):
-        return isinstance(other, SimConfig) and self._values == other._values
-
-    def __repr__(self):
-        return f'SimConfig({self._target!r}, ' + ', '.join(
-            f'{k}={v!r}' for k, v in self._values.items()) + ')'
-
-    @property
-    def target(self) -> str:
-        """'cli' or 'node'."""
-        return self._target
-
     def as_dict(self) -> dict:
-        """All option values, by name (None for figures taken from the grade)."""
-        return dict(self._values)
+        """All option values of the target, by name (None for figures taken from the grade)."""
+        return {o.name: getattr(self, o.name) for o in self._options()}
 
     def replace(self, **changes) -> 'SimConfig':
         """Return a copy with some values changed (checked like the constructor)."""
-        return SimConfig(self._target, **{**self._values, **changes})
+        return dataclasses.replace(self, **changes)
 
     def validate(self) -> 'SimConfig':
         """Check the combination by building the core objects; return self."""
@@ -221,9 +262,9 @@ class SimConfig:
 
     def spec(self) -> imu_errors.ImuErrorSpec:
         """Return the grade's error figures with every given override applied (SI), validated."""
-        overrides = {field: self._values[name] * scale
+        overrides = {field: getattr(self, name) * scale
                      for name, (field, scale) in FIGURE_OVERRIDES.items()
-                     if self._values[name] is not None}
+                     if getattr(self, name) is not None}
         return dataclasses.replace(imu_errors.grade(self.grade), **overrides).validate()
 
     def error_figures(self) -> dict:
@@ -311,7 +352,7 @@ class SimConfig:
             'errors_si': dataclasses.asdict(spec),
             'noise_per_sample': {'accel_sd_mps2': spec.accel_noise_sd(self.rate_hz),
                                  'gyro_sd_radps': spec.gyro_noise_sd(self.rate_hz)},
-            'disturbances': {name: self._values[name] for name in DISTURBANCE_OPTIONS},
+            'disturbances': {name: getattr(self, name) for name in DISTURBANCE_OPTIONS},
             'seed': self.seed,
             'rate_hz': self.rate_hz,
             'duration_s': self.duration_s,

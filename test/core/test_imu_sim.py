@@ -337,3 +337,18 @@ def test_rotation_helpers_agree():
     data = simulate_static_imu(SITE, [D(10.0), D(-5.0), D(30.0)], 0.05, 100.0, PERFECT, 0)
     expected = Rotation.from_matrix(c_nb_hand(D(10.0), D(-5.0), D(30.0)))
     assert (data.rot_nb_true[0] * expected.inv()).magnitude() < 1e-12
+
+
+def test_config_is_a_frozen_dataclass_with_one_field_per_option():
+    import dataclasses
+    names = [f.name for f in dataclasses.fields(sim_config.SimConfig)]
+    assert names == ['target'] + [o.name for o in sim_config.OPTIONS]
+    config = sim_config.SimConfig('cli', seed=7)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.seed = 8
+    assert config.time_scale is None and sim_config.SimConfig('node').topic is None
+    changed = config.replace(rate_hz=200.0)
+    assert changed.rate_hz == 200.0 and changed.seed == 7 and config.rate_hz == 100.0
+    assert changed.as_dict() == {**config.as_dict(), 'rate_hz': 200.0}
+    with pytest.raises(sim_config.ConfigError, match='rate_hz'):
+        config.replace(rate_hz=-1.0)
