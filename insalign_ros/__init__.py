@@ -16,6 +16,25 @@ Static fine alignment of a strapdown INS for ROS 2.
 
 This top-level package must never import rclpy: ``insalign_ros.core`` is ROS-free and
 importing it must not pull in ROS.
+
+:func:`limit_blas_threads` is the one bootstrap of the entry points: the ``insalign_ros.node``
+package calls it before any node module imports rclpy or numpy, ``insalign montecarlo`` before
+its first numpy import.
 """
 
+import os
+import sys
+
 __version__ = '0.1.0'
+
+
+def limit_blas_threads() -> None:
+    """
+    Run OpenBLAS with one thread unless the environment says otherwise.
+
+    Its worker threads spin on the filter's 3x3..12x12 matrices and waste a core (and double
+    the CPU time of a Monte Carlo study). A no-op once numpy is imported: OpenBLAS reads the
+    variable only when it loads.
+    """
+    if 'numpy' not in sys.modules:
+        os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')

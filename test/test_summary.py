@@ -71,8 +71,8 @@ def test_waiting_summary_is_nan_and_says_why():
     assert isinstance(waiting, AlignmentSummary)
     assert waiting.phase == Phase.WAITING_FOR_DATA and waiting.phase_name == 'waiting_for_data'
     assert waiting.message == 'waiting_for_data: waiting for IMU data'
-    assert all(math.isnan(v) for v in (waiting.roll_deg, waiting.heading_sigma_deg,
-                                        *waiting.gyro_bias_radps))
+    not_estimated = (waiting.roll_deg, waiting.heading_sigma_deg, *waiting.gyro_bias_radps)
+    assert all(math.isnan(v) for v in not_estimated)
     assert waiting.stamp_ns is None and waiting.zero_rate_sigma_urad is None
     assert math.isfinite(waiting.heading_floor_deg) and waiting.warnings == []
     assert list(waiting.as_dict()) == JSON_KEYS

@@ -20,17 +20,13 @@ Markdown table of RMS error over runs against the filter's mean sigma at t = 10,
 eight figures.
 """
 
+import math
 import os
+import sys
+import time
 
-# OpenBLAS worker threads spin on the filter's small matrices and double the CPU time; this
-# must be set before numpy is first imported (a no-op if it already was).
-os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
-
-import math  # noqa: E402, I100
-import sys  # noqa: E402
-import time  # noqa: E402
-
-from insalign_ros.core.nav import units  # noqa: E402  (math only: no numpy at --help)
+import insalign_ros
+from insalign_ros.core.nav import units  # math only: no numpy at --help
 
 TABLE_NAME = 'results.md'
 _UNITS = {'roll': ('roll [deg]', 1.0 / units.DEG, '.4g'),
@@ -190,6 +186,7 @@ def run(args) -> int:
     if problem:
         print(f'insalign montecarlo: error: {problem}', file=sys.stderr)
         return 2
+    insalign_ros.limit_blas_threads()  # before the study imports numpy
     from insalign_ros.core.studies import montecarlo
     if args.seed is None:
         args.seed = montecarlo.DEFAULT_SEED

@@ -18,3 +18,7 @@ The node itself (``fine_alignment``), the streaming aligner wrapper (``live_alig
 parameters (``params``), TF/executor helpers (``support``) and the crash-safe MCAP recorder
 (``recorder``).
 """
+
+import insalign_ros
+
+insalign_ros.limit_blas_threads()  # before fine_alignment imports rclpy (and with it numpy)

@@ -36,38 +36,34 @@ runs, fed the message stamps) -> messages. Parameters:
 """
 
 import math
-import os
 import sys
 import time
 
-if 'numpy' not in sys.modules:  # OpenBLAS threads spin on 3x3 matrices and waste a core
-    os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from insalign_interfaces.msg import AlignmentStatus
+from insalign_interfaces.srv import SetHeading
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import Imu
+from std_srvs.srv import Trigger
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import PoseWithCovarianceStamped  # noqa: E402
-from insalign_interfaces.msg import AlignmentStatus  # noqa: E402
-from insalign_interfaces.srv import SetHeading  # noqa: E402
-from rcl_interfaces.msg import SetParametersResult  # noqa: E402
-import rclpy  # noqa: E402
-from rclpy.clock import Clock, ClockType  # noqa: E402
-from rclpy.exceptions import ParameterException  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from rclpy.qos_overriding_options import QoSOverridingOptions  # noqa: E402
-from sensor_msgs.msg import Imu  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
-
-from insalign_ros.messages import diagnostics  # noqa: E402
-from insalign_ros.messages import imu as messages  # noqa: E402
-from insalign_ros.messages import imu_wire  # noqa: E402
-from insalign_ros.messages import status as alignment_msgs  # noqa: E402
-from insalign_ros.node import params as node_params  # noqa: E402
-from insalign_ros.node import recorder  # noqa: E402
-from insalign_ros.node import support as node_support  # noqa: E402
-from insalign_ros.node.live_alignment import heading_from_pose, LiveAlignment  # noqa: E402
-from insalign_ros.node.support import StartupError  # noqa: E402
-from insalign_ros.options import ConfigError  # noqa: E402
+from insalign_ros.messages import diagnostics
+from insalign_ros.messages import imu as messages
+from insalign_ros.messages import imu_wire
+from insalign_ros.messages import status as alignment_msgs
+from insalign_ros.node import params as node_params
+from insalign_ros.node import recorder
+from insalign_ros.node import support as node_support
+from insalign_ros.node.live_alignment import heading_from_pose, LiveAlignment
+from insalign_ros.node.support import StartupError
+from insalign_ros.options import ConfigError
 
 NODE_NAME = 'fine_alignment'
 IMU_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -149,8 +145,8 @@ class FineAlignmentNode(Node):
             rec.write(self._imu_sub.topic_name, data, t_ns)
         if frame_id != self._frame_id:
             self._frame_changed(frame_id)
-        accepted, solutions, event = self._live.feed(t_ns, doubles[imu_wire.ACCEL],
-                                                  doubles[imu_wire.GYRO])
+        accepted, solutions, event = self._live.feed(
+            t_ns, doubles[imu_wire.ACCEL], doubles[imu_wire.GYRO])
         if event is not None:
             self._on_event(*event)
         if not accepted:

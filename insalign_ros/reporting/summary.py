@@ -12,9 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-One alignment summary, typed: what ``insalign align --json``, AlignmentStatus and /diagnostics show.
+One alignment summary, typed: what ``align --json``, AlignmentStatus and /diagnostics show.
 
-:func:`insalign_ros.reporting.report.summarize` builds an :class:`AlignmentSummary` from a core
+:func:`insalign_ros.reporting.report.summary_of` builds an :class:`AlignmentSummary` from a core
 solution; the live node builds :meth:`AlignmentSummary.waiting` before fine alignment. Every
 vector is already on REP-103 axes (ENU world, FLU body); angles are in degrees, everything else
 SI. :meth:`AlignmentSummary.as_dict` is the JSON object.
