@@ -19,4 +19,6 @@ Modules:
 - ``mismatch_study``: The mismatch Monte Carlo: honest alignment on an IMU it was not told about.
 - ``montecarlo``: The paper's Monte Carlo study (section "Simulation Results", Figs. 1-8),
   vectorized over runs.
+- ``study_result``: What a Monte Carlo study returns (:class:`StudyResult`) and its chi-square
+  consistency checks.
 """
