@@ -31,18 +31,17 @@ the metadata record, the summary and the real footer.
 Determinism: no clock, host or version enters the bytes. Pass ``flush_period_s=None`` to make
 chunk boundaries independent of wall time; then equal inputs give byte-identical files.
 
-This module holds :class:`BagWriter` and its flushing policy; the pieces are in
-:mod:`~insalign_ros.bag.records` (record encoding), :mod:`~insalign_ros.bag.channels` (schemas
-and channels), :mod:`~insalign_ros.bag.chunk_writer` (the open chunk, its compression and
-message index), :mod:`~insalign_ros.bag.crash_safe` (the valid tail, the flush timer),
-:mod:`~insalign_ros.bag.rosbag2_metadata`, :mod:`~insalign_ros.bag.summary_section` and
-:mod:`~insalign_ros.bag.deterministic_cdr`.
+This module holds :class:`BagWriter`; the pieces are in :mod:`~insalign_ros.bag.flush_policy`
+(when a chunk is written), :mod:`~insalign_ros.bag.records` (record encoding),
+:mod:`~insalign_ros.bag.channels` (schemas and channels), :mod:`~insalign_ros.bag.chunk_writer`
+(the open chunk, its compression and message index), :mod:`~insalign_ros.bag.crash_safe` (the
+valid tail, the flush timer), :mod:`~insalign_ros.bag.rosbag2_metadata`,
+:mod:`~insalign_ros.bag.summary_section` and :mod:`~insalign_ros.bag.deterministic_cdr`.
 """
 
 import errno
 import os
 import threading
-import time
 
 import numpy as np
 import zstandard
@@ -54,6 +53,7 @@ from insalign_ros.bag.channels import Channels, topic_name
 from insalign_ros.bag.chunk_writer import OpenChunk
 from insalign_ros.bag.crash_safe import FlushTimer, TailFile, UNFINISHED_TAIL
 from insalign_ros.bag.deterministic_cdr import serialize_deterministic
+from insalign_ros.bag.flush_policy import FlushPolicy
 from insalign_ros.bag.records import footer, header_record, LIBRARY, MAGIC
 from insalign_ros.bag.records import MESSAGE_HEADER, OP_CHANNEL, OP_CHUNK, OP_CHUNK_INDEX
 from insalign_ros.bag.records import OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE
@@ -120,22 +120,11 @@ class BagWriter:
                  overwrite=False, fsync=False, ros_distro='jazzy', custom_data=None):
         if compression not in ('zstd', None, ''):
             raise ValueError(f"`compression` must be 'zstd' or None, got {compression!r}")
-        if not isinstance(chunk_size, int) or chunk_size <= 0:
-            raise ValueError(f'`chunk_size` must be a positive int [bytes], got {chunk_size!r}')
-        if flush_period_s is not None and not flush_period_s > 0:
-            raise ValueError(
-                f'`flush_period_s` must be positive seconds or None, got {flush_period_s!r}')
-        if flush_messages is not None and (not isinstance(flush_messages, int)
-                                           or flush_messages <= 0):
-            raise ValueError(f'`flush_messages` must be a positive int or None, '
-                             f'got {flush_messages!r}')
+        self._policy = FlushPolicy(chunk_size, flush_period_s, flush_messages)
         self.path = os.fspath(path)
         self._compression = compression or ''
         self._compressor = (zstandard.ZstdCompressor(level=compression_level)
                             if self._compression else None)
-        self._chunk_size = chunk_size
-        self._flush_period_s = flush_period_s
-        self._flush_messages = flush_messages
         self._ros_distro = ros_distro
         self._custom_data = dict(custom_data) if custom_data else None
         self._lock = threading.RLock()
@@ -390,44 +379,26 @@ class BagWriter:
 
     def _reset_chunk(self):
         self._chunk = OpenChunk()
-        self._chunk_t0 = None  # monotonic time of the chunk's first message, if timed
+        self._policy.new_chunk()
 
     def _account(self, cid, k, t_min, t_max):
         """Count `k` messages just added to the open chunk, with log times in [t_min, t_max]."""
         self._channels.counts[cid] += k
         self._message_count += k
-        if self._chunk_t0 is None and self._flush_period_s is not None:
-            self._chunk_t0 = time.monotonic()
-            if self._timer is None:
-                self._timer = FlushTimer(self._timer_tick, min(0.25, self._flush_period_s / 4.0))
+        if self._policy.start_clock() and self._timer is None:
+            self._timer = FlushTimer(self._timer_tick, self._policy.timer_period_s)
         if self._start is None:
             self._start, self._end = t_min, t_max
         else:
             self._start = min(self._start, t_min)
             self._end = max(self._end, t_max)
 
-    def _due(self):
-        chunk = self._chunk
-        if not chunk.message_count:
-            return False
-        if len(chunk.data) >= self._chunk_size:
-            return True
-        if self._flush_messages is not None and chunk.message_count >= self._flush_messages:
-            return True
-        return (self._chunk_t0 is not None
-                and time.monotonic() - self._chunk_t0 >= self._flush_period_s)
-
     def _maybe_flush(self):
-        if self._due():
+        if self._policy.due(self._chunk):
             self._flush_locked()
 
     def _append_rows(self, cid, rows, log_t, pub_t, start):
-        rec_size = MESSAGE_HEADER.size + rows.shape[1]
-        # As many records as make the chunk reach chunk_size (the record that crosses it
-        # included), exactly as a sequence of write() calls would.
-        room = -(-(self._chunk_size - len(self._chunk.data)) // rec_size)
-        if self._flush_messages is not None:
-            room = min(room, self._flush_messages - self._chunk.message_count)
+        room = self._policy.room(self._chunk, MESSAGE_HEADER.size + rows.shape[1])
         if room <= 0 and self._chunk.message_count:
             self._flush_locked()
             return start
@@ -471,7 +442,7 @@ class BagWriter:
         with self._lock:
             if self._closed or self._error is not None:
                 return
-            if self._chunk_t0 is not None and self._due():
+            if self._policy.clock_running and self._policy.due(self._chunk):
                 try:
                     self._flush_locked()
                 except BagWriteError:

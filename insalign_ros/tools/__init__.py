@@ -14,6 +14,6 @@
 """
 Process tools: the two-process demo and ROS process helpers.
 
-``demo`` is ``python -m insalign_ros.tools.demo``; ``ros_process`` starts and stops ROS processes,
-also for the tests.
+``demo`` is ``python -m insalign_ros.tools.demo`` (``demo_monitor``: its own status-watching
+node); ``ros_process`` starts and stops ROS processes, also for the tests.
 """

@@ -36,6 +36,7 @@ import sys
 import time
 
 from insalign_ros.tools import ros_process
+from insalign_ros.tools.demo_monitor import ALIGN_NODE, Monitor
 
 REPO = ros_process.REPO
 DEFAULT_RECORD = REPO / 'bags' / 'demo.mcap'
@@ -51,12 +52,10 @@ HOLD_TIME_SCALE = 0.05
 """The sim's time_scale until the node has received its first sample."""
 NODE_START_TIMEOUT_S = 60.0
 PHASES = {0: 'WAITING', 1: 'COARSE', 2: 'FINE', 3: 'ALIGNED'}
-PHASE_FINE = 2
 MIN_PROCESSED_SHARE = 0.9
 """Below this share of the published samples processed, the demo warns of drops."""
 NODE_MODULE = 'insalign_ros.node.fine_alignment'
 SIM_MODULE = 'sim_node.imu_sim_node'
-ALIGN_NODE = 'fine_alignment'
 SIM_NODE = 'imu_sim'
 
 
@@ -95,71 +94,6 @@ def wrap_deg(angle):
     return -((-angle + 180.0) % 360.0 - 180.0)
 
 
-class Monitor:
-    """The demo's own node: latest status, simulated time from /clock, service calls."""
-
-    def __init__(self, domain_id):
-        import rclpy
-        from insalign_interfaces.msg import AlignmentStatus
-        from insalign_interfaces.srv import SetHeading
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from rclpy.signals import SignalHandlerOptions
-        from rosgraph_msgs.msg import Clock
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id,
-                   signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(f'insalign_demo_{os.getpid()}', context=self.context,
-                                      start_parameter_services=False)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.status = None
-        self.status_count = 0
-        self.motion_events = 0
-        self.restarts = 0
-        self._moving = False
-        self._fine_seen = False
-        self.clock_ns = None
-        latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.node.create_subscription(AlignmentStatus, f'/{ALIGN_NODE}/status',
-                                      self._on_status, latched)
-        self.node.create_subscription(Clock, '/clock', self._on_clock,
-                                      QoSProfile(depth=1,
-                                                 reliability=ReliabilityPolicy.BEST_EFFORT))
-        self.set_heading = self.node.create_client(SetHeading, f'/{ALIGN_NODE}/set_heading')
-        self.SetHeading = SetHeading
-
-    def _on_status(self, msg):
-        self.status = msg
-        self.status_count += 1
-        moving = 'MOVING' in msg.message
-        self.motion_events += moving and not self._moving
-        self._moving = moving
-        if msg.phase >= PHASE_FINE:
-            self._fine_seen = True
-        elif self._fine_seen:  # back to coarse after fine alignment: a restart
-            self.restarts += 1
-            self._fine_seen = False
-
-    def _on_clock(self, msg):
-        self.clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
-
-    def spin(self, seconds):
-        end = time.monotonic() + seconds
-        while True:
-            left = end - time.monotonic()
-            if left <= 0:
-                return
-            self.executor.spin_once(timeout_sec=min(left, 0.05))
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-
-
 def motion_scenario(heading_at_s):
     """
     Return the moves of case 1, as the sim's ``motion`` option, and their description.
@@ -186,7 +120,7 @@ def status_line(t_s, status, note=''):
     s = status
     phase = PHASES.get(s.phase, str(s.phase))
     case = 'case 2' if s.heading_aided else 'case 1'
-    if s.phase < PHASE_FINE or not math.isfinite(s.heading_deg):
+    if s.phase < s.PHASE_FINE or not math.isfinite(s.heading_deg):
         return f'  t = {t_s:5.0f} s  {phase:8s} {case}  {s.message}{note}'
     aid = (f'  zero-rate aid {s.zero_rate_sigma_urad:.2g} urad' if s.zero_rate_active
            else '  zero-rate aid off')
@@ -383,7 +317,7 @@ class Demo:
             if future is None and t_s >= a.heading_at_s:
                 if m.status is None:
                     raise DemoError(f'no /{ALIGN_NODE}/status received by t = {t_s:.0f} s')
-                if m.status.phase < PHASE_FINE:
+                if m.status.phase < m.status.PHASE_FINE:
                     raise DemoError(f'no fine alignment by t = {t_s:.0f} s (phase '
                                     f'{PHASES.get(m.status.phase)}, {m.status.samples_processed}'
                                     ' samples processed): the node does not keep up with '
