@@ -11,4 +11,4 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""The ``insalign`` command line: one module per sub-command."""
+"""The ``insalign`` command line: one module per sub-command (``replay_qos`` serves replay)."""

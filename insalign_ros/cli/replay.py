@@ -19,7 +19,8 @@ QoS its publishers offered when it was recorded (MCAP channel metadata
 ``offered_qos_profiles``): reliability, durability and history depth. As in rosbag2
 (``Rosbag2QoS::adapt_offer_to_recorded_offers``), a topic without a usable profile, or whose
 publishers offered different ones, falls back to reliable, volatile, keep-last 100, with a
-warning. So a best-effort IMU recording replays best effort: a reliable subscriber gets nothing.
+warning (:mod:`insalign_ros.cli.replay_qos`). So a best-effort IMU recording replays best
+effort: a reliable subscriber gets nothing.
 
 Pacing follows the log times at ``--rate`` times real time (0: as fast as possible). With
 ``--clock [HZ]``, ``/clock`` (rosgraph_msgs/Clock) carries the bag time, ``HZ`` times per
@@ -41,11 +42,10 @@ import sys
 import threading
 import time
 
-from insalign_ros.bag.qos import DURABILITY, HISTORY, RELIABILITY, resolve_qos
 from insalign_ros.bag.reader import bag_summary, BagReadError, iter_bag
+from insalign_ros.cli.replay_qos import DEFAULT_DEPTH  # noqa: F401 (re-exported)
+from insalign_ros.cli.replay_qos import qos_profile, recorded_qos
 
-DEFAULT_DEPTH = 100
-"""History depth when the recorded profile has none (``history: unknown``, depth 0)."""
 DEFAULT_CLOCK_HZ = 100.0
 PROGRESS_PERIOD_S = 5.0
 NODE_NAME = 'insalign_replay'
@@ -119,74 +119,6 @@ def message_class(type_name: str):
         raise ReplayError(f'message type {type_name} is not available here (is {package} '
                           'installed and on AMENT_PREFIX_PATH / PYTHONPATH?)') from None
     return cls
-
-
-def _policy(value, names):
-    """Return a recorded policy (name, or rmw integer in bags of version <= 8) as a name."""
-    if isinstance(value, bool):
-        return 'unknown'
-    if isinstance(value, int):
-        return names[value] if 0 <= value < len(names) else 'unknown'
-    return str(value).strip().lower()
-
-
-def recorded_qos(offered_qos_profiles: str):
-    """
-    Playback QoS settings from a channel's ``offered_qos_profiles`` YAML.
-
-    Returns
-    -------
-    settings : dict
-        ``reliability`` ('reliable' / 'best_effort'), ``durability`` ('volatile' /
-        'transient_local'), ``history`` ('keep_last' / 'keep_all'), ``depth`` (int).
-    warning : str
-        Why the default profile was used ('' if the recorded one was).
-
-    """
-    default = {'reliability': 'reliable', 'durability': 'volatile', 'history': 'keep_last',
-               'depth': DEFAULT_DEPTH}
-    try:
-        _, profiles = resolve_qos(offered_qos_profiles or '')
-    except ValueError:
-        return default, 'unreadable offered_qos_profiles; using reliable, volatile, depth 100'
-    if not profiles:
-        return default, 'no offered QoS recorded; using reliable, volatile, depth 100'
-    keys = set()
-    for profile in profiles:
-        keys.add((_policy(profile.get('reliability', 'unknown'), RELIABILITY),
-                  _policy(profile.get('durability', 'unknown'), DURABILITY)))
-    if len(keys) > 1:
-        return default, ('publishers offered different QoS profiles; using reliable, volatile, '
-                         'depth 100')
-    reliability, durability = keys.pop()
-    settings = dict(default)
-    if reliability == 'best_effort':
-        settings['reliability'] = 'best_effort'
-    if durability == 'transient_local':
-        settings['durability'] = 'transient_local'
-    first = profiles[0]
-    history = _policy(first.get('history', 'unknown'), HISTORY)
-    depth = first.get('depth', 0)
-    if history == 'keep_all':
-        settings['history'] = 'keep_all'
-    elif history == 'keep_last' and isinstance(depth, int) and depth > 0:
-        settings['depth'] = depth
-    return settings, ''
-
-
-def qos_profile(settings: dict):
-    """Build the rclpy ``QoSProfile`` of :func:`recorded_qos` settings."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=(HistoryPolicy.KEEP_ALL if settings['history'] == 'keep_all'
-                 else HistoryPolicy.KEEP_LAST),
-        depth=settings['depth'],
-        reliability=(ReliabilityPolicy.BEST_EFFORT if settings['reliability'] == 'best_effort'
-                     else ReliabilityPolicy.RELIABLE),
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL
-                    if settings['durability'] == 'transient_local'
-                    else DurabilityPolicy.VOLATILE))
 
 
 def parse_remaps(remaps) -> dict:
