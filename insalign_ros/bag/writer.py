@@ -32,7 +32,8 @@ Determinism: no clock, host or version enters the bytes. Pass ``flush_period_s=N
 chunk boundaries independent of wall time; then equal inputs give byte-identical files.
 
 This module holds :class:`BagWriter`; the pieces are in :mod:`~insalign_ros.bag.flush_policy`
-(when a chunk is written), :mod:`~insalign_ros.bag.records` (record encoding),
+(when a chunk is written), :mod:`~insalign_ros.bag.message_batch` (stamps, batches as rows),
+:mod:`~insalign_ros.bag.records` (record encoding),
 :mod:`~insalign_ros.bag.channels` (schemas and channels), :mod:`~insalign_ros.bag.chunk_writer`
 (the open chunk, its compression and message index), :mod:`~insalign_ros.bag.crash_safe` (the
 valid tail, the flush timer), :mod:`~insalign_ros.bag.rosbag2_metadata`,
@@ -43,7 +44,6 @@ import errno
 import os
 import threading
 
-import numpy as np
 import zstandard
 
 from insalign_ros.bag import qos as qos_mod
@@ -54,6 +54,7 @@ from insalign_ros.bag.chunk_writer import OpenChunk
 from insalign_ros.bag.crash_safe import FlushTimer, TailFile, UNFINISHED_TAIL
 from insalign_ros.bag.deterministic_cdr import serialize_deterministic
 from insalign_ros.bag.flush_policy import FlushPolicy
+from insalign_ros.bag.message_batch import as_rows, batch_stamps, stamp_ns
 from insalign_ros.bag.records import footer, header_record, LIBRARY, MAGIC
 from insalign_ros.bag.records import MESSAGE_HEADER, OP_CHANNEL, OP_CHUNK, OP_CHUNK_INDEX
 from insalign_ros.bag.records import OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE
@@ -71,7 +72,6 @@ __all__ = [
 ]
 
 DEFAULT_CHUNK_SIZE = 768 * 1024  # bytes of uncompressed records, as mcap-cpp / rosbag2
-_U64_MAX = 2**64 - 1
 
 
 class BagWriteError(OSError):
@@ -226,9 +226,9 @@ class BagWriter:
             If the topic is unknown or a time is not a non-negative int.
 
         """
-        log_time_ns = self._time('log_time_ns', log_time_ns)
+        log_time_ns = stamp_ns('log_time_ns', log_time_ns)
         publish_time_ns = (log_time_ns if publish_time_ns is None
-                           else self._time('publish_time_ns', publish_time_ns))
+                           else stamp_ns('publish_time_ns', publish_time_ns))
         with self._lock:
             self._check_open()
             cid = self._channels.id_of(topic)
@@ -261,26 +261,12 @@ class BagWriter:
             On a shape mismatch or negative times.
 
         """
-        log_t = np.asarray(log_time_ns)
         n = len(messages)
-        if log_t.shape != (n,) or (n and not np.issubdtype(log_t.dtype, np.integer)):
-            raise ValueError(f'`log_time_ns` must be {n} integers [ns], got shape {log_t.shape}')
-        pub_t = log_t if publish_time_ns is None else np.asarray(publish_time_ns)
-        if pub_t.shape != (n,) or (n and not np.issubdtype(pub_t.dtype, np.integer)):
-            raise ValueError(f'`publish_time_ns` must be {n} integers [ns], got {pub_t.shape}')
-        if n and (log_t.min() < 0 or pub_t.min() < 0):
-            raise ValueError('`log_time_ns` and `publish_time_ns` must be non-negative [ns]')
+        log_t, pub_t = batch_stamps(n, log_time_ns, publish_time_ns)
         if n == 0:
             return
-        rows = messages if isinstance(messages, np.ndarray) else None
+        rows = as_rows(messages)
         if rows is None:
-            sizes = {len(m) for m in messages}
-            if len(sizes) == 1:
-                rows = np.frombuffer(b''.join(messages), dtype=np.uint8).reshape(n, -1)
-        if rows is None or rows.ndim != 2 or rows.dtype != np.uint8:
-            if rows is not None:
-                raise ValueError(f'`messages` array must be uint8 of shape (n, size), '
-                                 f'got {rows.dtype} {rows.shape}')
             for data, t_log, t_pub in zip(messages, log_t.tolist(), pub_t.tolist()):
                 self.write(topic, data, t_log, t_pub)
             return
@@ -352,13 +338,6 @@ class BagWriter:
             pass
 
     # -- internals ----------------------------------------------------------------------------
-
-    @staticmethod
-    def _time(name, value):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                or not 0 <= value <= _U64_MAX:
-            raise ValueError(f'`{name}` must be a non-negative int [ns], got {value!r}')
-        return int(value)
 
     def _check_open(self):
         if self._error is not None:

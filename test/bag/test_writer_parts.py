@@ -11,7 +11,7 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""When the writer closes a chunk: size, message count, wall-time age (FlushPolicy)."""
+"""The writer's parts: when a chunk is closed (FlushPolicy), what a write is given (batches)."""
 
 import types
 
@@ -55,3 +55,23 @@ def test_due_by_age(monkeypatch):
     assert policy.due(chunk(10, 1))
     policy.new_chunk()
     assert not policy.clock_running and not policy.due(chunk(10, 1))
+
+
+def test_message_batches_become_rows_or_stay_single():
+    import numpy as np
+
+    from insalign_ros.bag.message_batch import as_rows, batch_stamps, stamp_ns
+    rows = as_rows([b'ab', b'cd', b'ef'])
+    assert rows.dtype == np.uint8 and rows.shape == (3, 2) and bytes(rows[1]) == b'cd'
+    assert as_rows([b'ab', b'c']) is None  # sizes differ: one write each
+    with pytest.raises(ValueError, match='uint8 of shape'):
+        as_rows(np.zeros((2, 3), dtype=np.int16))
+    log_t, pub_t = batch_stamps(2, [5, 6])
+    assert pub_t is log_t and log_t.tolist() == [5, 6]
+    with pytest.raises(ValueError, match='non-negative'):
+        batch_stamps(2, [5, -6])
+    with pytest.raises(ValueError, match='must be 3 integers'):
+        batch_stamps(3, [5, 6])
+    assert stamp_ns('t', np.int64(7)) == 7
+    with pytest.raises(ValueError, match='`t` must be a non-negative int'):
+        stamp_ns('t', True)
