@@ -19,24 +19,32 @@ import sys
 
 import pytest
 
+PRELUDE = 'import importlib.abc\nimport os\nimport sys\n'
 NODE = 'import insalign_ros.node\n'
-STUDY = ('from insalign_ros.cli.main import main\n'
-         'main(["montecarlo", "--runs", "2", "--duration", "1", "--case", "1", "--quiet"])\n')
-REPORT = 'import os, sys\nprint(os.environ.get("OPENBLAS_NUM_THREADS"), "numpy" in sys.modules)'
+REPORT = 'print(os.environ.get("OPENBLAS_NUM_THREADS"), "numpy" in sys.modules, flush=True)\n'
+# insalign montecarlo, stopped with the report where it imports the study (before numpy)
+STUDY = ('class Stop(importlib.abc.MetaPathFinder):\n'
+         '    def find_spec(self, name, path, target=None):\n'
+         '        if name == "insalign_ros.core.studies.montecarlo":\n'
+         '            ' + REPORT +
+         '            os._exit(0)\n'
+         'sys.meta_path.insert(0, Stop())\n'
+         'from insalign_ros.cli.main import main\n'
+         'main(["montecarlo", "--quiet"])\n')
 
 
 def _run(code, threads=None):
     env = {k: v for k, v in os.environ.items() if k != 'OPENBLAS_NUM_THREADS'}
     if threads is not None:
         env['OPENBLAS_NUM_THREADS'] = threads
-    out = subprocess.run([sys.executable, '-c', code + REPORT], env=env, capture_output=True,
-                         text=True, timeout=120, check=True).stdout
+    out = subprocess.run([sys.executable, '-c', PRELUDE + code + REPORT], env=env,
+                         capture_output=True, text=True, timeout=120, check=True).stdout
     return out.strip().splitlines()[-1]
 
 
-@pytest.mark.parametrize('entry, numpy_loaded', [(NODE, 'False'), (STUDY, 'True')])
-def test_entry_points_limit_blas_threads(entry, numpy_loaded):
-    assert _run(entry) == f'1 {numpy_loaded}'
+@pytest.mark.parametrize('entry', [NODE, STUDY], ids=['node', 'montecarlo'])
+def test_entry_points_limit_blas_threads_before_numpy(entry):
+    assert _run(entry) == '1 False'
 
 
 def test_the_environment_wins():
