@@ -22,6 +22,7 @@ latitude, longitude and height (a NaN altitude keeps ``height_m``). An explicit
 given once. ROS-free: the node passes the message fields in.
 """
 
+import dataclasses
 import math
 
 from insalign_ros.options import position
@@ -97,7 +98,7 @@ class FixInput:
         self.invalid += 1
         self.position = None
 
-    def summary(self, summary: dict) -> dict:
+    def summary(self, summary):
         """Return the status summary: while waiting, say so (and no floors of the placeholder)."""
         if not self.waiting:
             return summary
@@ -106,4 +107,5 @@ class FixInput:
         text = (f'waiting for a position: `latitude_deg` {position.REQUIRED_TEXT}; it is taken '
                 f'from the first valid sensor_msgs/NavSatFix on {self.topic} ({seen}), or set '
                 'the parameter')
-        return dict(summary, message=text, heading_floor_deg=math.nan, tilt_floor_deg=math.nan)
+        return dataclasses.replace(summary, message=text, heading_floor_deg=math.nan,
+                                   tilt_floor_deg=math.nan)
