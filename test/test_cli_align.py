@@ -119,10 +119,21 @@ def test_attitudes_and_latitudes_are_consistent(tmp_path, capsys):
     assert lo < np.sum(z ** 2) < hi, z
 
 
-def test_missing_latitude_is_one_clear_line(paper_bag, capsys):
-    assert main(['align', str(paper_bag)]) == 2
+def test_missing_latitude_is_measured_by_a_paper_grade_gyro(paper_bag, capsys):
+    # Issue 15: without --latitude-deg a gyro that resolves Earth rate measures it (stated).
+    assert main(['align', str(paper_bag), '--json']) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert any('no latitude given' in w for w in summary['warnings'])
+    check = summary['earth_check']
+    assert abs(check['latitude_gyro_deg'] - 35.7) < 4.0 * check['latitude_gyro_sigma_deg']
+    assert abs(summary['latitude_deg'] - 35.7) < 3.0
+
+
+def test_missing_latitude_is_one_clear_line_for_a_mems_gyro(tmp_path, capsys):
+    bag = simulate(tmp_path / 'mems.mcap', duration=30, grade='mems')
+    assert main(['align', str(bag)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and 'latitude_deg' in err[0] and 'required' in err[0]
+    assert len(err) == 1 and 'latitude_deg' in err[0] and 'cannot resolve Earth rate' in err[0]
 
 
 @pytest.mark.parametrize('argv, text', [

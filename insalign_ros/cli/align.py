@@ -21,6 +21,7 @@ the live ``fine_alignment`` node runs, with time from the message stamps. ``--ou
 what the node publishes (``/imu/data`` and ``/fine_alignment/status``) as a ROS 2 bag.
 """
 
+import dataclasses
 import json
 import math
 import os
@@ -67,6 +68,12 @@ def add_parser(subparsers, name, help_text):
                              'north, used from the start (case 2)')
     parser.add_argument('--heading-sigma-deg', type=float, default=0.1,
                         help='1-sigma of --heading-deg [deg] (default: 0.1)')
+    parser.add_argument('--frame-id', default=None,
+                        help='align only the messages of this frame_id (a topic carrying '
+                             'several interleaved IMUs is refused otherwise)')
+    parser.add_argument('--heading-force', action='store_true',
+                        help='apply --heading-deg even when it contradicts the gyrocompass by '
+                             'more than 5 sigma (default: not applied, with a warning)')
     parser.add_argument('--output', '-o', default=None, metavar='OUT.mcap',
                         help='write /imu/data and /fine_alignment/status to this bag')
     parser.add_argument('--overwrite', action='store_true',
@@ -93,10 +100,16 @@ def run(args) -> int:
             return batch.run(args)
         args.bag = args.bag[0]
     from insalign_ros.bag import BagReadError
-    try:  # the site: the options, or the bag's NavSatFix (insalign_ros.options.position)
-        values, position, position_warnings = fix_position.from_bag(
-            args.bag, align_config.values_from_args(args), getattr(args, 'fix_topic', None))
-        config = align_config.alignment_config(values)
+    position, position_warnings = None, []
+    try:  # the site: the options, the bag's NavSatFix, else the gyros (core earth_check)
+        values = align_config.values_from_args(args)
+        try:
+            values, position, position_warnings = fix_position.from_bag(
+                args.bag, values, getattr(args, 'fix_topic', None))
+        except ConfigError:
+            if values.get('latitude_deg') is not None or getattr(args, 'fix_topic', None):
+                raise
+        config = align_config.alignment_config(values, latitude_optional=True)
     except ConfigError as err:
         return _fail(str(err), 2)
     except (BagReadError, OSError) as err:
@@ -109,23 +122,25 @@ def run(args) -> int:
             return _fail(f'--heading-deg/--heading-sigma-deg: {err}', 2)
         if model not in HEADING_MODELS:
             return _fail(f'--heading-model must be one of {HEADING_MODELS}', 2)
-    from insalign_ros.bag import read_imu
+    from insalign_ros.bag.imu_checks import read_imu_checked
     try:
-        data, bag_report = read_imu(args.bag, args.topic)
+        data, bag_report = read_imu_checked(args.bag, args.topic, args.frame_id)
     except (BagReadError, OSError) as err:
         return _fail(str(err).splitlines()[0] if str(err) else repr(err))
     if bag_report.warnings:
         print(f'insalign align: warning: {bag_report.warning}', file=sys.stderr)
-    result = align_arrays(data, config, args.heading_deg, args.heading_sigma_deg, model)
+    result = align_arrays(data, config, args.heading_deg, args.heading_sigma_deg, model,
+                          args.heading_force)
     if result['solutions'] == []:
         return _fail(f'no alignment: {result["reason"]}')
     summary = result['summary']
     summary.update({'bag': os.fspath(args.bag), 'topic': bag_report.topic,
                     'truncated': bag_report.truncated,
                     'warnings': position_warnings + list(bag_report.warnings)
-                    + summary['warnings'], 'latitude_deg': math.degrees(config.latitude_rad),
+                    + summary['warnings'], 'latitude_deg': result['latitude_deg'],
                     'longitude_deg': math.degrees(config.longitude_rad),
-                    'height_m': config.height_m, **position.as_dict()})
+                    'height_m': config.height_m,
+                    **(position.as_dict() if position is not None else {})})
     for text in position_warnings:
         print(f'insalign align: warning: {text}', file=sys.stderr)
     if args.output:
@@ -146,11 +161,13 @@ def run(args) -> int:
     return 0
 
 
-def align_arrays(data: dict, config, heading_deg=None, heading_sigma_deg=0.1, model=None):
+def align_arrays(data: dict, config, heading_deg=None, heading_sigma_deg=0.1, model=None,
+                 heading_force=False):
     """Run the aligner over decoded Imu arrays (REP-145 FLU); returns solutions and summary."""
     aligner = StaticAligner(config)
     if heading_deg is not None:
-        aligner.set_heading(math.radians(heading_deg), math.radians(heading_sigma_deg), model)
+        aligner.set_heading(math.radians(heading_deg), math.radians(heading_sigma_deg), model,
+                            force=heading_force)
     t_ns = data['stamp_ns']
     f_b = frames.frd_from_flu(data['linear_acceleration'])
     omega_ib_b = frames.frd_from_flu(data['angular_velocity'])
@@ -163,7 +180,9 @@ def align_arrays(data: dict, config, heading_deg=None, heading_sigma_deg=0.1, mo
                             f'(coarse alignment takes {config.coarse_duration_s:g} s, then one '
                             f'filter period of {config.filter_period_s:g} s)')
         return result
-    summary = report.summarize(solutions[-1], config)
+    result['latitude_deg'] = math.degrees(aligner.latitude_rad)
+    summary = report.summarize(solutions[-1], dataclasses.replace(
+        config, latitude_rad=aligner.latitude_rad))
     summary['samples'] = int(t_ns.size)
     summary['rejected_samples'] = aligner.samples_rejected
     summary['duration_s'] = duration_s

@@ -112,6 +112,9 @@ class AlignmentConfig:
     """A stamp gap longer than this restarts the filter intervals (covariance propagated)."""
     time_jump_back_s: float = 1.0
     """A stamp this far behind the last one is a time jump (looping bag): full reset."""
+    latitude_known: bool = True
+    """False: ``latitude_rad`` is a placeholder, the latitude the gyros measure is used (they
+    must resolve Earth rate: :mod:`insalign_ros.core.alignment.earth_check`)."""
     noise_auto: bool = False
     """``noise: auto``: identify the white noise from the data and take the bias priors
     from the class table (core/noise/online.py); the noise figures above are then replaced

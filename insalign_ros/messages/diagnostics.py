@@ -165,6 +165,8 @@ def noise_values(summary) -> list:
     values += [(f'assumed_{k}', v) for k, v in summary.assumptions.items()]
     values += [(f'consistency_{k}', '' if v is None else v)
                for k, v in summary.consistency.items()]
+    values += [(k, '' if v is None else v)  # the Earth-rate check (issue 15)
+               for k, v in summary.earth_check.items()]
     values += [(f'warning_{i}', text) for i, text in enumerate(summary.warnings)]
     return values
 

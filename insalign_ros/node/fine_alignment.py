@@ -312,9 +312,12 @@ class FineAlignmentNode(Node):
     # ------------------------------------------------------------------ services, parameters
     def _on_set_heading(self, request, response):
         try:
-            response.message = self._live.set_heading(request.heading_deg, request.sigma_deg)
-            response.success = True
-            self.get_logger().info(f'~/set_heading: {response.message}')
+            response.message = self._live.set_heading(request.heading_deg, request.sigma_deg,
+                                                      self._settings.heading_force)
+            # False when the gyrocompass contradicts the reference (not applied; the text says).
+            response.success = self._live.aligner.heading_aided
+            log = self.get_logger().info if response.success else self.get_logger().warn
+            log(f'~/set_heading: {response.message}')
         except ValueError as err:
             response.success, response.message = False, f'rejected: {err}'
             self.get_logger().warn(f'~/set_heading {response.message}')

@@ -148,11 +148,16 @@ class LiveAlignment:
                 + (accel[0] - ba[0], accel[1] - ba[1], accel[2] - ba[2]) + tuple(accel_cov))
 
     # -- commands -----------------------------------------------------------------------------
-    def set_heading(self, heading_deg: float, sigma_deg: float) -> str:
-        """Start (or replace) heading aiding; ``ValueError`` with the reason if invalid."""
+    def set_heading(self, heading_deg: float, sigma_deg: float, force=False) -> str:
+        """
+        Start (or replace) heading aiding; ``ValueError`` with the reason if invalid.
+
+        A reference the gyrocompass contradicts is not applied unless ``force`` (the text says).
+        """
         check_heading_request(heading_deg, sigma_deg)
         replaced = self.aligner.heading_aided
-        text = self._apply('set_heading', math.radians(heading_deg), math.radians(sigma_deg))
+        text = self._apply('set_heading', math.radians(heading_deg), math.radians(sigma_deg),
+                           force=bool(force))
         return (f'heading {heading_deg:g} +- {sigma_deg:g} deg ({self.config.heading_model} '
                 f'model): {"replaced the previous reference; " if replaced else ""}{text}')
 
@@ -230,8 +235,8 @@ class LiveAlignment:
         self._seen = {}
         self.solution = self.summary = self._out = None
 
-    def _apply(self, method, heading_rad, sigma_rad) -> str:
-        text = getattr(self.aligner, method)(heading_rad, sigma_rad)
+    def _apply(self, method, heading_rad, sigma_rad, **options) -> str:
+        text = getattr(self.aligner, method)(heading_rad, sigma_rad, **options)
         self._heading = (method, heading_rad, sigma_rad)
         return text
 

@@ -50,6 +50,9 @@ NODE_OPTIONS = (
     Option('heading_topic_sigma_floor_deg', float, 0.0, 'deg', 'smallest 1-sigma accepted '
            'from the heading topic; smaller ones are raised to it (0 = none)', 0.0, 180.0,
            live=True),
+    Option('heading_force', bool, False, '', '~/set_heading applies a reference even when it '
+           'contradicts the gyrocompass by more than 5 sigma (false: not applied, the response '
+           'says why)', live=True),
     Option('expected_rate_hz', float, 0.0, 'Hz', 'IMU rate the input diagnostics expect '
            '(0 = estimated from the stamps)', 0.0, 1e5, live=True),
     Option('wait_for_fix', bool, True, '', 'without latitude_deg: wait for the first valid '

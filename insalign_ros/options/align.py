@@ -147,12 +147,20 @@ def check_heading_request(heading_deg, sigma_deg) -> None:
         raise ValueError(f'sigma_deg must be a positive finite angle [deg], got {sigma_deg}')
 
 
-def check_values(values: dict) -> dict:
-    """Every option's value checked (``ConfigError`` on the first bad one), defaults filled."""
+PLACEHOLDER_LATITUDE_DEG = 45.0
+"""Latitude of the configuration when none is given and the gyros are to measure it."""
+
+
+def check_values(values: dict, latitude_optional=False) -> dict:
+    """
+    Every option's value checked (``ConfigError`` on the first bad one), defaults filled.
+
+    ``latitude_optional``: a missing latitude is left None (the gyros are to measure it).
+    """
     checked = {}
     for option in OPTIONS:
         checked[option.name] = option.check(values.get(option.name, option.default))
-    if checked['latitude_deg'] is None:
+    if checked['latitude_deg'] is None and not latitude_optional:
         raise ConfigError(OPTIONS_BY_NAME['latitude_deg'],
                           'is required: heading from gyrocompassing needs it (cos L)')
     for name, choices in (('heading_model', HEADING_MODELS), ('noise', NOISE_MODES),
@@ -173,9 +181,17 @@ def noise_is_auto(values: dict) -> bool:
             and all(values[name] is None for name in PAPER_FIGURES))
 
 
-def alignment_config(values: dict) -> AlignmentConfig:
-    """Return the core configuration (SI) from option values; ``ConfigError`` if any is invalid."""
-    v = check_values(values)
+def alignment_config(values: dict, latitude_optional=False) -> AlignmentConfig:
+    """
+    Return the core configuration (SI) from option values; ``ConfigError`` if any is invalid.
+
+    ``latitude_optional``: without a latitude the aligner uses the one the gyros measure
+    (``latitude_known`` False; refused if they cannot resolve Earth rate).
+    """
+    v = check_values(values, latitude_optional)
+    latitude_known = v['latitude_deg'] is not None
+    if not latitude_known:
+        v['latitude_deg'] = PLACEHOLDER_LATITUDE_DEG
     auto = noise_is_auto(v)
     figures = {name: PAPER_FIGURES[name] if v[name] is None else v[name]
                for name in PAPER_FIGURES}
@@ -186,7 +202,7 @@ def alignment_config(values: dict) -> AlignmentConfig:
     elif v['initial_attitude'] == 'coarse_with_heading':
         initial_rph = (0.0, 0.0, math.radians(v['initial_heading_deg']))
     config = AlignmentConfig(
-        latitude_rad=math.radians(v['latitude_deg']),
+        latitude_rad=math.radians(v['latitude_deg']), latitude_known=latitude_known,
         longitude_rad=math.radians(v['longitude_deg']), height_m=v['height_m'],
         filter_period_s=v['filter_period_s'],
         accel_vrw=figures['accel_vrw_mps_sqrth'] * units.MPS_PER_SQRT_HOUR,

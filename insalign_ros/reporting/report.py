@@ -132,7 +132,8 @@ def noise_fields(noise) -> dict:
             'assumptions': dict(noise.get('assumptions', {})),
             'noise_text': noise.get('noise_text', ''),
             'consistency': dict(noise.get('consistency', {})),
-            'warnings': list(noise.get('noise_warnings', []))}
+            'warnings': list(noise.get('noise_warnings', [])),
+            'earth_check': dict(noise.get('earth_check', {}))}
 
 
 def describe(summary: AlignmentSummary) -> str:

@@ -88,6 +88,8 @@ class AlignmentSummary:
     warnings: list
     message: str
     """One human-readable line."""
+    earth_check: dict = dataclasses.field(default_factory=dict)
+    """The Earth-rate check (issue 15): resolved, measured rate, the gyros' latitude."""
 
     @property
     def phase_name(self) -> str:

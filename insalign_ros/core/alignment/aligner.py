@@ -32,9 +32,11 @@ import dataclasses
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.alignment import coarse
+from insalign_ros.core.alignment import coarse, heading_check
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
+from insalign_ros.core.alignment.earth_monitor import EarthMonitor
 from insalign_ros.core.alignment.input_gate import InputGate
+from insalign_ros.core.alignment.resampling import TrueRate
 from insalign_ros.core.alignment.rest_decisions import RestDecider
 from insalign_ros.core.alignment.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
                                                   PHASE_WAITING_FOR_DATA, Solution)
@@ -70,6 +72,7 @@ class StaticAligner:
         self.gate = InputGate(config.max_gap_s, config.time_jump_back_s)
         self._period_ns = int(round(config.filter_period_s * 1e9))
         self._heading_request = None
+        self._heading_force = False
         self.resets = 0
         self.last_error = ''
         self.last_reset_reason = ''
@@ -88,6 +91,10 @@ class StaticAligner:
             if self.noise.auto else config)
         """Rest decisions: the stationarity detector and the rest checks."""
         self._coarse_buffer = CoarseBuffer(config.coarse_duration_s)
+        self.true_rate = TrueRate()
+        """Sample-and-hold or interpolated input taken back to the sensor's rate."""
+        self.earth = EarthMonitor()
+        """The Earth-rate check over the rest record (its findings outlive restarts)."""
         self._restart()
 
     # -- public API -----------------------------------------------------------------------
@@ -117,6 +124,11 @@ class StaticAligner:
         return self.motion.moving
 
     @property
+    def latitude_rad(self) -> float:
+        """Latitude the alignment runs with [rad]: the given one, or the gyros' (earth_check)."""
+        return self._run_config.latitude_rad
+
+    @property
     def heading_aided(self) -> bool:
         """Whether a heading reference is in use (or waiting for fine alignment)."""
         return self._heading_request is not None
@@ -130,12 +142,14 @@ class StaticAligner:
         self.motion.restart()
         self._restart()
 
-    def set_heading(self, heading_rad, sigma_rad, model=None) -> str:
+    def set_heading(self, heading_rad, sigma_rad, model=None, force=False) -> str:
         """
         Use a known heading [rad] with 1-sigma ``sigma_rad`` from now on (case 2).
 
-        Raises ``ValueError`` on a non-finite heading or a non-positive sigma; the filter is
-        untouched then. Returns a human-readable description of what happened.
+        A reference that contradicts the gyrocompass (:mod:`heading_check`) is not applied
+        unless ``force``; the returned text and a warning say why. Raises ``ValueError`` on a
+        non-finite heading or a non-positive sigma; the filter is untouched then. Returns a
+        human-readable description of what happened.
         """
         heading = np.asarray(heading_rad, dtype=float)
         if not np.all(np.isfinite(heading)):
@@ -147,8 +161,12 @@ class StaticAligner:
         if model not in HEADING_MODELS:
             raise ValueError(f'`model` must be one of {HEADING_MODELS}, got {model!r}')
         self._heading_request = (heading, sigma, model)
+        self._heading_force = bool(force)
         if self._filter is None:
             return 'heading stored; it is applied when fine alignment starts'
+        problem = self._heading_contradiction()
+        if problem:
+            return problem
         reset = self._filter.set_heading(heading, sigma, model)
         return ('heading aiding started; INS heading re-initialized to the reference'
                 if np.any(reset) else 'heading aiding started')
@@ -203,6 +221,9 @@ class StaticAligner:
         if f_b.shape != (self.runs, t_ns.size, 3) or omega_ib_b.shape != f_b.shape:
             raise ValueError(f'`f_b` and `omega_ib_b` must have shape ([runs,] n, 3) with n = '
                              f'{t_ns.size}, got {f_b.shape} and {omega_ib_b.shape}')
+        t_ns, f_b, omega_ib_b = self.true_rate.filter(t_ns, f_b, omega_ib_b)
+        if self.true_rate.warning and self.true_rate.warning not in self.noise.warnings:
+            self.noise.add_check([self.true_rate.warning])
         solutions = []
         for segment in self.gate.split(t_ns, f_b, omega_ib_b):
             if segment.kind == 'reset':
@@ -222,6 +243,7 @@ class StaticAligner:
 
     # -- internals ----------------------------------------------------------------------
     def _restart(self):
+        self.earth.restart()
         self._phase = PHASE_WAITING_FOR_DATA
         self._filter = None
         self._solution = None
@@ -286,9 +308,26 @@ class StaticAligner:
             if end_ns > int(t_all[-1]):
                 buffer.end_ns = end_ns
                 return self._coarse(*rest) if rest[0].size else []
+        checked = self.earth.window(f_all, w_all, window.duration_s, self._run_config,
+                                    window.angular_motion, cfg.latitude_known,
+                                    self._identified_arw())
+        self.noise.add_check(checked.warnings, checked.fields())
+        if checked.refusal:
+            self.last_error = checked.refusal
+            buffer.clear()
+            return self._coarse(*rest) if rest[0].size else []
+        checked_config = self.earth.apply(self._run_config, checked)
+        if checked_config is not self._run_config:
+            self._run_config = checked_config
+            window = coarse.CoarseWindow(t_all, f_all, w_all, self._run_config)
         self.coarse_window = window
         self._start_fine(t_all[-1], window)
         return self._fine(*rest)
+
+    def _identified_arw(self) -> float:
+        """Return the gyro ARW the data show [rad/sqrt(s)] (0 before any estimate)."""
+        estimate = self.noise.identifier.estimate()
+        return 0.0 if estimate is None else estimate.gyro_arw
 
     def _start_fine(self, t_ns, window):
         cfg = self._run_config
@@ -324,8 +363,18 @@ class StaticAligner:
         self._t_prev_ns = int(t_ns)
         self._fine_start_ns = int(t_ns)
         self._pending = []
-        if self._heading_request is not None:
+        if self._heading_request is not None and not self._heading_contradiction():
             self._filter.set_heading(*self._heading_request)
+
+    def _heading_contradiction(self) -> str:
+        """Drop a heading request the gyrocompass contradicts (unless forced); say why."""
+        heading, sigma, _ = self._heading_request
+        problem = '' if self._heading_force else heading_check.contradiction(
+            self._filter, heading, sigma)
+        if problem:
+            self._heading_request = None
+            self.noise.add_check([problem])
+        return problem
 
     def _fine(self, t_ns, f_b, omega_ib_b):
         if self._t_prev_ns is None and t_ns.size:  # first sample after a gap: time origin
@@ -386,6 +435,11 @@ class StaticAligner:
         f = self._filter
         result = f.step(rotvec_b, dv_b, duration_s, C_bb, at_rest=at_rest)
         self.noise.after_step(f, result)
+        earth_reason, earth_warnings = self.earth.interval(
+            rotvec_b, dv_b, duration_s, result.accepted if at_rest is None
+            else np.asarray(at_rest) & result.accepted, self._run_config, self._identified_arw)
+        if earth_warnings or self.earth.checked:
+            self.noise.add_check(earth_warnings, self.earth.fields)
         stationary = bool(result.accepted.all())
         if self.detector is None:
             self._last_at_rest = None
@@ -393,14 +447,16 @@ class StaticAligner:
             solution = self._make_solution(t_ns, result, stationary)
             if self._motion_count >= self.config.motion_reset_count:
                 self.reset('not at rest: ZUPTs rejected repeatedly, alignment restarted')
+            elif earth_reason:
+                self.reset(earth_reason)
             return solution
         rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
         self._last_at_rest = rest
         reason = self.motion.interval(int(t_ns) - int(round(duration_s * 1e9)), t_ns, rest,
                                       result.accepted, result.velocity_n)
         solution = self._make_solution(t_ns, result, stationary)
-        if reason:
-            self.reset(reason)
+        if reason or earth_reason:
+            self.reset(reason or earth_reason)
         return solution
 
     def _make_solution(self, t_ns, result, stationary):

@@ -55,6 +55,7 @@ class NoiseSupervisor:
         self._summary = None
         self._raw = []  # interval data not yet in the identifier (see add_interval_data)
         self._warnings = []
+        self._checks = {}
         self._steps = 0
         self._uncommitted = 0  # steps whose queued interval data are not yet taken in
         self._at_rest = []  # per uncommitted step: was its interval at rest (for every run)?
@@ -79,6 +80,14 @@ class NoiseSupervisor:
             return
         kind = text.split()[:2]
         self._warnings = [w for w in self._warnings if w.split()[:2] != kind] + [text]
+        self._summary = None
+
+    def add_check(self, warnings, fields=None):
+        """Take a data check's warnings and its status fields (``earth_check`` in the summary)."""
+        for text in warnings:
+            self._warn(text)
+        if fields is not None:
+            self._checks = dict(fields)
         self._summary = None
 
     def coarse_config(self, f_b, omega_ib_b, dt_s):
@@ -251,4 +260,5 @@ class NoiseSupervisor:
             'noise_text': 'noise auto: identifying' if report is None else report.describe(),
             'consistency': self.monitor.summary(),
             'noise_warnings': self.warnings,
+            'earth_check': self._checks,
         }

@@ -1,0 +1,139 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Checks of a bag's Imu messages before alignment: formats, sensors, stamps, each named.
+
+- **Message-compressed MCAP** (rosbag2 ``--compression-mode message``: every message a zstd
+  frame): read, each message decompressed (:func:`read_imu_checked`).
+- **Interleaved sensors**: a ``frame_id`` that takes several values on one topic is two IMUs
+  on one topic: refused with the ids found, or one is kept (``frame_id``).
+- **Stamps**: all zero, or whole seconds only: the bag's log time is used, with a warning;
+  stamps implying more than :data:`MAX_RATE_HZ` (microseconds written as nanoseconds?) are
+  refused by name.
+"""
+
+import collections
+
+import numpy as np
+
+from insalign_ros.bag import imu_cdr
+from insalign_ros.bag.reader import BagReadError, IMU_TYPE, iter_bag, read_imu, ReadReport
+
+MAX_RATE_HZ = 10_000.0
+"""Stamps closer than this rate implies are not an IMU's (a unit mistake)."""
+_ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
+
+
+def read_imu_checked(path, topic=None, frame_id=None):
+    """
+    Read an Imu topic like :func:`read_imu`, then check it; returns ``(arrays, report)``.
+
+    ``report.warnings`` gains the warnings of the checks; a refusal is a ``BagReadError``
+    whose text names the cause.
+    """
+    try:
+        arrays, report = read_imu(path, topic)
+    except BagReadError:
+        arrays = _read_message_compressed(path, topic)
+        if arrays is None:
+            raise
+        report = ReadReport(path=str(path), topic=topic or '', type_name=IMU_TYPE,
+                            message_count=0, finalized=True)
+        report.warnings.append('the bag is message-compressed (rosbag2 --compression-mode '
+                               'message): every message was zstd-decompressed')
+    arrays = select_frame(arrays, frame_id)
+    arrays, warnings = check_stamps(arrays)
+    report.warnings.extend(warnings)
+    report.message_count = int(arrays['stamp_ns'].size)
+    return arrays, report
+
+
+def select_frame(arrays: dict, frame_id=None) -> dict:
+    """Refuse interleaved ``frame_id`` values (the ids named), or keep ``frame_id``'s messages."""
+    ids = arrays['frame_id']
+    if isinstance(ids, str):
+        if frame_id is not None and ids != frame_id:
+            raise BagReadError(f'no message has frame_id {frame_id!r}; the topic has {ids!r}')
+        return arrays
+    counts = collections.Counter(ids)
+    found = ', '.join(f'{k!r} ({v} messages)' for k, v in counts.most_common())
+    if frame_id is None:
+        raise BagReadError(f'{len(counts)} sensors interleaved on one topic: frame_id takes the '
+                           f'values {found}; they are not one IMU. Choose one with --frame-id')
+    keep = np.array([i == frame_id for i in ids])
+    if not keep.any():
+        raise BagReadError(f'no message has frame_id {frame_id!r}; the topic has {found}')
+    out = {}
+    for key, value in arrays.items():
+        if isinstance(value, np.ndarray) and value.shape[:1] == keep.shape:
+            out[key] = value[keep]
+        elif isinstance(value, list):
+            out[key] = [v for v, k in zip(value, keep.tolist()) if k]
+        else:
+            out[key] = value
+    out['frame_id'] = frame_id
+    return out
+
+
+def check_stamps(arrays: dict) -> tuple:
+    """Return ``(arrays, warnings)``: stamps replaced by the log time where they carry none."""
+    t = np.asarray(arrays['stamp_ns'], dtype=np.int64)
+    log = np.asarray(arrays.get('log_time_ns', np.zeros(0)), dtype=np.int64)
+    if t.size < 2:
+        return arrays, []
+    problem = ''
+    if not np.any(t):
+        problem = 'every header.stamp is zero (the driver does not stamp its messages)'
+    elif np.all(t % 1_000_000_000 == 0):
+        problem = ('every header.stamp is a whole second (nanosec always 0: the driver drops '
+                   'the fraction)')
+    if problem:
+        if log.size != t.size or not np.all(np.diff(log) > 0):
+            raise BagReadError(f"{problem}, and the bag's log times are not increasing either: "
+                               'no time base to align on')
+        arrays = dict(arrays, stamp_ns=log)
+        return arrays, [f"{problem}: aligning on the bag's log time (receive time: its jitter "
+                        'is in the integration)']
+    dt = np.diff(t)
+    positive = dt[dt > 0]
+    if positive.size and np.median(positive) < 1e9 / MAX_RATE_HZ:
+        rate = 1e9 / float(np.median(positive))
+        hint = ''
+        if log.size == t.size and log[-1] > log[0]:
+            ratio = float(log[-1] - log[0]) / max(float(t[-1] - t[0]), 1.0)
+            hint = f' The log time runs {ratio:.4g} times as fast.'
+        raise BagReadError(f'the stamps imply {rate:.4g} Hz, above any IMU ({MAX_RATE_HZ:g} Hz): '
+                           f'are they microseconds written as nanoseconds?{hint}')
+    return arrays, []
+
+
+def _read_message_compressed(path, topic):
+    """Return the Imu arrays of a message-compressed bag, or None if it is not one."""
+    try:
+        messages = [(t, data) for name, type_name, t, data in iter_bag(path, topic)
+                    if type_name == IMU_TYPE]
+    except BagReadError:
+        return None
+    if not messages or not all(data[:4] == _ZSTD_MAGIC for _, data in messages[:10]):
+        return None
+    import zstandard
+    decompressor = zstandard.ZstdDecompressor()
+    try:
+        raw = [decompressor.decompress(data, max_output_size=1 << 20) for _, data in messages]
+        arrays = imu_cdr.decode_imu(raw)
+    except (zstandard.ZstdError, imu_cdr.CdrDecodeError) as err:
+        raise BagReadError(f'the bag is message-compressed (zstd per message), but a message '
+                           f'does not decompress to an Imu: {err}') from None
+    arrays['log_time_ns'] = np.array([t for t, _ in messages], dtype=np.int64)
+    return arrays
