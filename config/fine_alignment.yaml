@@ -106,6 +106,9 @@ fine_alignment:
     # smallest 1-sigma accepted from the heading topic; smaller ones are raised to it (0 = none)
     # [deg] [0, 180] (live)
     heading_topic_sigma_floor_deg: 0.0
+    # ~/set_heading applies a reference even when it contradicts the gyrocompass by more than 5
+    # sigma (false: not applied, the response says why) (live)
+    heading_force: false
     # IMU rate the input diagnostics expect (0 = estimated from the stamps) [Hz] [0, 100000]
     # (live)
     expected_rate_hz: 0.0
