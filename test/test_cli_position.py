@@ -129,15 +129,15 @@ def test_a_far_explicit_latitude_is_used_with_a_warning(fix_bag, capsys):
     assert any('from the NavSatFix' in text for text in result['warnings'])
 
 
-def test_no_fix_and_no_latitude_is_todays_error(tmp_path, capsys):
+def test_no_fix_and_no_latitude_is_the_gyros_latitude(tmp_path, capsys):
+    # Issue 15: a paper-grade gyro measures the latitude itself; the missing site is named.
     invalid = fix_bags.with_fix(TILTED, tmp_path / 'nofix.mcap', 3, rate_hz=0.2, valid=False)
     for bag, cause in ((fix_bags.BAGS / TILTED, 'no sensor_msgs/msg/NavSatFix topic'),
                        (invalid, 'none of the 24 NavSatFix messages on /fix is a valid fix')):
         capsys.readouterr()
-        assert main(['align', str(bag)]) == 2
+        assert main(['align', str(bag)]) == 0
         err = capsys.readouterr().err
-        assert '`latitude_deg` is required: heading from gyrocompassing needs it' in err
-        assert cause in err
+        assert cause in err and 'gyros are to measure the latitude' in err
 
 
 def test_several_fix_topics_need_fix_topic(tmp_path, capsys):

@@ -36,7 +36,8 @@ JSON_KEYS = [
     'stationary', 'last_nis', 'last_nis_dof', 'zero_rate', 'zero_rate_active',
     'zero_rate_sigma_urad', 'elapsed_s', 'samples', 'rejected_samples', 'stamp_ns', 'moving',
     'motion_events', 'motion_s', 'heading_floor_deg', 'tilt_floor_deg', 'noise_mode',
-    'noise_identified', 'assumptions', 'noise_text', 'consistency', 'warnings', 'message']
+    'noise_identified', 'assumptions', 'noise_text', 'consistency', 'warnings', 'message',
+    'earth_check']
 
 
 def test_phase_values_and_words():

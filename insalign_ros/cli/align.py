@@ -106,9 +106,11 @@ def run(args) -> int:
         try:
             values, position, position_warnings = fix_position.from_bag(
                 args.bag, values, getattr(args, 'fix_topic', None))
-        except ConfigError:
+        except ConfigError as err:
             if values.get('latitude_deg') is not None or getattr(args, 'fix_topic', None):
                 raise
+            position_warnings = [f'no site from the bag ({str(err).split(": ", 1)[-1]}): the '
+                                 'gyros are to measure the latitude']
         config = align_config.alignment_config(values, latitude_optional=True)
     except ConfigError as err:
         return _fail(str(err), 2)

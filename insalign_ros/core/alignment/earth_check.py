@@ -26,8 +26,8 @@ its likely cause, and the answer follows the data, not the contradicted assumpti
   to what the data show, so the heading is unknown instead of confidently wrong;
 - ``omega . up`` not ``Omega sin L``: the latitude (its sign, radians for degrees) or gyro axes
   swapped / signs flipped against the accelerometer's. If a signed permutation of the gyro axes
-  fits the given latitude the two cannot be told apart: heading unknown. Otherwise the
-  latitude the gyros imply is used (stated).
+  fits the given latitude the two cannot be told apart. Either way the given latitude is kept
+  and the heading is unknown (a latitude left out is measured by the gyros instead).
 
 A gyro that cannot resolve Earth rate (an uncalibrated MEMS offset far above Omega) is not
 checked against it: its heading is unknown anyway. A constant channel (frozen, all-zero) is
@@ -166,12 +166,12 @@ def _model_exact(f_mean, w_mean, config) -> bool:
     """
     Return whether the means are the Earth model's to rounding (noise-free synthetic data).
 
-    A frozen sample of a real sensor carries that sample's noise (gravity to ~1e-3, Earth rate
-    to tens of percent); noise-free simulated data are exact. Only exact data are let through
-    constant.
+    A frozen sample of a real sensor carries that sample's noise (Earth rate to several percent
+    even for a navigation-grade gyro); noise-free simulated data are exact in rate (the gravity
+    model may be another height's: 0.5 % allowed).
     """
     g = earth.normal_gravity(config.latitude_rad, config.height_m)
-    return bool(np.all(np.abs(np.linalg.norm(f_mean, axis=-1) - g) < 1e-6 * g)
+    return bool(np.all(np.abs(np.linalg.norm(f_mean, axis=-1) - g) < 5e-3 * g)
                 and np.all(np.abs(np.linalg.norm(w_mean, axis=-1) - earth.OMEGA_IE)
                            < 1e-6 * earth.OMEGA_IE))
 
@@ -363,9 +363,11 @@ def _latitude_mismatch(w_mean, up_b, z_up, config, sd, warnings, base, limit,
                  + fits + '). Heading unknown until fixed')
         warnings.append(text)
         return EarthCheck(True, warnings=tuple(warnings), gyro_bias_sd=2.0 * omega, **base)
-    warnings.append(text + f". Aligning with the gyros' latitude {lat:.3f} deg")
-    return EarthCheck(True, warnings=tuple(warnings), use_latitude_rad=base['latitude_rad'],
-                      **base)
+    # The given latitude wins (the user may know better than a biased gyro), but the heading
+    # does not rest on a contradicted assumption.
+    warnings.append(text + ". The given latitude is kept (leave it out to align with the gyros'"
+                    '); heading unknown until fixed')
+    return EarthCheck(True, warnings=tuple(warnings), gyro_bias_sd=2.0 * omega, **base)
 
 
 def _fitting_permutations(w_b, up_b, expected_up, tol) -> str:
