@@ -17,7 +17,7 @@ Entry point of ``insalign``: dispatch to one module per sub-command.
 Each sub-command lives in ``insalign_ros.cli.<module>``, which exposes
 ``add_parser(subparsers, name, help_text)`` (creates its parser and sets ``func`` to its
 ``run(args) -> int``); modules are imported lazily so that ``insalign observability`` does not
-pay for rclpy.
+pay for rclpy, and ``insalign --help`` for numpy.
 """
 
 import argparse
@@ -45,12 +45,18 @@ COMMANDS = (
 
 
 def build_parser(argv_command=None):
-    """Build the parser; only the module of ``argv_command`` is imported (all for --help)."""
+    """
+    Build the parser; only the module of ``argv_command`` is imported.
+
+    With no command (``insalign --help``) no module is imported: the top-level help needs
+    only the one-line help texts above, and numpy/scipy alone take longer to import than the
+    0.25 s that start-up may cost.
+    """
     parser = argparse.ArgumentParser(
         prog='insalign', description='Static fine alignment of a strapdown INS (ROS 2).')
     subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
     for name, module_name, help_text in COMMANDS:
-        if argv_command is not None and name != argv_command:
+        if name != argv_command:
             subparsers.add_parser(name, help=help_text)
             continue
         module = importlib.import_module(f'insalign_ros.cli.{module_name}')

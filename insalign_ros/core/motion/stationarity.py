@@ -53,10 +53,9 @@ the magnitude test).
 import dataclasses
 
 import numpy as np
-from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.nav import earth, strapdown
+from insalign_ros.core.nav import earth, quantiles, strapdown
 
 SUB_WINDOWS = 10
 """Sub-windows per window for the rotation test (0.1 s at a 1 s filter period)."""
@@ -116,10 +115,10 @@ class StationarityDetector:
         self._rate_budget2 = earth.OMEGA_IE ** 2 + 3.0 * float(gyro_bias_sd) ** 2
         self._accel_bias2 = float(accel_bias_sd) ** 2
         alpha = self.false_alarm / 4.0
-        self.change_threshold = float(stats.chi2.isf(alpha, 3))
-        self.magnitude_threshold = float(stats.chi2.isf(alpha, 1))
-        self.velocity_threshold = float(stats.chi2.isf(alpha / (SUB_WINDOWS - 1), 3))
-        self._rate_z = float(np.sqrt(stats.chi2.isf(alpha / SUB_WINDOWS, 3)))
+        self.change_threshold = float(quantiles.chi2_isf(alpha, 3))
+        self.magnitude_threshold = float(quantiles.chi2_isf(alpha, 1))
+        self.velocity_threshold = float(quantiles.chi2_isf(alpha / (SUB_WINDOWS - 1), 3))
+        self._rate_z = float(np.sqrt(quantiles.chi2_isf(alpha / SUB_WINDOWS, 3)))
         self._zupt2 = float(zupt_sigma_mps) ** 2
         self.rest_max_rate_radps = float(rest_max_rate_radps)
         self._rate_floor = (self.rest_max_rate_radps + earth.OMEGA_IE

@@ -32,7 +32,8 @@ filter-period white-noise estimate already showed motion.
 import functools
 
 import numpy as np
-from scipy import stats
+
+from insalign_ros.core.nav import quantiles
 
 MIN_CLUSTERS = 8
 """Fewest clusters a cluster time needs."""
@@ -42,8 +43,8 @@ LEVEL = 1.0 - 1e-5
 
 @functools.lru_cache(maxsize=256)
 def _upper_ratio(dof: int) -> float:
-    """``chi2.ppf(LEVEL, dof) / dof`` (cached: scipy's ppf costs ~100 us)."""
-    return float(stats.chi2.ppf(LEVEL, dof)) / dof
+    """``chi2.ppf(LEVEL, dof) / dof`` (cached: one costs ~14 us)."""
+    return float(quantiles.chi2_ppf(LEVEL, dof)) / dof
 
 
 class PeriodHistory:

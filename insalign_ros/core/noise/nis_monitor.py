@@ -40,7 +40,8 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy import stats
+
+from insalign_ros.core.nav import quantiles
 
 WINDOW_STEPS = 30
 """Filter updates per window (30 s at the paper's 1 Hz)."""
@@ -145,7 +146,7 @@ class NisMonitor:
     def _verdict(self, nis_sum, dof) -> Verdict:
         if dof not in self._bounds:
             q = np.array([(1.0 - self.level) / 2.0, (1.0 + self.level) / 2.0])
-            self._bounds[dof] = stats.chi2.ppf(q, dof) / dof
+            self._bounds[dof] = quantiles.chi2_ppf(q, dof) / dof
         low, high = self._bounds[dof]
         return Verdict(ratio=nis_sum / dof, low=float(low), high=float(high), dof=dof)
 

@@ -42,10 +42,9 @@ import functools
 import math
 
 import numpy as np
-from scipy import stats
 
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.nav import units
+from insalign_ros.core.nav import quantiles, units
 from insalign_ros.core.noise import bias_instability, classes as noise_classes
 
 GYRO_RW_UNIT = units.DEG_PER_HOUR / 60.0
@@ -271,7 +270,8 @@ class NoiseIdentifier:
                              record_s=self._gyro_history.seconds, slow_motion=motion)
 
 
-_Z = {p: float(stats.norm.ppf(p)) for p in (_SIGNIFICANCE, _UPPER_BOUND, 1.0 - _SIGNIFICANCE)}
+_Z = {p: float(quantiles.norm_ppf(p))
+      for p in (_SIGNIFICANCE, _UPPER_BOUND, 1.0 - _SIGNIFICANCE)}
 
 
 @functools.lru_cache(maxsize=1024)
@@ -279,11 +279,11 @@ def _chi2_quantile_ratio(p, dof):
     """
     Return ``chi2.ppf(p, dof) / dof``, fast.
 
-    Wilson-Hilferty above 30 dof (within 0.5 %), scipy below, cached (scipy's ppf costs
-    ~100 us, and this is called at every refinement).
+    Wilson-Hilferty above 30 dof (within 0.5 %), exact below, cached (the exact quantile
+    costs ~14 us, and this is called at every refinement).
     """
     if dof < 30:
-        return float(stats.chi2.ppf(p, dof)) / dof
+        return float(quantiles.chi2_ppf(p, dof)) / dof
     c = 2.0 / (9.0 * dof)
     return (1.0 - c + _Z[p] * math.sqrt(c)) ** 3
 

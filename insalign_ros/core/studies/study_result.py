@@ -23,7 +23,8 @@ and :meth:`StudyResult.nees_statistics` give :class:`Consistency` (RMS error ove
 import dataclasses
 
 import numpy as np
-from scipy import stats
+
+from insalign_ros.core.nav import quantiles
 
 CASES = {1: 'zupt', 2: 'zupt_heading'}
 """The paper's two cases: ZUPT (eq. 31), ZUPT and a known heading (eq. 32)."""
@@ -174,12 +175,12 @@ class StudyResult:
 def ratio_band(runs: int, level: float = 0.95):
     """Two-sided chi-square band of RMS error over sigma for ``runs`` runs."""
     q = np.array([(1.0 - level) / 2.0, (1.0 + level) / 2.0])
-    low, high = np.sqrt(stats.chi2.ppf(q, runs) / runs)
+    low, high = np.sqrt(quantiles.chi2_ppf(q, runs) / runs)
     return float(low), float(high)
 
 
 def nees_band(runs: int, dof: int = 3, level: float = 0.95):
     """Two-sided chi-square band of the mean NEES (``dof`` each) over ``runs`` runs."""
     q = np.array([(1.0 - level) / 2.0, (1.0 + level) / 2.0])
-    low, high = stats.chi2.ppf(q, dof * runs) / runs
+    low, high = quantiles.chi2_ppf(q, dof * runs) / runs
     return float(low), float(high)

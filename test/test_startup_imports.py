@@ -1,0 +1,76 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""What ``insalign --help`` and ``insalign align`` import (issue 16: start-up in 0.25 s)."""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SAMPLE_BAG = ROOT / 'bags' / 'paper_level_north_lat45.mcap'
+HEAVY = ('matplotlib', 'allantools', 'scipy.stats', 'scipy.signal', 'scipy.optimize',
+         'scipy.interpolate', 'rclpy')
+"""Packages no sub-command below may import: plotting, Allan deviation, statistics, ROS."""
+
+_PROBE = """
+import contextlib, io, json, sys
+from insalign_ros.cli.main import main
+out = io.StringIO()
+with contextlib.redirect_stdout(out):
+    try:
+        code = main(sys.argv[1:])
+    except SystemExit as exit:
+        code = exit.code
+print(json.dumps({'code': code, 'stdout': out.getvalue(), 'modules': sorted(sys.modules)}))
+"""
+
+
+def _imports(*argv):
+    """Run ``insalign ARGV`` in a fresh interpreter; return its exit code, stdout, modules."""
+    done = subprocess.run([sys.executable, '-c', _PROBE, *map(str, argv)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120, check=True)
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    return result['code'], result['stdout'], set(result['modules'])
+
+
+def _loaded(modules, package):
+    return sorted(m for m in modules if m == package or m.startswith(package + '.'))
+
+
+def test_help_imports_no_sub_command_and_no_numpy():
+    code, stdout, modules = _imports('--help')
+    assert code == 0
+    assert 'characterize' in stdout and 'align a recorded bag offline' in stdout
+    assert _loaded(modules, 'numpy') == []
+    assert [m for m in modules if m.startswith('insalign_ros.') and m not in (
+        'insalign_ros.cli', 'insalign_ros.cli.main')] == []
+
+
+def test_align_imports_neither_plots_nor_statistics():
+    code, stdout, modules = _imports('align', SAMPLE_BAG, '--latitude-deg', 45, '--json')
+    assert code == 0
+    assert json.loads(stdout.splitlines()[-1])['phase'] == 'aligned'
+    assert 'insalign_ros.core.alignment.aligner' in modules  # the probe did align
+    for package in HEAVY:
+        assert _loaded(modules, package) == [], package
+
+
+def test_align_help_imports_only_the_align_command():
+    code, stdout, modules = _imports('align', '--help')
+    assert code == 0 and '--latitude-deg' in stdout
+    assert _loaded(modules, 'insalign_ros.cli') == ['insalign_ros.cli', 'insalign_ros.cli.align',
+                                                    'insalign_ros.cli.main']
+    for package in HEAVY:
+        assert _loaded(modules, package) == [], package
