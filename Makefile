@@ -6,7 +6,8 @@
 #   make test         default test suite (slow tests deselected)
 #   make test-slow    only the tests marked slow
 #   make demo         python -m insalign_ros.tools.demo
-#   make bench        every bench/*.py
+#   make bench        one table of speed figures against their goals (bench/table.py)
+#   make bench-all    every bench/bench_*.py
 #   make colcon-check colcon build of both packages in build/colcon_ws (separate colcon venv)
 #   make clean        remove build/ and the stamps (keeps .venv: others use it)
 #   make distclean    clean + remove .venv
@@ -50,8 +51,9 @@ endif
 RUN_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST AMENT_PREFIX_PATH=$(VENV) \
 	ROS_DOMAIN_ID=$(ROS_DOMAIN_ID)
 PYTEST_ARGS ?=
+BENCH_ARGS ?=
 
-.PHONY: setup setup-unlocked test test-slow demo bench colcon-check clean distclean
+.PHONY: setup setup-unlocked test test-slow demo bench bench-all colcon-check clean distclean
 
 # Several developers share one work tree and .venv: one setup at a time (flock).
 setup:
@@ -107,9 +109,13 @@ test-slow: setup
 demo: setup
 	$(RUN_ENV) $(VPY) -m insalign_ros.tools.demo
 
+# One table, each line against its goal (bench/table.py); bench-all runs every bench/bench_*.py.
 bench: setup
-	@shopt -s nullglob; files=(bench/*.py); \
-	if [ $${#files[@]} -eq 0 ]; then echo 'bench: no bench/*.py'; exit 0; fi; \
+	$(RUN_ENV) $(VPY) bench/table.py $(BENCH_ARGS)
+
+bench-all: setup
+	@shopt -s nullglob; files=(bench/bench_*.py); \
+	if [ $${#files[@]} -eq 0 ]; then echo 'bench: no bench/bench_*.py'; exit 0; fi; \
 	for f in "$${files[@]}"; do echo "==> $$f"; $(RUN_ENV) $(VPY) "$$f"; done
 
 # colcon lives in its own venv (build/colcon-venv) so that its pytest plugins and pins do

@@ -70,7 +70,8 @@ def test_align_imports_neither_plots_nor_statistics():
 def test_align_help_imports_only_the_align_command():
     code, stdout, modules = _imports('align', '--help')
     assert code == 0 and '--latitude-deg' in stdout
-    assert _loaded(modules, 'insalign_ros.cli') == ['insalign_ros.cli', 'insalign_ros.cli.align',
-                                                    'insalign_ros.cli.main']
+    assert _loaded(modules, 'insalign_ros.cli') == [
+        'insalign_ros.cli', 'insalign_ros.cli.align', 'insalign_ros.cli.align_output',
+        'insalign_ros.cli.main']
     for package in HEAVY:
         assert _loaded(modules, package) == [], package

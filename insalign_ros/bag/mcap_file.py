@@ -14,10 +14,11 @@
 """
 The parsed structure of one MCAP file, read as far as its records are complete.
 
-:class:`BagFile` reads the whole file, its Header and (if the file was finished) its summary
-section, then walks the data section once: Schema, Channel and Metadata records are decoded,
-chunks are only located (see :mod:`~insalign_ros.bag.chunk_reader`; they are decompressed
-when their messages are asked for), and loose Message records are collected.
+:class:`BagFile` reads the whole file (or maps it, ``mapped=True``: then memory is what
+:meth:`BagFile.unmap` has not yet given back), its Header and (if the file was finished) its
+summary section, then walks the data section once: Schema, Channel and Metadata records are
+decoded, chunks are only located (see :mod:`~insalign_ros.bag.chunk_reader`; they are
+decompressed when their messages are asked for), and loose Message records are collected.
 
 Recovery of truncated files: the walk stops at the first record that the end of the file cuts
 (or that is invalid), keeps everything before it, salvages the complete messages of a cut
@@ -25,6 +26,7 @@ chunk, and notes a warning; ``truncated`` then is True. Only an empty file or on
 MCAP at all raises :class:`BagReadError`.
 """
 
+import mmap
 import os
 import struct
 
@@ -51,8 +53,10 @@ class BagFile:
     ----------
     path : str
         The file.
-    buf : bytes
-        Its whole content.
+    buf : bytes or mmap.mmap
+        Its whole content (a read-only map with ``mapped=True``: a file that another
+        process cuts shorter while it is mapped must not be read, the pages past its new end
+        would fault).
     schemas : dict
         {schema id: (type name, schema encoding)}.
     channels : dict
@@ -75,11 +79,11 @@ class BagFile:
 
     """
 
-    def __init__(self, path):
+    def __init__(self, path, mapped=False):
         self.path = os.fspath(path)
         try:
             with open(self.path, 'rb') as stream:
-                self.buf = stream.read()
+                self.buf = _map(stream) if mapped else stream.read()
         except OSError as err:
             raise BagReadError(f'cannot read bag {self.path!r}: {err.strerror}') from None
         if not self.buf:
@@ -222,6 +226,26 @@ class BagFile:
             chunk.data = out
         return chunk.data
 
+    def forget(self, chunk):
+        """Drop what was decompressed and walked of `chunk` (read again if asked again)."""
+        if chunk.lo and not chunk.partial:  # loose messages (lo == 0) and a salvaged chunk
+            # keep their data: the file itself, or what only salvage could decompress
+            chunk.data = None
+            chunk.walked = None
+
+    def unmap(self, lo, hi):
+        """
+        Give back the mapped pages of the file's bytes ``lo:hi`` (``mapped=True`` only).
+
+        A page given back is read again from the file (the page cache) if it is touched
+        later: reading a bag once, front to back, so takes memory independent of its length.
+        """
+        if isinstance(self.buf, mmap.mmap):
+            lo -= lo % mmap.PAGESIZE
+            hi = min(hi, len(self.buf))
+            if hi > lo:
+                self.buf.madvise(mmap.MADV_DONTNEED, lo, hi - lo)
+
     def walk(self, chunk):
         """(channel, log time, data offset, data length) arrays of every message in `chunk`."""
         if chunk.walked is None:
@@ -263,3 +287,10 @@ class BagFile:
         self.ensure_channels()
         return {cid: (topic, self.schemas.get(sid, ('', ''))[0], enc, meta)
                 for cid, (topic, sid, enc, meta) in self.channels.items()}
+
+
+def _map(stream):
+    """Map an open file read-only; an empty file gives b'' (mmap refuses zero length)."""
+    if os.fstat(stream.fileno()).st_size == 0:
+        return b''
+    return mmap.mmap(stream.fileno(), 0, access=mmap.ACCESS_READ)

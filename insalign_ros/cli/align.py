@@ -15,10 +15,10 @@
 ``insalign align``: align a recorded bag offline, as fast as the machine allows.
 
 The bag's ``sensor_msgs/Imu`` (REP-145: FLU, specific force with gravity, rate w.r.t. inertial
-space) is read in bulk and fed to the same
-:class:`~insalign_ros.core.alignment.aligner.StaticAligner`
-the live ``fine_alignment`` node runs, with time from the message stamps. ``--output`` writes
-what the node publishes (``/imu/data`` and ``/fine_alignment/status``) as a ROS 2 bag.
+space) is read, decoded and fed batch by batch (memory independent of the bag's length) to the
+same :class:`~insalign_ros.core.alignment.aligner.StaticAligner` the live ``fine_alignment``
+node runs, with time from the message stamps. ``--output`` writes what the node publishes
+(``/imu/data`` and ``/fine_alignment/status``) as a ROS 2 bag.
 """
 
 import json
@@ -26,8 +26,7 @@ import math
 import os
 import sys
 
-import numpy as np
-
+from insalign_ros.cli import align_output
 from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import HEADING_MODELS
 from insalign_ros.core.nav import frames
@@ -37,8 +36,8 @@ from insalign_ros.options import position as fix_position
 from insalign_ros.reporting import report
 
 NODE_NAME = 'fine_alignment'
-OUTPUT_IMU_TOPIC = '/imu/data'
-OUTPUT_STATUS_TOPIC = f'/{NODE_NAME}/status'
+OUTPUT_IMU_TOPIC = align_output.OUTPUT_IMU_TOPIC
+OUTPUT_STATUS_TOPIC = align_output.OUTPUT_STATUS_TOPIC
 
 
 def add_parser(subparsers, name, help_text):
@@ -109,15 +108,34 @@ def run(args) -> int:
             return _fail(f'--heading-deg/--heading-sigma-deg: {err}', 2)
         if model not in HEADING_MODELS:
             return _fail(f'--heading-model must be one of {HEADING_MODELS}', 2)
-    from insalign_ros.bag import read_imu
+    from insalign_ros.bag.imu_stream import ImuStream
+    plot = getattr(args, 'plot', None)
     try:
-        data, bag_report = read_imu(args.bag, args.topic)
+        if args.output and os.path.exists(args.output) and os.path.samefile(args.bag,
+                                                                            args.output):
+            return _fail(f'--output {args.output} is the input bag', 2)
+        stream = ImuStream(args.bag, args.topic, align_output.ROW_FIELDS[1:] if args.output
+                           else ('angular_velocity', 'linear_acceleration'))
     except (BagReadError, OSError) as err:
         return _fail(str(err).splitlines()[0] if str(err) else repr(err))
+    output = None
+    if args.output:
+        try:
+            output = align_output.OutputBag(args.output, config, stream.last_frame_id(),
+                                            args.world_frame, args.overwrite)
+        except (BagReadError, OSError) as err:
+            return _fail(f'cannot write {args.output}: {err}')
+    try:  # --plot draws every solution: only then are they all kept
+        result = align_batches(stream, config, args.heading_deg, args.heading_sigma_deg,
+                               model, output, keep=bool(plot))
+    except (BagReadError, OSError) as err:
+        _discard(output, args.output)
+        return _fail(str(err).splitlines()[0] if str(err) else repr(err))
+    bag_report = stream.report
     if bag_report.warnings:
         print(f'insalign align: warning: {bag_report.warning}', file=sys.stderr)
-    result = align_arrays(data, config, args.heading_deg, args.heading_sigma_deg, model)
-    if result['solutions'] == []:
+    if result['last'] is None:
+        _discard(output, args.output)
         return _fail(f'no alignment: {result["reason"]}')
     summary = result['summary']
     summary.update({'bag': os.fspath(args.bag), 'topic': bag_report.topic,
@@ -128,43 +146,80 @@ def run(args) -> int:
                     'height_m': config.height_m, **position.as_dict()})
     for text in position_warnings:
         print(f'insalign align: warning: {text}', file=sys.stderr)
-    if args.output:
+    if output is not None:
         try:
-            write_output(args.output, data, result, config, args.world_frame, args.overwrite)
+            output.close()
         except OSError as err:
             return _fail(f'cannot write {args.output}: {err}')
         summary['output'] = os.fspath(args.output)
-    if getattr(args, 'plot', None):
+    if plot:
         from insalign_ros.reporting import alignment_plot  # matplotlib only with --plot
         try:
-            alignment_plot.plot_solutions(args.plot, result['solutions'], config, summary,
-                                          int(data['stamp_ns'][0]))
+            alignment_plot.plot_solutions(plot, result['solutions'], config, summary,
+                                          result['first_ns'])
         except OSError as err:
-            return _fail(f'cannot write {args.plot}: {err}')
-        summary['plot'] = os.fspath(args.plot)
+            return _fail(f'cannot write {plot}: {err}')
+        summary['plot'] = os.fspath(plot)
     print_summary(summary, args.json)
     return 0
 
 
+def _discard(output, path):
+    """Close and remove an output bag that holds no alignment."""
+    if output is not None:
+        try:
+            output.abort()
+            os.remove(path)
+        except OSError:
+            pass
+
+
 def align_arrays(data: dict, config, heading_deg=None, heading_sigma_deg=0.1, model=None):
     """Run the aligner over decoded Imu arrays (REP-145 FLU); returns solutions and summary."""
+    return align_batches([data], config, heading_deg, heading_sigma_deg, model, keep=True)
+
+
+def align_batches(batches, config, heading_deg=None, heading_sigma_deg=0.1, model=None,
+                  output=None, keep=False):
+    """
+    Run the aligner over batches of decoded Imu arrays (REP-145 FLU), in order.
+
+    Returns a dict: ``last`` solution (None if none), ``aligner``, ``duration_s``,
+    ``first_ns`` (the first stamp), and ``summary`` (or the ``reason`` there is none);
+    ``solutions``, all of them, with ``keep`` (otherwise only the last: a long bag makes one
+    per filter period). ``output`` (an :class:`~insalign_ros.cli.align_output.OutputBag`) is
+    given every batch and its solutions.
+    """
     aligner = StaticAligner(config)
     if heading_deg is not None:
         aligner.set_heading(math.radians(heading_deg), math.radians(heading_sigma_deg), model)
-    t_ns = data['stamp_ns']
-    f_b = frames.frd_from_flu(data['linear_acceleration'])
-    omega_ib_b = frames.frd_from_flu(data['angular_velocity'])
-    solutions = aligner.add_samples(t_ns, f_b, omega_ib_b)
-    duration_s = float(t_ns[-1] - t_ns[0]) * 1e-9 if t_ns.size else 0.0
-    result = {'solutions': solutions, 'aligner': aligner, 'duration_s': duration_s}
-    if not solutions:
+    kept, last, samples, first_ns, last_ns = [], None, 0, None, None
+    for data in batches:
+        t_ns = data['stamp_ns']
+        f_b = frames.frd_from_flu(data['linear_acceleration'])
+        omega_ib_b = frames.frd_from_flu(data['angular_velocity'])
+        solutions = aligner.add_samples(t_ns, f_b, omega_ib_b)
+        if output is not None:
+            output.add(data, solutions)
+        if solutions:
+            last = solutions[-1]
+            kept += solutions if keep else []
+        if t_ns.size:
+            samples += t_ns.size
+            first_ns = t_ns[0] if first_ns is None else first_ns
+            last_ns = t_ns[-1]
+    duration_s = float(last_ns - first_ns) * 1e-9 if samples else 0.0
+    result = {'solutions': kept if keep else [last] if last else [], 'last': last,
+              'aligner': aligner, 'duration_s': duration_s,
+              'first_ns': None if first_ns is None else int(first_ns)}
+    if last is None:
         result['reason'] = (aligner.last_error or
-                            f'{t_ns.size} samples over {duration_s:.1f} s were not enough '
+                            f'{samples} samples over {duration_s:.1f} s were not enough '
                             f'(coarse alignment takes {config.coarse_duration_s:g} s, then one '
                             f'filter period of {config.filter_period_s:g} s)')
         return result
-    summary = report.summarize(solutions[-1], config)
-    summary['samples'] = int(t_ns.size)
+    summary = report.summarize(last, config)
+    summary['samples'] = int(samples)
     summary['rejected_samples'] = aligner.samples_rejected
     summary['duration_s'] = duration_s
     summary['resets'] = aligner.resets
@@ -205,45 +260,3 @@ def print_summary(summary: dict, as_json: bool) -> None:
     if s.get('plot'):
         print(f'plot      {s["plot"]}')
     print(s['message'])
-
-
-def write_output(path, data: dict, result: dict, config, world_frame='enu',
-                 overwrite=False) -> None:
-    """Write ``/imu/data`` (every input sample once a solution exists) and the status."""
-    from insalign_ros.bag import BagWriter, encode_imu_array
-    from insalign_ros.messages import status as alignment_msgs
-    solutions = result['solutions']
-    outputs = report.output_arrays(solutions, world_frame)
-    t_ns = data['stamp_ns']
-    solution_t = np.array([s.t_ns for s in solutions], dtype=np.int64)
-    # The solution in force at each sample: the latest one stamped at or before it.
-    index = np.searchsorted(solution_t, t_ns, side='right') - 1
-    keep = index >= 0
-    index = index[keep]
-    frame_id = data['frame_id'] if isinstance(data['frame_id'], str) else data['frame_id'][-1]
-    gyro = data['angular_velocity'][keep]
-    accel = data['linear_acceleration'][keep]
-    if world_frame == 'ned':
-        frame_id += '_ned'
-        gyro, accel = frames.frd_from_flu(gyro), frames.frd_from_flu(accel)
-    gyro_cov = data['angular_velocity_covariance'][keep].copy()
-    accel_cov = data['linear_acceleration_covariance'][keep].copy()
-    if world_frame == 'ned':  # FLU -> FRD flips the signs of the xy/xz off-diagonals too
-        gyro_cov = frames.cov_flu_from_frd(gyro_cov.reshape(-1, 3, 3)).reshape(-1, 9)
-        accel_cov = frames.cov_flu_from_frd(accel_cov.reshape(-1, 3, 3)).reshape(-1, 9)
-    gyro_cov[:, [0, 4, 8]] += outputs['gyro_bias_var'][index]
-    accel_cov[:, [0, 4, 8]] += outputs['accel_bias_var'][index]
-    rows = encode_imu_array(
-        t_ns[keep], frame_id, gyro=gyro - outputs['gyro_bias'][index],
-        accel=accel - outputs['accel_bias'][index],
-        orientation_xyzw=outputs['orientation_xyzw'][index],
-        orientation_cov=outputs['orientation_covariance'][index], gyro_cov=gyro_cov,
-        accel_cov=accel_cov)
-    with BagWriter(path, flush_period_s=None, overwrite=overwrite) as writer:
-        writer.add_topic(OUTPUT_IMU_TOPIC, alignment_msgs.IMU_TYPE, 'reliable')
-        writer.add_topic(OUTPUT_STATUS_TOPIC, alignment_msgs.STATUS_TYPE, 'reliable')
-        writer.write_many(OUTPUT_IMU_TOPIC, rows, t_ns[keep])
-        for solution in solutions:
-            summary = report.summary_of(solution, config)
-            writer.write_message(OUTPUT_STATUS_TOPIC, alignment_msgs.status_msg(
-                summary, solution.t_ns, frame_id), solution.t_ns)

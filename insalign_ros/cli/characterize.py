@@ -77,12 +77,12 @@ def run(args) -> int:
     if not (np.isfinite(args.filter_period_s) and args.filter_period_s > 0.0):
         return _fail(f'--filter-period-s must be positive seconds, got {args.filter_period_s}',
                      2)
-    from insalign_ros.bag import BagReadError, read_imu
+    from insalign_ros.bag import BagReadError
     from insalign_ros.core.noise.allan import identify_noise
     with _progress(args) as bar:
         bar.set_postfix_str('reading')
         try:
-            data, bag_report = read_imu(args.bag, args.topic)
+            data, bag_report = _read(args.bag, args.topic)
         except (BagReadError, OSError) as err:
             return _fail(str(err).splitlines()[0] if str(err) else repr(err))
         if bag_report.warnings:
@@ -98,6 +98,30 @@ def run(args) -> int:
         except ValueError as err:
             return _fail(f'{os.fspath(args.bag)} ({bag_report.topic}): {err}')
     return _report(args, noise, bag_report, paths)
+
+
+def _read(path, topic):
+    """
+    Read the stamps, rates and specific forces of the bag, batch by batch.
+
+    The Allan deviation needs the whole record per axis: these three columns (56 bytes per
+    sample) are all that is kept of it, not the file nor the other Imu fields.
+    """
+    from insalign_ros.bag.imu_stream import ImuStream
+    fields = ('stamp_ns', 'angular_velocity', 'linear_acceleration')
+    stream = ImuStream(path, topic, fields[1:])
+    columns = {key: [] for key in fields}
+    for batch in stream:
+        for key in fields:
+            columns[key].append(batch[key])
+    data = {}
+    for key in fields:  # one column at a time: the batches of the others are freed meanwhile
+        parts = columns.pop(key)
+        data[key] = (np.concatenate(parts) if parts else
+                     np.empty((0,) if key == 'stamp_ns' else (0, 3),
+                              dtype=np.int64 if key == 'stamp_ns' else float))
+        del parts
+    return data, stream.report
 
 
 def _report(args, noise, bag_report, paths) -> int:

@@ -140,6 +140,10 @@ def test_case2_white_heading_level_paper():
     assert_consistent(monte_carlo(2, np.zeros(3), PAPER_LATITUDE_RAD, seed=102))
 
 
+# Slow (issue 16: 77 s of the default suite's load): the default suite keeps case 1 level
+# (test_case1_level_paper) and tilts to 10 deg at latitudes to +-80 deg through insalign align
+# (test_cli_align.py::test_attitudes_and_latitudes_are_consistent).
+@pytest.mark.slow
 def test_case1_tilted_southern_high_latitude():
     rph = np.radians([8.0, -6.0, 250.0])
     assert_consistent(monte_carlo(1, rph, math.radians(-70.0), seed=103))

@@ -69,6 +69,11 @@ def check_honest_while_moving(study, runs):
     assert np.all(np.abs(ms.z_scores(study, moving[-1])) < 4.0)
 
 
+# Slow (issue 16: the default suite's longest test, 25 runs of 600 s): the default suite
+# keeps a drive through the alignment with every default on
+# (test_noise_auto_leaves_the_motion_out[drive]: no restart, heading sigma within 1.1x) and
+# honest while moving (test_long_drive_restarts_with_the_reason).
+@pytest.mark.slow
 def test_short_drive_keeps_the_alignment():
     study = check_kept('drive', 25, 20.0, 1)
     assert 18.0 <= study.aligner.motion.durations_s[0] <= 22.0

@@ -179,7 +179,11 @@ def _check_study(result, level=0.95):
 # at once, so at 95 % one fails by chance on about every other seed: it uses the 99 % band
 # (seed 11 at 95 % fails the sinusoidal case's heading, 1.39 > 1.34, and so do the simulator's
 # own figures given, 1.42).
-@pytest.mark.parametrize('case', [c for c in mismatch_study.CASES if 'sway' not in c])
+# The random-vibration case is slow (issue 16: 80 s, the longest of them); the default suite
+# keeps its identification (test_issue_table_reproduced_with_table1_then_honest_with_auto).
+@pytest.mark.parametrize('case', [
+    pytest.param(c, marks=pytest.mark.slow) if c == 'paper + random vibration' else c
+    for c in mismatch_study.CASES if 'sway' not in c])
 def test_mismatch_monte_carlo_small(case):
     _check_study(mismatch_study.run_case(case, runs=16, duration_s=300.0, seed=11), 0.99)
 
@@ -238,7 +242,7 @@ def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors():
     spec = dataclasses.replace(imu_errors.GRADES['paper'],
                                gyro_bias_instability=0.5 * units.DEG_PER_HOUR,
                                bias_correlation_time_s=300.0)
-    runs = 50
+    runs = 25  # 50 before issue 16 (87 s); at 25 the figures below still hold (measured)
     data = imu_sim.simulate_static_imu(SITE, np.radians([0.0, 0.0, 40.0]), 600.0, 100.0,
                                        spec, 1, runs=runs)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
