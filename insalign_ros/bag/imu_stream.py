@@ -34,6 +34,8 @@ from insalign_ros.bag.reader import _imu_channels, IMU_TYPE, ReadReport
 
 STREAM_MESSAGES = 1 << 17
 """Messages per batch by default (131 072: 22 min at 100 Hz, 37 MB with every field)."""
+FAULT_AROUND = 1 << 20
+"""Bytes before a group that reading it may have mapped again (Linux maps 64 kB; margin)."""
 IMU_FIELDS = tuple(name for name, _, _ in imu_cdr._FIELDS)
 """The array fields of a decoded Imu (besides ``stamp_ns``, ``frame_id``, ``log_time_ns``)."""
 
@@ -96,7 +98,9 @@ class ImuStream:
             upto = self._groups[k + 1][0].lo if k + 1 < len(self._groups) else len(bag.buf)
             for chunk in group:
                 bag.forget(chunk)
-            bag.unmap(cursor, upto)
+            # From before `cursor`: the kernel maps the pages around a faulting one (fault-around,
+            # 64 kB), so reading this group mapped the end of the previous one again.
+            bag.unmap(cursor - FAULT_AROUND, upto)
             cursor = upto
             n = decoded['log_time_ns'].size
             self._update_report(n and latest is not None and decoded['log_time_ns'][0] < latest)

@@ -41,6 +41,10 @@ from insalign_ros.bag.records import RECORD_HEAD
 from insalign_ros.bag.summary_section import read_summary
 
 
+_WALK_UNMAP = 1 << 25
+"""Bytes walked between two :meth:`BagFile.unmap` calls of the walk (mapped files only)."""
+
+
 class BagReadError(ValueError):
     """The bag cannot be read (not an MCAP file, empty, unknown topic...)."""
 
@@ -153,6 +157,7 @@ class BagFile:
     def _walk_top(self):
         buf, n, pos = self.buf, len(self.buf), self.pos
         last_chunk, ended = None, False
+        given_back = 0
         loose = []
         while not self.truncated:
             if pos + 9 > n:
@@ -197,6 +202,9 @@ class BagFile:
             if op not in (OP_CHUNK, OP_MESSAGE_INDEX):
                 last_chunk = None
             pos = hi
+            if pos > given_back + _WALK_UNMAP:  # each header touched mapped 64 kB around it
+                self.unmap(given_back, pos - _WALK_UNMAP // 2)
+                given_back = pos - _WALK_UNMAP // 2
         if ended and (n < 37 or buf[-8:] != MAGIC):
             self._warn('file is truncated after its data section (summary/footer missing)')
         if loose:
@@ -241,7 +249,7 @@ class BagFile:
         later: reading a bag once, front to back, so takes memory independent of its length.
         """
         if isinstance(self.buf, mmap.mmap):
-            lo -= lo % mmap.PAGESIZE
+            lo = max(lo - lo % mmap.PAGESIZE, 0)
             hi = min(hi, len(self.buf))
             if hi > lo:
                 self.buf.madvise(mmap.MADV_DONTNEED, lo, hi - lo)
