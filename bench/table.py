@@ -97,12 +97,12 @@ class Table:
 
     def __init__(self):
         self.lines = []
-        print(f'{"what":52s} {"measured":>32s}  {"goal":>16s}  verdict')
+        print(f'{"what":62s} {"measured":>30s}  {"goal":>14s}  verdict')
 
     def add(self, what, measured, goal, met):
         verdict = 'met' if met else 'not met'
         self.lines.append((what, measured, goal, verdict))
-        print(f'{what:52s} {measured:>32s}  {goal:>16s}  {verdict}', flush=True)
+        print(f'{what:62s} {measured:>30s}  {goal:>14s}  {verdict}', flush=True)
 
 
 def timed_line(table, what, argv, repeat, goal_s, goal_mb=None):
