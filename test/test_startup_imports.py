@@ -52,7 +52,7 @@ def _loaded(modules, package):
 def test_help_imports_no_sub_command_and_no_numpy():
     code, stdout, modules = _imports('--help')
     assert code == 0
-    assert 'characterize' in stdout and 'align a recorded bag offline' in stdout
+    assert 'characterize' in stdout and 'align recorded bags offline' in stdout
     assert _loaded(modules, 'numpy') == []
     assert [m for m in modules if m.startswith('insalign_ros.') and m not in (
         'insalign_ros.cli', 'insalign_ros.cli.main')] == []
