@@ -24,6 +24,7 @@ Checks of a bag's Imu messages before alignment: formats, sensors, stamps, each 
 """
 
 import collections
+import dataclasses
 
 import numpy as np
 
@@ -33,6 +34,8 @@ from insalign_ros.bag.reader import BagReadError, IMU_TYPE, iter_bag, read_imu, 
 MAX_RATE_HZ = 10_000.0
 """Stamps closer than this rate implies are not an IMU's (a unit mistake)."""
 _ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
+_MESSAGE_COMPRESSED = ('the bag is message-compressed (rosbag2 --compression-mode message): '
+                       'every message was zstd-decompressed')
 
 
 def read_imu_checked(path, topic=None, frame_id=None):
@@ -50,8 +53,7 @@ def read_imu_checked(path, topic=None, frame_id=None):
             raise
         report = ReadReport(path=str(path), topic=topic or '', type_name=IMU_TYPE,
                             message_count=0, finalized=True)
-        report.warnings.append('the bag is message-compressed (rosbag2 --compression-mode '
-                               'message): every message was zstd-decompressed')
+        report.warnings.append(_MESSAGE_COMPRESSED)
     arrays = select_frame(arrays, frame_id)
     arrays, warnings = check_stamps(arrays)
     report.warnings.extend(warnings)
@@ -137,3 +139,69 @@ def _read_message_compressed(path, topic):
                            f'does not decompress to an Imu: {err}') from None
     arrays['log_time_ns'] = np.array([t for t, _ in messages], dtype=np.int64)
     return arrays
+
+
+class CheckedImuStream:
+    """
+    The batches of an :class:`~insalign_ros.bag.imu_stream.ImuStream`, each checked as above.
+
+    A message-compressed bag cannot be streamed by chunk: it is read whole (rare, and
+    written by rosbag2 only on request). A ``frame_id`` first seen in a later batch counts as
+    interleaved too. ``report`` carries the stream's warnings and those of the checks.
+    """
+
+    def __init__(self, path, topic=None, fields=None, frame_id=None):
+        """Open the bag (``BagReadError`` names what is wrong); ``fields`` as ImuStream's."""
+        from insalign_ros.bag.imu_stream import ImuStream
+        self._frame_id = frame_id
+        self._whole = None
+        self._checks = []
+        self._ids = collections.Counter()
+        try:
+            self._stream = ImuStream(path, topic, fields)
+        except BagReadError:
+            self._whole = _read_message_compressed(path, topic)
+            if self._whole is None:
+                raise
+            self._stream = None
+            self._report = ReadReport(path=str(path), topic=topic or '', type_name=IMU_TYPE,
+                                      message_count=int(self._whole['stamp_ns'].size),
+                                      finalized=True)
+            self._checks.append(_MESSAGE_COMPRESSED)
+
+    @property
+    def report(self) -> ReadReport:
+        """Return the read report with the checks' warnings (each once)."""
+        base = self._report if self._stream is None else self._stream.report
+        return dataclasses.replace(base, warnings=list(base.warnings) + self._checks)
+
+    def last_frame_id(self) -> str:
+        """Return the ``frame_id`` the output carries (the selected one, else the last)."""
+        if self._frame_id is not None:
+            return self._frame_id
+        if self._stream is not None:
+            return self._stream.last_frame_id()
+        ids = self._whole['frame_id']
+        return ids if isinstance(ids, str) else ids[-1]
+
+    def __iter__(self):
+        """Yield the checked batches in log-time order."""
+        for arrays in ([self._whole] if self._stream is None else self._stream):
+            ids = arrays['frame_id']
+            self._ids.update([ids] if isinstance(ids, str) else ids)
+            if self._frame_id is None and len(self._ids) > 1:
+                found = ', '.join(f'{k!r}' for k, _ in self._ids.most_common())
+                raise BagReadError(f'{len(self._ids)} sensors interleaved on one topic: '
+                                   f'frame_id takes the values {found}; they are not one IMU. '
+                                   'Choose one with --frame-id')
+            if (self._frame_id is not None and isinstance(ids, str)
+                    and ids != self._frame_id):
+                continue  # a batch of another sensor only
+            arrays = select_frame(arrays, self._frame_id)
+            arrays, warnings = check_stamps(arrays)
+            self._checks.extend(w for w in warnings if w not in self._checks)
+            yield arrays
+        if self._frame_id is not None and self._frame_id not in self._ids:
+            found = ', '.join(f'{k!r}' for k, _ in self._ids.most_common())
+            raise BagReadError(f'no message has frame_id {self._frame_id!r}; the topic has '
+                               f'{found or "no messages"}')
