@@ -21,6 +21,8 @@ Modules:
   alignment.
 - ``coarse_window``: The coarse-window buffer: the samples collected for coarse alignment and
   their cursors.
+- ``fine_intervals``: The fine filter's interval clock: samples buffered until their filter
+  interval is complete.
 - ``input_gate``: Defined reactions to bad IMU input, shared by the live node and offline
   alignment.
 - ``rest_decisions``: The aligner's rest decisions: the stationarity detector, and the rest

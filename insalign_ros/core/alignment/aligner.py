@@ -22,9 +22,9 @@ This is the one object the live node, offline bag alignment and the Monte Carlo 
     for solution in aligner.add_samples(t_ns, f_b, omega_ib_b):   # FRD, SI
         ...
 
-Filter intervals are fixed in integer nanoseconds from the first fine sample, and an
-interval is processed as soon as a sample reaches its end, so chunking the input (one
-message at a time, or a whole bag) does not change the result.
+The phases only: rest is decided by ``rest_decisions``, the coarse window kept by
+``coarse_window``, the filter intervals (fixed in integer nanoseconds, so chunking the input
+does not change the result) by ``fine_intervals``.
 """
 
 import dataclasses
@@ -35,6 +35,7 @@ from scipy.spatial.transform import Rotation
 from insalign_ros.core.alignment import coarse, heading_check
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.earth_monitor import EarthMonitor
+from insalign_ros.core.alignment.fine_intervals import FineIntervals
 from insalign_ros.core.alignment.input_gate import InputGate
 from insalign_ros.core.alignment.resampling import TrueRate
 from insalign_ros.core.alignment.rest_decisions import RestDecider
@@ -95,6 +96,7 @@ class StaticAligner:
         """Sample-and-hold or interpolated input taken back to the sensor's rate."""
         self.earth = EarthMonitor()
         """The Earth-rate check over the rest record (its findings outlive restarts)."""
+        self._intervals = FineIntervals(self._period_ns)
         self._restart()
 
     # -- public API -----------------------------------------------------------------------
@@ -247,34 +249,34 @@ class StaticAligner:
         self._phase = PHASE_WAITING_FOR_DATA
         self._filter = None
         self._solution = None
-        self._t_prev_ns = None
+        self._intervals.stop()
         self._coarse_buffer.clear()
         self.coarse_window = None
-        self._pending = []  # (t_ns, f_b, omega_ib_b, dt_s) chunks not yet in a full interval
         self._motion_count = 0
 
     def _accept(self, t_ns, f_b, omega_ib_b):
+        """Route samples through the phases in a loop: each hands back what it did not use."""
         self.samples_processed += t_ns.size
-        return self._route(t_ns, f_b, omega_ib_b)
+        solutions = []
+        samples = (t_ns, f_b, omega_ib_b)
+        while samples is not None and samples[0].size:
+            phase = (self._coarse if self._phase in (PHASE_WAITING_FOR_DATA, PHASE_COARSE)
+                     else self._fine)
+            samples = phase(*samples, solutions)
+        return solutions
 
-    def _route(self, t_ns, f_b, omega_ib_b):
-        if t_ns.size == 0:
-            return []
-        if self._phase in (PHASE_WAITING_FOR_DATA, PHASE_COARSE):
-            return self._coarse(t_ns, f_b, omega_ib_b)
-        return self._fine(t_ns, f_b, omega_ib_b)
-
-    def _coarse(self, t_ns, f_b, omega_ib_b):
+    def _coarse(self, t_ns, f_b, omega_ib_b, solutions):
         """
         Collect the coarse window; at its end, align analytically and start fine.
 
         A window with angular motion (sway) is aligned in inertial frames instead of from mean
         rates, and extended (up to ``coarse_max_duration_s``) until that heading is resolved.
+        Returns the samples it did not use (``solutions``: the phases' shared signature).
         """
         cfg = self.config
         if cfg.coarse_duration_s == 0.0:
             self._start_fine(t_ns[0], None)
-            return self._fine(t_ns[1:], f_b[:, 1:], omega_ib_b[:, 1:])
+            return t_ns[1:], f_b[:, 1:], omega_ib_b[:, 1:]
         buffer = self._coarse_buffer
         if not buffer.active:
             self._phase = PHASE_COARSE
@@ -286,16 +288,16 @@ class StaticAligner:
             self.last_error = moved
             if not buffer.active:
                 self._phase = PHASE_WAITING_FOR_DATA
-            return self._coarse(*rest) if rest[0].size else []
+            return rest
         if t_ns[n_in - 1] < buffer.end_ns:
-            return []
+            return rest
         t_all, f_all, w_all = buffer.joined()
         f_mean, omega_mean = f_all.mean(axis=1), w_all.mean(axis=1)
         problem = self.rest.rest_check(f_mean, omega_mean)
         if problem:
             self.last_error = problem
             buffer.clear()
-            return self._coarse(*rest) if rest[0].size else []
+            return rest
         dt_all = np.diff(t_all, prepend=t_all[0]) * 1e-9
         dt_all[0] = dt_all[1:].mean() if t_all.size > 1 else cfg.filter_period_s
         self._run_config = self.noise.coarse_config(f_all, w_all, dt_all)
@@ -307,7 +309,7 @@ class StaticAligner:
             end_ns = buffer.t0_ns + int(round(needed_s * 1e9))
             if end_ns > int(t_all[-1]):
                 buffer.end_ns = end_ns
-                return self._coarse(*rest) if rest[0].size else []
+                return rest
         checked = self.earth.window(f_all, w_all, window.duration_s, self._run_config,
                                     window.angular_motion, cfg.latitude_known,
                                     self._identified_arw())
@@ -315,14 +317,14 @@ class StaticAligner:
         if checked.refusal:
             self.last_error = checked.refusal
             buffer.clear()
-            return self._coarse(*rest) if rest[0].size else []
+            return rest
         checked_config = self.earth.apply(self._run_config, checked)
         if checked_config is not self._run_config:
             self._run_config = checked_config
             window = coarse.CoarseWindow(t_all, f_all, w_all, self._run_config)
         self.coarse_window = window
         self._start_fine(t_all[-1], window)
-        return self._fine(*rest)
+        return rest
 
     def _identified_arw(self) -> float:
         """Return the gyro ARW the data show [rad/sqrt(s)] (0 before any estimate)."""
@@ -359,10 +361,8 @@ class StaticAligner:
                 rot_nb.as_matrix().reshape(-1, 3, 3), window.omega_ib_b[:, 1:], dt_s,
                 cfg.filter_period_s))
         self._phase = PHASE_FINE
-        self._t_start_ns = int(t_ns)
-        self._t_prev_ns = int(t_ns)
+        self._intervals.start(t_ns)
         self._fine_start_ns = int(t_ns)
-        self._pending = []
         if self._heading_request is not None and not self._heading_contradiction():
             self._filter.set_heading(*self._heading_request)
 
@@ -376,42 +376,22 @@ class StaticAligner:
             self.noise.add_check([problem])
         return problem
 
-    def _fine(self, t_ns, f_b, omega_ib_b):
-        if self._t_prev_ns is None and t_ns.size:  # first sample after a gap: time origin
-            self._t_start_ns = self._t_prev_ns = int(t_ns[0])
-            t_ns, f_b, omega_ib_b = t_ns[1:], f_b[:, 1:], omega_ib_b[:, 1:]
-        if t_ns.size == 0:
-            return []
-        dt_s = np.diff(t_ns, prepend=self._t_prev_ns) * 1e-9
-        self._t_prev_ns = int(t_ns[-1])
-        self._pending.append((t_ns, f_b, omega_ib_b, dt_s))
-        last_interval = (int(t_ns[-1]) - self._t_start_ns - 1) // self._period_ns
-        last_end = self._t_start_ns + (last_interval + 1) * self._period_ns
-        # The interval holding the newest sample is complete only if that sample ends it.
-        n_complete = last_interval + 1 if int(t_ns[-1]) == last_end else last_interval
-        if n_complete <= 0:
-            return []
-        t_all, f_all, w_all, dt_all = self._take_pending()
-        interval = (t_all - self._t_start_ns - 1) // self._period_ns
-        n_done = int(np.searchsorted(interval, n_complete, side='left'))
-        self._pending = [] if n_done == t_all.size else [
-            (t_all[n_done:], f_all[:, n_done:], w_all[:, n_done:], dt_all[n_done:])]
-        if n_done == 0:
-            return []
-        done = interval[:n_done]
-        starts = np.flatnonzero(np.diff(done, prepend=done[0] - 1))
+    def _fine(self, t_ns, f_b, omega_ib_b, solutions):
+        """Append the solutions of the completed intervals; return the samples after a reset."""
+        batch = self._intervals.add(t_ns, f_b, omega_ib_b)
+        if batch is None:
+            return None
+        t_all, f_all, w_all, dt_all, starts, n_done = batch
         rotvec, dv, duration = strapdown.segment_increments(
             w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts)
-        ends = np.append(starts[1:], n_done) - 1
+        ends = batch.ends
         self.noise.add_interval_data(f_all[:, :n_done], w_all[:, :n_done], dt_all[:n_done],
                                      dv, rotvec, duration, starts)
-        self._t_start_ns += int(done[-1] + 1) * self._period_ns
         # Every interval's body rotation in one Rotation call (they cost ~20 us each).
         C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
             rotvec.shape + (3,))
         snapshot = self.rest.snapshot()
         at_rest_all = self.rest.intervals(f_all, w_all, dt_all, starts, ends, dv, C_bb)
-        solutions = []
         for k in range(starts.size):
             at_rest = (self.rest.interval(f_all, w_all, dt_all, starts[k], ends[k] + 1,
                                           (dv[:, k], C_bb[:, k]))
@@ -428,8 +408,8 @@ class StaticAligner:
                         self.rest.interval(f_all, w_all, dt_all, starts[j], ends[j] + 1,
                                            (dv[:, j], C_bb[:, j]))
                 rest = slice(ends[k] + 1, None)
-                return solutions + self._route(t_all[rest], f_all[:, rest], w_all[:, rest])
-        return solutions
+                return t_all[rest], f_all[:, rest], w_all[:, rest]
+        return None
 
     def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None, at_rest=None):
         f = self._filter
@@ -505,22 +485,12 @@ class StaticAligner:
         self._flush_pending()
         self.noise.restart_intervals()
         self._filter.propagate_covariance(gap_ns * 1e-9)
-        self._t_prev_ns = None
-
-    def _take_pending(self):
-        """Join the pending chunks: stamps (n,), f_b and omega_ib_b (runs, n, 3), dt (n,)."""
-        if len(self._pending) == 1:
-            return self._pending[0]
-        return (np.concatenate([p[0] for p in self._pending]),
-                np.concatenate([p[1] for p in self._pending], axis=1),
-                np.concatenate([p[2] for p in self._pending], axis=1),
-                np.concatenate([p[3] for p in self._pending]))
 
     def _flush_pending(self):
-        if not self._pending:
+        data = self._intervals.flush()
+        if data is None:
             return
-        t_all, f_all, w_all, dt_all = self._take_pending()
-        self._pending = []
+        t_all, f_all, w_all, dt_all = data
         rotvec, dv, duration = strapdown.segment_increments(w_all, f_all, dt_all,
                                                             np.array([0]))
         at_rest = self.rest.interval(f_all, w_all, dt_all, 0, t_all.size)
