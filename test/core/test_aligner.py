@@ -344,6 +344,23 @@ def test_gap_restarts_intervals_and_grows_p():
     assert after[-1].phase == solution.PHASE_ALIGNED
 
 
+def test_a_gap_after_a_partial_interval_that_restarts_the_alignment():
+    # Pushed from 1.5 s (one rejected ZUPT restarts); a 10-s gap ends the open interval
+    # (2..2.5 s), whose step restarts the alignment: the gap then has no filter to grow.
+    t_ns, f_b, w_b = perfect_imu(RPH, L, 4.0, RATE)
+    f_b = f_b.copy()
+    f_b[150:, 0] += 2.0
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, coarse_duration_s=1.0,
+                                            motion_reset_count=1, stationarity_detector=False))
+    aligner.add_samples(t_ns[:250], f_b[:250], w_b[:250])
+    assert aligner.phase == solution.PHASE_FINE and aligner.resets == 0
+    aligner.add_samples(t_ns[250:] + 10 ** 10, f_b[250:], w_b[250:])
+    assert aligner.gate.counters.gaps == 1 and aligner.resets == 1
+    assert 'ZUPTs rejected repeatedly' in aligner.last_reset_reason
+    # The 1.5 s after the gap: a new coarse window (the push looks like tilt), then fine.
+    assert aligner.phase == solution.PHASE_FINE and aligner.samples_processed == 400
+
+
 def test_nan_samples_are_dropped_and_counted(record_25s):
     t_ns, f_b, w_b = record_25s
     bad = np.array([5, 333, 1500, 1777, 2222])

@@ -160,6 +160,7 @@ def test_four_hours_in_chunks_hold_what_an_hour_holds(noise_auto):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1800)  # ~5 min traced on a busy 2-core machine
 def test_a_day_in_chunks_holds_what_an_hour_holds():
     peak_1h, held_1h, _ = traced_run(1.0, noise_auto=True)
     peak_24h, held_24h, aligner = traced_run(24.0, noise_auto=True)

@@ -484,7 +484,8 @@ class StaticAligner:
             return
         self._flush_pending()
         self.noise.restart_intervals()
-        self._filter.propagate_covariance(gap_ns * 1e-9)
+        if self._filter is not None:  # the partial interval may have restarted the alignment
+            self._filter.propagate_covariance(gap_ns * 1e-9)
 
     def _flush_pending(self):
         data = self._intervals.flush()
