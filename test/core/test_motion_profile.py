@@ -113,3 +113,25 @@ def test_strapdown_follows_the_truth_through_every_segment():
         worst_v = max(worst_v, np.linalg.norm(v - data.velocity_n[k + rate - 1]))
     assert worst_phi < 1e-6  # rad, against a 0.13 deg (2.3e-3 rad) heading sigma
     assert worst_v < 1e-3  # m/s, a tenth of the ZUPT sigma
+
+
+def test_index_turns_in_place_and_rests_between():
+    """Four positions: three 90 deg turns of 10 s, 150 s apart, expand to turn/rest segments."""
+    profile = mp.MotionProfile([mp.parse_segment(
+        'index,at=150,angle_deg=90,count=3,turn_s=10,rest_s=150')])
+    assert [s.kind for s in profile.segments] == ['turn', 'rest'] * 3
+    assert profile.end_s == pytest.approx(630.0)
+    assert profile.motion_intervals() == [(150.0, 160.0), (310.0, 320.0), (470.0, 480.0)]
+    yaw, v_n = profile.evaluate(np.array([100.0, 155.0, 200.0, 400.0, 629.0]), 0.3)
+    np.testing.assert_allclose(np.degrees(yaw[[0, 2, 3, 4]]), [0.0, 90.0, 180.0, 270.0],
+                               atol=1e-9)
+    assert 0.0 < np.degrees(yaw[1]) < 90.0
+    np.testing.assert_allclose(v_n, 0.0, atol=1e-12)  # in place: no velocity
+
+
+def test_index_duration_is_derived_and_checked():
+    assert mp.Segment.make('index', None, 300.0).duration_s == pytest.approx(10.0)
+    with pytest.raises(ValueError, match='count'):
+        mp.Segment.make('index', None, 0.0, count=1.5)
+    with pytest.raises(ValueError, match='duration_s'):
+        mp.Segment.make('index', 30.0, 0.0, rest_s=5.0)

@@ -28,6 +28,9 @@ function of time and does not depend on the sample rate or on how a record is cu
            changes by ``turn_deg`` at a constant rate; the speed carries to the next segment
 ``shake``  a moving start: ``accel_mps2 cos(2 pi accel_hz t)`` along a vehicle axis (velocity
            ``A / (2 pi f) sin``) and a yaw of ``yaw_deg sin(2 pi yaw_hz t)``; whole periods
+``index``  multi-position north finding: ``count`` times a ``turn`` by ``angle_deg`` lasting
+           ``turn_s``, each followed by ``rest_s`` of rest (it expands to those segments; its
+           duration is ``count (turn_s + rest_s)``)
 =========  ==============================================================================
 
 The vehicle frame is level: forward is the horizontal direction of the IMU's body x at rest,
@@ -43,7 +46,7 @@ import math
 
 import numpy as np
 
-KINDS = ('rest', 'knock', 'turn', 'drive', 'shake')
+KINDS = ('rest', 'knock', 'turn', 'drive', 'shake', 'index')
 """Segment kinds."""
 AXES = {'x': 0, 'y': 1, 'z': 2}
 """Vehicle axes of a push: forward, right, down."""
@@ -53,6 +56,7 @@ _FIELDS = {
     'turn': {'angle_deg': 90.0},
     'drive': {'accel_mps2': 0.0, 'turn_deg': 0.0},
     'shake': {'accel_mps2': 0.0, 'accel_hz': 2.0, 'axis': 'x', 'yaw_deg': 0.0, 'yaw_hz': 0.2},
+    'index': {'angle_deg': 180.0, 'count': 1.0, 'turn_s': 10.0, 'rest_s': 0.0},
 }
 _DEFAULT_DURATION_S = {'knock': 2.0, 'turn': 5.0}
 
@@ -81,6 +85,8 @@ class Segment:
         if unknown:
             raise ValueError(f'`{kind}` segment: unknown field(s) {sorted(unknown)}; known: '
                              f'{sorted(_FIELDS[kind]) + ["at", "duration_s"]}')
+        if kind == 'index':
+            duration_s = _index_duration(kind, duration_s, params)
         if duration_s is None:
             if kind not in _DEFAULT_DURATION_S:
                 raise ValueError(f'`{kind}` segment needs `duration_s`')
@@ -112,6 +118,39 @@ class Segment:
                     raise ValueError(f'`shake` segment: `duration_s` must hold whole periods of '
                                      f'`{name}` (got {periods:g}), so that it ends at rest')
         return segment
+
+
+def _index_duration(kind, duration_s, params) -> float:
+    """Return an ``index`` segment's duration ``count (turn_s + rest_s)`` [s], checked."""
+    fields = {**_FIELDS[kind], **{k: float(v) for k, v in params.items()
+                                  if k in _FIELDS[kind]}}
+    count, turn_s, rest_s = fields['count'], fields['turn_s'], fields['rest_s']
+    if not (count >= 1 and count == round(count)):
+        raise ValueError(f'`index` segment: `count` must be a whole number >= 1, got {count:g}')
+    if not (math.isfinite(turn_s) and turn_s > 0.0 and math.isfinite(rest_s) and rest_s >= 0.0):
+        raise ValueError('`index` segment: `turn_s` must be positive and `rest_s` >= 0')
+    total = count * (turn_s + rest_s)
+    if duration_s is not None and abs(float(duration_s) - total) > 1e-9 * total:
+        raise ValueError(f'`index` segment: `duration_s` is count (turn_s + rest_s) = {total:g} '
+                         f's, got {duration_s}')
+    return total
+
+
+def expand(segments) -> list:
+    """Replace every ``index`` segment by its turns and rests; the others pass unchanged."""
+    out = []
+    for segment in segments:
+        if segment.kind != 'index':
+            out.append(segment)
+            continue
+        start = segment.start_s
+        for _ in range(int(round(segment.param('count')))):
+            out.append(Segment.make('turn', segment.param('turn_s'), start,
+                                    angle_deg=segment.param('angle_deg')))
+            start = None
+            if segment.param('rest_s') > 0.0:
+                out.append(Segment.make('rest', segment.param('rest_s')))
+    return out
 
 
 def parse_segment(text: str) -> Segment:
@@ -166,11 +205,13 @@ class MotionProfile:
     ----------
     segments : list of Segment
         In order; a segment with ``start_s`` starts then (the gap before it is rest), one
-        without starts where the previous one ends. Overlaps raise ValueError.
+        without starts where the previous one ends. Overlaps raise ValueError. ``index``
+        segments are expanded (:func:`expand`).
 
     """
 
     def __init__(self, segments):
+        segments = expand(segments)
         self.segments = []
         t = 0.0
         psi, speed = 0.0, 0.0

@@ -1,0 +1,192 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+A gyrocompass that grows with the record: mean-rate alignment on all rest data so far.
+
+The 10-s coarse window cannot resolve Earth rate with a tactical IMU (its heading sigma is
+12 deg), yet after a minute at rest the mean rate holds a heading to 6 deg and after ten
+minutes to the gyro-bias floor ``D_E / (Omega cos L)``. This keeps the running sums of the
+filter intervals' increments at rest since the last motion, and gives the attitude
+(:func:`~.coarse.coarse_align` on the means) with the **joint** prior covariance of the
+attitude error and the sensor biases: the coarse heading error is the noise plus
+``D_E / (Omega cos L)``, so it is correlated with the gyro-bias state, and the tilt error with
+the accelerometer-bias state. A filter started with the two independent would count the same
+bias twice (tactical: 4.2 deg reported where the error is 4.7 deg).
+"""
+
+import math
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from insalign_ros.core.alignment import coarse
+from insalign_ros.core.nav import earth, error_model, units
+
+MOTION_RATIO = 4.0
+"""Interval rates scattering more than this times the ARW's variance are angular motion (sway),
+as :class:`~.coarse.CoarseWindow` decides: the mean rate then holds no heading."""
+_MIN_INTERVALS = 5  # before this many intervals the scatter is not judged
+
+
+def joint_prior(f_b_mean, omega_ib_b_mean, duration_s, config) -> np.ndarray:
+    """
+    Return the covariance of the 12 paper states after a mean-rate gyrocompass.
+
+    ``f_b_mean`` [m/s^2] and ``omega_ib_b_mean`` [rad/s] are FRD means over ``duration_s``
+    [s] (scalar or (runs,)), shape (runs, 3); ``config`` gives the noise (VRW, ARW), the bias priors and their
+    random walks. The attitude error ``phi`` (NED, ``C_true = exp(phi) C_est``) is ``J e``
+    with ``e`` the error of the means (bias + averaged white noise, FRD) and ``J`` the
+    Jacobian of :func:`~.coarse.coarse_align` (central differences); the bias states
+    (FRD, prior mean 0) are the biases themselves, hence ``cov(phi, b) = J_b P_b``.
+    Returns shape (runs, 12, 12), SI (velocity: ``config.initial_velocity_sd``).
+    """
+    f = np.atleast_2d(np.asarray(f_b_mean, dtype=float))
+    w = np.atleast_2d(np.asarray(omega_ib_b_mean, dtype=float))
+    runs = f.shape[0]
+    T = np.maximum(np.broadcast_to(np.asarray(duration_s, dtype=float), (runs,)),
+                   1e-9)[:, None, None]
+    J = _coarse_jacobian(f, w, config.latitude_rad)  # (runs, 3, 6): d phi / d (e_f, e_w)
+    Pa = config.accel_bias_sd ** 2 * np.eye(3)
+    Pg = config.gyro_bias_sd ** 2 * np.eye(3)
+    # The mean of a random-walking bias differs from its value now by ~ rw sqrt(T / 3).
+    var_f = Pa + (config.accel_vrw ** 2 / T + config.accel_bias_rw ** 2 * T / 3.0) * np.eye(3)
+    var_w = Pg + (config.gyro_arw ** 2 / T + config.gyro_bias_rw ** 2 * T / 3.0) * np.eye(3)
+    J_f, J_w = J[:, :, :3], J[:, :, 3:]
+    P = np.zeros((runs, error_model.N_STATES, error_model.N_STATES))
+    P[:, error_model.DV, error_model.DV] = config.initial_velocity_sd ** 2 * np.eye(3)
+    P[:, error_model.PHI, error_model.PHI] = (J_f @ var_f @ np.swapaxes(J_f, -1, -2)
+                                              + J_w @ var_w @ np.swapaxes(J_w, -1, -2))
+    # J is taken at the estimate, off in heading by psi: the bias's tilt then points psi off,
+    # a second-order error psi |B| / g (tactical at 600 s: 10 times the VRW part).
+    psi_var = P[:, error_model.PHI_D, error_model.PHI_D]
+    tilt = [error_model.PHI.start, error_model.PHI.start + 1]
+    P[:, tilt, tilt] += (psi_var * (config.accel_bias_sd / units.G0) ** 2)[:, None]
+    P[:, error_model.PHI, error_model.BA] = J_f @ Pa
+    P[:, error_model.PHI, error_model.BG] = J_w @ Pg
+    P[:, error_model.BA, error_model.PHI] = np.swapaxes(J_f @ Pa, -1, -2)
+    P[:, error_model.BG, error_model.PHI] = np.swapaxes(J_w @ Pg, -1, -2)
+    P[:, error_model.BA, error_model.BA] = Pa
+    P[:, error_model.BG, error_model.BG] = Pg
+    return P
+
+
+def _coarse_jacobian(f, w, latitude_rad):
+    """Return ``d phi / d (e_f, e_w)`` of coarse_align at the means, shape (runs, 3, 6)."""
+    C_est = coarse.coarse_align(f, w, latitude_rad).as_matrix().reshape(-1, 3, 3)
+    steps = (1e-4 * np.linalg.norm(f, axis=-1).mean() / units.G0,
+             1e-3 * earth.OMEGA_IE * abs(math.cos(latitude_rad)))
+    J = np.zeros((f.shape[0], 3, 6))
+    for i in range(6):
+        h = steps[i // 3] * (units.G0 if i < 3 else 1.0)
+        phi = []
+        for sign in (1.0, -1.0):
+            e = np.zeros((f.shape[0], 6))
+            e[:, i] = sign * h
+            # The truth is the alignment of the error-free means: measured minus error.
+            C_true = coarse.coarse_align(f - e[:, :3], w - e[:, 3:],
+                                         latitude_rad).as_matrix().reshape(-1, 3, 3)
+            phi.append(Rotation.from_matrix(C_true @ np.swapaxes(C_est, -1, -2)).as_rotvec())
+        J[:, :, i] = (phi[0] - phi[1]) / (2.0 * h)
+    return J
+
+
+class GrowingGyrocompass:
+    """
+    Mean specific force and rate over the rest since the last motion, per run.
+
+    Fed the filter intervals' increments (``dv_b`` [m/s], ``rotvec_b`` [rad], FRD, over
+    ``duration_s``): at rest the body does not turn, so their sums over the time at rest are
+    the integrals of f_b and omega_ib_b, and their ratio to it the means.
+    """
+
+    def __init__(self, config, runs):
+        """Start empty; ``config`` (identified noise, bias priors, latitude) sizes the prior."""
+        self.config = config
+        self.runs = int(runs)
+        self.restart()
+
+    def restart(self, runs=None):
+        """Forget the sums of ``runs`` (bool (runs,); all by default), e.g. after motion."""
+        sel = np.ones(self.runs, dtype=bool) if runs is None else np.asarray(runs, dtype=bool)
+        if not hasattr(self, 'duration_s'):
+            self.dv_b = np.zeros((self.runs, 3))
+            self.rotvec_b = np.zeros((self.runs, 3))
+            self.duration_s = np.zeros(self.runs)
+            self._rate_sq = np.zeros((self.runs, 3))  # sum of T * rate^2 (scatter check)
+            self._intervals = np.zeros(self.runs, dtype=int)
+        for array in (self.dv_b, self.rotvec_b, self.duration_s, self._rate_sq,
+                      self._intervals):
+            array[sel] = 0
+
+    def seed(self, f_b_mean, omega_ib_b_mean, duration_s):
+        """Start from a coarse window's means (FRD, (runs, 3)) over ``duration_s`` [s]."""
+        self.restart()
+        self.dv_b[:] = np.asarray(f_b_mean, dtype=float) * duration_s
+        self.rotvec_b[:] = np.asarray(omega_ib_b_mean, dtype=float) * duration_s
+        self.duration_s[:] = duration_s
+
+    def add(self, dv_b, rotvec_b, duration_s, at_rest=None):
+        """Add one interval; runs not at rest (bool (runs,), None: all) start over."""
+        if at_rest is not None:
+            moving = ~np.asarray(at_rest, dtype=bool)
+            if moving.any():
+                self.restart(moving)
+        else:
+            moving = np.zeros(self.runs, dtype=bool)
+        T = float(duration_s)
+        keep = ~moving
+        self.dv_b[keep] += dv_b[keep]
+        self.rotvec_b[keep] += rotvec_b[keep]
+        self.duration_s[keep] += T
+        self._rate_sq[keep] += rotvec_b[keep] ** 2 / T
+        self._intervals[keep] += 1
+
+    @property
+    def swaying(self) -> np.ndarray:
+        """Runs whose interval rates scatter beyond the ARW (angular motion), bool (runs,)."""
+        T = np.maximum(self.duration_s, 1e-9)
+        mean = self.rotvec_b / T[:, None]
+        # Variance of the interval rates about their mean, against ARW^2 / interval.
+        n = np.maximum(self._intervals, 1)
+        spread = (self._rate_sq - T[:, None] * mean ** 2) / np.maximum(n - 1, 1)[:, None]
+        expected = self.config.gyro_arw ** 2 + 1e-30
+        return (self._intervals >= _MIN_INTERVALS) & (spread.max(axis=-1) > MOTION_RATIO
+                                                       * expected)
+
+    def means(self):
+        """Mean f_b [m/s^2] and omega_ib_b [rad/s], FRD, shape (runs, 3) each."""
+        T = np.maximum(self.duration_s, 1e-9)[:, None]
+        return self.dv_b / T, self.rotvec_b / T
+
+    def attitude(self) -> Rotation:
+        """Gyrocompass attitude FRD -> NED of every run (the body at rest)."""
+        f, w = self.means()
+        return coarse.coarse_align(f, w, self.config.latitude_rad)
+
+    def prior(self) -> np.ndarray:
+        """Joint prior (runs, 12, 12) of :func:`joint_prior` over each run's rest."""
+        f, w = self.means()
+        return joint_prior(f, w, self.duration_s, self.config)
+
+    def heading_sd(self) -> np.ndarray:
+        """1-sigma heading error of :meth:`attitude` [rad], shape (runs,); inf if unusable."""
+        sd = np.full(self.runs, math.inf)
+        ok = (self.duration_s > 0.0) & ~self.swaying
+        if not ok.any():
+            return sd
+        P = self.prior()
+        h = error_model.heading_jacobian(self.attitude().as_matrix().reshape(-1, 3, 3))
+        var = np.einsum('ri,rij,rj->r', h, P[:, error_model.PHI, error_model.PHI], h)
+        sd[ok] = np.sqrt(var[ok])
+        return sd
