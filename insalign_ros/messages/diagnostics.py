@@ -146,6 +146,8 @@ def alignment_status(name, summary, frame_id, last_error):
     sigma = summary.zero_rate_sigma_urad
     values.append(('zero_rate_sigma_urad', '' if sigma is None else sigma))
     values += [(k, getattr(summary, k)) for k in ('moving', 'motion_events', 'motion_s')]
+    values += [('heading_bias_limited', summary.heading_bias_limited),
+               ('turn_advice', summary.turn_advice.get('text', ''))]
     values += [('gyro_bias_flu_radps', ' '.join(_text(v) for v in summary.gyro_bias_radps)),
                ('accel_bias_flu_mps2', ' '.join(_text(v) for v in summary.accel_bias_mps2)),
                ('last_restart_reason', last_error)]

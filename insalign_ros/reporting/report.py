@@ -115,8 +115,18 @@ def summary_of(solution, config: AlignmentConfig, run=0) -> AlignmentSummary:
         moving=solution.moving,
         motion_events=solution.motion_events,
         motion_s=solution.motion_s,
-        **floor, **noise, message='')
+        **floor, **noise, **turn_advice_fields(getattr(solution, 'turn_advice', None)),
+        message='')
     return dataclasses.replace(summary, message=describe(summary))
+
+
+def turn_advice_fields(advice) -> dict:
+    """Say whether the heading is bias-limited and what a turn in place would buy [deg, s]."""
+    if advice is None:
+        return {'heading_bias_limited': False, 'turn_advice': {}}
+    return {'heading_bias_limited': True, 'turn_advice': {
+        'text': advice.text, 'turn_deg': advice.turn_deg, 'rest_s': advice.rest_s,
+        'reach_deg': math.degrees(advice.reach_rad), 'stay_deg': math.degrees(advice.stay_rad)}}
 
 
 def noise_fields(noise) -> dict:
@@ -154,6 +164,8 @@ def describe(summary: AlignmentSummary) -> str:
                  'sigmas grow')
     elif not summary.stationary:
         text += '; NOT STATIONARY: ZUPT rejected'
+    if summary.turn_advice:
+        text += f'; {summary.turn_advice["text"]}'
     return text + _noise_suffix(summary)
 
 

@@ -90,6 +90,11 @@ class AlignmentSummary:
     """One human-readable line."""
     earth_check: dict = dataclasses.field(default_factory=dict)
     """The Earth-rate check (issue 15): resolved, measured rate, the gyros' latitude."""
+    heading_bias_limited: bool = False
+    """Whether the heading sigma is held up by the gyro bias (near ``D_E / (Omega cos L)``)."""
+    turn_advice: dict = dataclasses.field(default_factory=dict)
+    """What a turn in place would buy (issue 17), empty unless bias-limited: ``text``,
+    ``turn_deg``, ``rest_s`` [s], ``reach_deg`` (sigma after turn and rest), ``stay_deg``."""
 
     @property
     def phase_name(self) -> str:

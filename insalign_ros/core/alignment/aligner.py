@@ -36,11 +36,13 @@ from insalign_ros.core.alignment import coarse, heading_check
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.earth_monitor import EarthMonitor
 from insalign_ros.core.alignment.fine_intervals import FineIntervals
+from insalign_ros.core.alignment.heading_seed import HeadingSeed
 from insalign_ros.core.alignment.input_gate import InputGate
 from insalign_ros.core.alignment.resampling import TrueRate
 from insalign_ros.core.alignment.rest_decisions import RestDecider
 from insalign_ros.core.alignment.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
                                                   PHASE_WAITING_FOR_DATA, Solution)
+from insalign_ros.core.alignment.turn_advice import TurnAdvisor
 from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.ekf import zero_rate
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
@@ -248,6 +250,7 @@ class StaticAligner:
         self.earth.restart()
         self._phase = PHASE_WAITING_FOR_DATA
         self._filter = None
+        self.heading_seed = None
         self._solution = None
         self._intervals.stop()
         self._coarse_buffer.clear()
@@ -351,6 +354,9 @@ class StaticAligner:
             heading_known = False
         filter_config = dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd))
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
+        # A heading the window could not resolve: the growing gyrocompass may later.
+        self.heading_seed = None if heading_known else HeadingSeed(cfg, self.runs, window)
+        self._turn_advisor = TurnAdvisor(filter_config) if self.runs == 1 else None
         self.noise.start_filter(self._filter)
         if self.noise.auto and self.detector is not None:
             self.rest.rebuild(cfg)  # with the identified noise and priors
@@ -420,6 +426,11 @@ class StaticAligner:
             else np.asarray(at_rest) & result.accepted, self._run_config, self._identified_arw)
         if earth_warnings or self.earth.checked:
             self.noise.add_check(earth_warnings, self.earth.fields)
+        if self.heading_seed is not None:
+            fresh = self.heading_seed.after_step(f, rotvec_b, dv_b, duration_s, at_rest)
+            if fresh is not None:
+                self._filter = fresh
+                self.noise.start_filter(fresh)
         stationary = bool(result.accepted.all())
         if self.detector is None:
             self._last_at_rest = None
@@ -453,6 +464,8 @@ class StaticAligner:
             at_rest=self._last_at_rest, zupt_applied=result.accepted,
             zero_rate_active=result.zero_rate_active,
             zero_rate_variance=result.zero_rate_variance, noise=self.noise.summary())
+        solution.turn_advice = (None if self._turn_advisor is None else
+                                self._turn_advisor.advice(f, solution.elapsed_s))
         self._phase = PHASE_ALIGNED if self._is_aligned(solution) else PHASE_FINE
         solution.phase = self._phase
         self._solution = solution

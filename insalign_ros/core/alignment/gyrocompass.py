@@ -44,10 +44,10 @@ def joint_prior(f_b_mean, omega_ib_b_mean, duration_s, config) -> np.ndarray:
     Return the covariance of the 12 paper states after a mean-rate gyrocompass.
 
     ``f_b_mean`` [m/s^2] and ``omega_ib_b_mean`` [rad/s] are FRD means over ``duration_s``
-    [s] (scalar or (runs,)), shape (runs, 3); ``config`` gives the noise (VRW, ARW), the bias priors and their
-    random walks. The attitude error ``phi`` (NED, ``C_true = exp(phi) C_est``) is ``J e``
-    with ``e`` the error of the means (bias + averaged white noise, FRD) and ``J`` the
-    Jacobian of :func:`~.coarse.coarse_align` (central differences); the bias states
+    [s] (scalar or (runs,)), shape (runs, 3); ``config`` gives the noise (VRW, ARW), the bias
+    priors and their random walks. The attitude error ``phi`` (NED, ``C_true = exp(phi)
+    C_est``) is ``J e`` with ``e`` the error of the means (bias + averaged white noise, FRD)
+    and ``J`` the Jacobian of :func:`~.coarse.coarse_align` (central differences); the bias states
     (FRD, prior mean 0) are the biases themselves, hence ``cov(phi, b) = J_b P_b``.
     Returns shape (runs, 12, 12), SI (velocity: ``config.initial_velocity_sd``).
     """
@@ -161,8 +161,8 @@ class GrowingGyrocompass:
         n = np.maximum(self._intervals, 1)
         spread = (self._rate_sq - T[:, None] * mean ** 2) / np.maximum(n - 1, 1)[:, None]
         expected = self.config.gyro_arw ** 2 + 1e-30
-        return (self._intervals >= _MIN_INTERVALS) & (spread.max(axis=-1) > MOTION_RATIO
-                                                       * expected)
+        scattered = spread.max(axis=-1) > MOTION_RATIO * expected
+        return (self._intervals >= _MIN_INTERVALS) & scattered
 
     def means(self):
         """Mean f_b [m/s^2] and omega_ib_b [rad/s], FRD, shape (runs, 3) each."""
@@ -170,12 +170,15 @@ class GrowingGyrocompass:
         return self.dv_b / T, self.rotvec_b / T
 
     def attitude(self) -> Rotation:
-        """Gyrocompass attitude FRD -> NED of every run (the body at rest)."""
+        """Gyrocompass attitude FRD -> NED of every run (level north for runs without rest)."""
         f, w = self.means()
+        empty = self.duration_s <= 0.0
+        f[empty] = (0.0, 0.0, -units.G0)
+        w[empty] = earth.omega_ie_n(self.config.latitude_rad)
         return coarse.coarse_align(f, w, self.config.latitude_rad)
 
     def prior(self) -> np.ndarray:
-        """Joint prior (runs, 12, 12) of :func:`joint_prior` over each run's rest."""
+        """Return :func:`joint_prior` over each run's rest, shape (runs, 12, 12)."""
         f, w = self.means()
         return joint_prior(f, w, self.duration_s, self.config)
 
@@ -185,8 +188,10 @@ class GrowingGyrocompass:
         ok = (self.duration_s > 0.0) & ~self.swaying
         if not ok.any():
             return sd
-        P = self.prior()
-        h = error_model.heading_jacobian(self.attitude().as_matrix().reshape(-1, 3, 3))
-        var = np.einsum('ri,rij,rj->r', h, P[:, error_model.PHI, error_model.PHI], h)
-        sd[ok] = np.sqrt(var[ok])
+        f, w = self.means()
+        f, w = f[ok], w[ok]
+        P = joint_prior(f, w, self.duration_s[ok], self.config)
+        C_nb = coarse.coarse_align(f, w, self.config.latitude_rad).as_matrix().reshape(-1, 3, 3)
+        h = error_model.heading_jacobian(C_nb)
+        sd[ok] = np.sqrt(np.einsum('ri,rij,rj->r', h, P[:, error_model.PHI, error_model.PHI], h))
         return sd

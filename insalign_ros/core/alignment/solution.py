@@ -86,6 +86,9 @@ class Solution:
         """Motion events since start-up."""
         self.motion_s = float(motion_s)
         """Duration of the running motion event [s] (0 at rest)."""
+        self.turn_advice = None
+        """What turning in place would buy the heading (``turn_advice.TurnAdvice``) when it is
+        limited by the gyro bias; None otherwise (and in batched runs)."""
         self.at_rest = at_rest
         """The stationarity detector's decision on the interval, bool (runs,); None when the
         detector is off."""

@@ -74,6 +74,13 @@ class FineAlignmentFilter:
         # The attitude lives as a DCM stack in the hot loop (scipy Rotation objects cost
         # ~20 us per operation); every exponential map still comes from Rotation.
         self.C_nb = rot_nb.as_matrix().reshape(-1, 3, 3)
+        # F is linearized about the estimate without its heading corrections: a poorly known
+        # heading (tactical: 5 deg) moves several mrad per update, and F taken at every new
+        # estimate reads that wander as turns of the body and makes the horizontal biases
+        # falsely observable (tactical tilt RMS error/sigma 2.8 in 10 runs, 0.96 without). A
+        # heading offset from the estimate only rotates the body-frame bias states about the
+        # vertical, which commutes with turns about the vertical: no false information.
+        self._C_lin = self.C_nb.copy()
         runs = self.C_nb.shape[0]
         self.runs = runs
         self.v_n = np.zeros((runs, 3))
@@ -187,14 +194,20 @@ class FineAlignmentFilter:
                                                 self._radii)
         self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,
                                              self._omega_ie_n, omega_en_n, T)
+        nav_rotation = self._nav_rotation(omega_en_n, T)
+        if C_bb is None:  # once for both attitudes
+            C_bb = Rotation.from_rotvec(rotvec_b).as_matrix()
         self.C_nb = strapdown.update_attitude(self.C_nb, rotvec_b,
                                               self._omega_ie_n + omega_en_n, T, C_bb,
-                                              self._nav_rotation(omega_en_n, T))
+                                              nav_rotation)
+        self._C_lin = strapdown.update_attitude(self._C_lin, rotvec_b,
+                                                self._omega_ie_n + omega_en_n, T, C_bb,
+                                                nav_rotation)
         self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
             self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
         C_nb = self.C_nb
-        Phi, Qd = self._discretizer.transition(C_nb, T, f_n, self.process_noise)
+        Phi, Qd = self._discretizer.transition(self._C_lin, T, f_n, self.process_noise)
         augmented = None
         if zr_variance is None:
             self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
@@ -281,15 +294,24 @@ class FineAlignmentFilter:
         """Feed back (closed loop): correct velocity and attitude, zero those states."""
         self.v_n = self.v_n - self.x[:, error_model.DV]
         phi = self.x[:, error_model.PHI]
+        # The estimate takes the whole correction, the linearization attitude its tilt part
+        # only (see __init__: no turns from heading corrections).
         if self.runs == 1:  # scipy's algorithm on floats: the same bits, a tenth of the time
-            C_phi = np.array([single_run.rotvec_to_dcm(*phi[0].tolist())])
+            p = phi[0].tolist()
+            C_phi = np.array([single_run.rotvec_to_dcm(*p)])
+            C_tilt = np.array([single_run.rotvec_to_dcm(p[0], p[1], 0.0)])
         else:
-            C_phi = Rotation.from_rotvec(phi).as_matrix()
+            tilt = phi.copy()
+            tilt[:, 2] = 0.0
+            both = Rotation.from_rotvec(np.concatenate([phi, tilt])).as_matrix()
+            C_phi, C_tilt = both[:self.runs], both[self.runs:]
         self.C_nb = C_phi @ self.C_nb
+        self._C_lin = C_tilt @ self._C_lin
         self.x[:, :6] = 0.0
         self._steps += 1
         if self._steps % 100 == 0:  # keep the DCM orthonormal against round-off
             self.C_nb = Rotation.from_matrix(self.C_nb).as_matrix()
+            self._C_lin = Rotation.from_matrix(self._C_lin).as_matrix()
         if self.config.bias_feedback:
             self.accel_bias_feedback_b += self.x[:, error_model.BA]
             self.gyro_bias_feedback_b += self.x[:, error_model.BG]
@@ -314,8 +336,11 @@ class FineAlignmentFilter:
         if not self.heading_known:
             reset[:] = True
         if np.any(reset):
+            C_before = self.C_nb
             self.C_nb, self.v_n, self.x, self.P = heading_reference.reset_heading(
                 self.C_nb, self.v_n, self.x, self.P, reset, innovation, sigma, model)
+            # The same turn about down for the linearization attitude.
+            self._C_lin = self.C_nb @ np.swapaxes(C_before, -1, -2) @ self._C_lin
         if model == 'constant':
             self.P[~reset, HEADING_REF, HEADING_REF] = sigma ** 2
         self.heading_reference = reference
@@ -440,7 +465,7 @@ class FineAlignmentFilter:
 
     def propagate_covariance(self, duration_s):
         """Grow the covariance over a data gap [s] without mechanizing (the INS is static)."""
-        F = self._discretizer.system_matrix(self.C_nb)
+        F = self._discretizer.system_matrix(self._C_lin)
         Phi, Qd = kalman.van_loan(F, self.process_noise.Qc, float(duration_s))
         self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)
         if not self.heading_known:
