@@ -24,8 +24,12 @@ before, the heading comes from gyrocompassing alone (case 1 of the paper); after
 reference too (case 2). At the end both nodes are stopped with SIGINT and a table compares the
 truth with the estimates of both cases.
 
-Usage: ``python -m insalign_ros.tools.demo [--quick] [--record BAG.mcap] [--time-scale X]
-[--duration-s S] [--heading-at-s S] [--verbose]``. Exit code 0 only if every step worked.
+``--north-finding``: a tactical-grade IMU instead, its heading from the growing gyrocompass,
+turned 180 deg in place at half time instead of the set_heading call (two-position alignment).
+
+Usage: ``python -m insalign_ros.tools.demo [--quick] [--north-finding] [--record BAG.mcap]
+[--time-scale X] [--duration-s S] [--heading-at-s S] [--verbose]``. Exit code 0 only if every
+step worked.
 """
 
 import argparse
@@ -77,6 +81,8 @@ def parse_args(argv):
     parser.add_argument('--record', default=None, metavar='BAG.mcap',
                         help=f'bag the node records (default {DEFAULT_RECORD})')
     parser.add_argument('--verbose', '-v', action='store_true', help="show the nodes' logs")
+    parser.add_argument('--north-finding', action='store_true',
+                        help='tactical IMU turned 180 deg at half time (no set_heading)')
     args = parser.parse_args(argv)
     args.duration_s = args.duration_s or (120.0 if args.quick else 600.0)
     args.time_scale = args.time_scale or 10.0
@@ -135,10 +141,11 @@ def snapshot(status):
             for name in ('roll', 'pitch', 'heading')}
 
 
-def result_table(case1, case2, t1, t2) -> str:
-    """Tabulate true vs estimated attitude of both cases, sigmas and errors in sigmas."""
+def result_table(case1, case2, t1, t2, turn_deg=0.0) -> str:
+    """Tabulate true vs estimated attitude of both cases (case 2 turned by ``turn_deg``)."""
+    label = f'turned {turn_deg:g} deg' if turn_deg else '+ heading'
     head = (f'{"":8s} {"true":>9s} | {f"case 1, ZUPT + zero rate (t = {t1:.0f} s)":^36s} | '
-            f'{f"case 2, + heading (t = {t2:.0f} s)":^36s}')
+            f'{f"case 2, {label} (t = {t2:.0f} s)":^36s}')
     sub = (f'{"[deg]":8s} {"":>9s} | {"estimate":>10s} {"sigma":>8s} {"error":>8s} {"err/sig":>7s}'
            f' | {"estimate":>10s} {"sigma":>8s} {"error":>8s} {"err/sig":>7s}')
     lines = [head, sub, '-' * len(sub)]
@@ -146,6 +153,8 @@ def result_table(case1, case2, t1, t2) -> str:
         true = TRUTH[f'{name}_deg']
         row = f'{name:8s} {true:9.4f}'
         for case in (case1, case2):
+            if case is case2 and name == 'heading':
+                true = (true + turn_deg) % 360.0
             est, sigma = case[name]
             err = wrap_deg(est - true)
             ratio = err / sigma if sigma > 0 else math.nan
@@ -205,14 +214,18 @@ class Demo:
         os.makedirs(os.path.dirname(a.record), exist_ok=True)
         if os.path.exists(a.record):
             os.remove(a.record)
-        node_params = dict(SITE, grade=SIM['grade'], use_sim_time=True, record_path=a.record)
+        grade = 'tactical' if a.north_finding else SIM['grade']
+        node_params = dict(SITE, grade=grade, use_sim_time=True, record_path=a.record)
         self.start('node', NODE_MODULE, ALIGN_NODE, node_params)
         print(f'  started {ALIGN_NODE} (pid {self.processes["node"].pid}): latitude '
               f'{SITE["latitude_deg"]} deg, use_sim_time, recording to {a.record}')
         self.wait_for_node()
         motion, self.motion_text = motion_scenario(a.heading_at_s)
+        if a.north_finding:
+            motion = f'index,at={a.heading_at_s:g},angle_deg=180'
+            self.motion_text = f'turned 180 deg in place at {a.heading_at_s:.0f} s'
         sim_params = dict(SIM, **SITE, **TRUTH, time_scale=HOLD_TIME_SCALE,
-                          duration_s=a.duration_s, motion=motion)
+                          duration_s=a.duration_s, motion=motion, grade=grade)
         self.start('sim', SIM_MODULE, SIM_NODE, sim_params)
         print(f'  started {SIM_NODE} (pid {self.processes["sim"].pid}): {SIM["grade"]}-grade '
               f'IMU at {SIM["rate_hz"]:g} Hz, true roll {TRUTH["roll_deg"]:g}, pitch '
@@ -233,7 +246,7 @@ class Demo:
         print(f'\nresult (paper-grade IMU, latitude {SITE["latitude_deg"]} deg; '
               f'reference heading {TRUTH["heading_deg"] + HEADING_OFFSET_DEG:g} +- '
               f'{HEADING_SIGMA_DEG:g} deg given at t = {a.heading_at_s:.0f} s):')
-        print(result_table(case1, case2, t1, t2))
+        print(result_table(case1, case2, t1, t2, 180.0 if a.north_finding else 0.0))
         print(f'motion in case 1 ({self.motion_text}): {self.monitor.motion_events} motion '
               f'events seen, {self.monitor.restarts} restarts; imu/data kept flowing')
         last = self.monitor.status
@@ -326,7 +339,7 @@ class Demo:
                                     ' samples processed): the node does not keep up with '
                                     'the input; try a lower --time-scale')
                 case1, t1 = snapshot(m.status), self._status_time(t0_ns)
-                future = self.call_set_heading()
+                future = True if a.north_finding else self.call_set_heading()
             if future is not None and future is not True and future.done():
                 self.report_set_heading(future)
                 future = True
