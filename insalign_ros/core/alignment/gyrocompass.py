@@ -154,7 +154,7 @@ class GrowingGyrocompass:
 
     @property
     def swaying(self) -> np.ndarray:
-        """Runs whose interval rates scatter beyond the ARW (angular motion), bool (runs,)."""
+        """Return the runs whose interval rates scatter beyond the ARW (sway), bool (runs,)."""
         T = np.maximum(self.duration_s, 1e-9)
         mean = self.rotvec_b / T[:, None]
         # Variance of the interval rates about their mean, against ARW^2 / interval.
