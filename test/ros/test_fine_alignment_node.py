@@ -530,5 +530,8 @@ def test_node_equals_insalign_align_on_the_same_bag(harness, tmp_path):
         assert np.allclose([v.x, v.y, v.z], summary[key], rtol=0, atol=1e-12), name
     outputs = report.output_arrays(expected['solutions'][-1:])
     assert np.allclose(quat(h.out[-1]), outputs['orientation_xyzw'][0], rtol=0, atol=1e-9)
-    assert np.allclose(h.out[-1].orientation_covariance, outputs['orientation_covariance'][0],
-                       rtol=1e-9, atol=0)
+    # Chunking changes the rounding of the increments (1e-17); the covariance agrees to 1e-9
+    # of its scale (its near-zero off-diagonal terms only to that, not relatively).
+    cov = outputs['orientation_covariance'][0]
+    assert np.allclose(h.out[-1].orientation_covariance, cov, rtol=1e-9,
+                       atol=1e-9 * np.abs(cov).max())
