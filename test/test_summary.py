@@ -37,7 +37,7 @@ JSON_KEYS = [
     'zero_rate_sigma_urad', 'elapsed_s', 'samples', 'rejected_samples', 'stamp_ns', 'moving',
     'motion_events', 'motion_s', 'heading_floor_deg', 'tilt_floor_deg', 'noise_mode',
     'noise_identified', 'assumptions', 'noise_text', 'consistency', 'warnings', 'message',
-    'earth_check']
+    'earth_check', 'heading_bias_limited', 'turn_advice']
 
 
 def test_phase_values_and_words():
