@@ -311,10 +311,13 @@ def test_accelerometer_in_g_never_leaves_coarse():
     assert aligner.samples_rejected == 0
 
 
-def test_turning_imu_never_leaves_coarse():
+def test_rate_beyond_any_gyro_offset_never_leaves_coarse():
+    # 0.5 rad/s (29 deg/s) is beyond any gyro's turn-on offset (rate_offset.MAX_OFFSET_RADPS):
+    # a turn, even with the gravity direction fixed. A constant rate below it is an offset
+    # (issue 14; test_rate_offset.py), a rotation of gravity is motion at any rate.
     t_ns, f_b, w_b = simulate(25.0, 67)
     aligner = StaticAligner(AlignmentConfig(latitude_rad=L))
-    assert aligner.add_samples(t_ns, f_b, w_b + np.array([0.0, 0.0, 0.2])) == []
+    assert aligner.add_samples(t_ns, f_b, w_b + np.array([0.0, 0.0, 0.5])) == []
     assert aligner.phase == solution.PHASE_COARSE
     assert 'rad/s' in aligner.last_error
 

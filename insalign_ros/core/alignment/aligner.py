@@ -32,7 +32,7 @@ import dataclasses
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.alignment import coarse, heading_check
+from insalign_ros.core.alignment import coarse, heading_check, rest_evidence
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.earth_monitor import EarthMonitor
 from insalign_ros.core.alignment.fine_intervals import FineIntervals
@@ -47,8 +47,10 @@ from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
 from insalign_ros.core.ekf import zero_rate
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
 from insalign_ros.core.motion.motion_monitor import MotionMonitor
+from insalign_ros.core.motion.rate_offset import RateOffset
 from insalign_ros.core.nav import frames, strapdown
 from insalign_ros.core.noise.classes import NOISE_CLASSES
+from insalign_ros.core.noise.plausibility import REST_RATE_LIMIT
 from insalign_ros.core.noise.supervisor import NoiseSupervisor
 
 
@@ -91,8 +93,12 @@ class StaticAligner:
         self.rest = RestDecider(
             self.config, self.runs, self._period_ns, self.motion,
             config.with_sensor(max(NOISE_CLASSES.values(), key=lambda c: c.gyro_arw).spec)
-            if self.noise.auto else config)
+            if self.noise.auto else config,
+            RateOffset(config.latitude_rad, REST_RATE_LIMIT, self.runs))
         """Rest decisions: the stationarity detector and the rest checks."""
+        self.rate_offset = self.rest.rate_offset
+        """A constant rate far above any class's bias, gravity fixed: a gyro offset, removed."""
+        self._norm_warned = False  # the coarse window found |f| off g (rest_evidence)
         self._coarse_buffer = CoarseBuffer(config.coarse_duration_s)
         self.true_rate = TrueRate()
         """Sample-and-hold or interpolated input taken back to the sensor's rate."""
@@ -295,16 +301,24 @@ class StaticAligner:
         if t_ns[n_in - 1] < buffer.end_ns:
             return rest
         t_all, f_all, w_all = buffer.joined()
+        dt_all = np.diff(t_all, prepend=t_all[0]) * 1e-9
+        dt_all[0] = dt_all[1:].mean() if t_all.size > 1 else cfg.filter_period_s
+        w_all = self.rate_offset.finish(f_all, w_all, dt_all)
         f_mean, omega_mean = f_all.mean(axis=1), w_all.mean(axis=1)
         problem = self.rest.rest_check(f_mean, omega_mean)
         if problem:
             self.last_error = problem
             buffer.clear()
             return rest
-        dt_all = np.diff(t_all, prepend=t_all[0]) * 1e-9
-        dt_all[0] = dt_all[1:].mean() if t_all.size > 1 else cfg.filter_period_s
-        self._run_config = self.noise.coarse_config(f_all, w_all, dt_all)
-        window = coarse.CoarseWindow(t_all, f_all, w_all, self._run_config)
+        noise_config = self.noise.coarse_config(f_all, w_all, dt_all)
+        window = coarse.CoarseWindow(t_all, f_all, w_all, noise_config)
+        self._run_config, warnings = rest_evidence.data_priors(
+            noise_config, f_mean, omega_mean, self.rate_offset, float(dt_all.sum()),
+            not self.noise.auto, window.angular_motion)
+        self.noise.add_check(warnings)
+        self._norm_warned = any(w.startswith('mean specific force') for w in warnings)
+        if self._run_config is not noise_config:
+            window = coarse.CoarseWindow(t_all, f_all, w_all, self._run_config)
         sway_target = min(cfg.sway_heading_sd_rad, cfg.heading_resolvable_sd_rad)
         if window.angular_motion and window.heading_sd > sway_target:
             needed_s = min(window.duration_needed_s(sway_target),
@@ -360,6 +374,9 @@ class StaticAligner:
         self.noise.start_filter(self._filter)
         if self.noise.auto and self.detector is not None:
             self.rest.rebuild(cfg)  # with the identified noise and priors
+            if window is not None and self._norm_warned:  # the |f| the window measured
+                self.detector.expect_magnitude(np.linalg.norm(window.f_mean, axis=-1),
+                                               cfg.accel_vrw ** 2 / window.duration_s)
         if window is not None and cfg.zero_rate == 'auto' and not window.angular_motion:
             # The coarse window's gyro scatter is the first evidence of the body's stillness.
             dt_s = window.duration_s / max(window.t_ns.size - 1, 1)
@@ -388,6 +405,7 @@ class StaticAligner:
         if batch is None:
             return None
         t_all, f_all, w_all, dt_all, starts, n_done = batch
+        w_raw, w_all = w_all, self.rate_offset.remove(w_all)
         rotvec, dv, duration = strapdown.segment_increments(
             w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts)
         ends = batch.ends
@@ -402,8 +420,12 @@ class StaticAligner:
             at_rest = (self.rest.interval(f_all, w_all, dt_all, starts[k], ends[k] + 1,
                                           (dv[:, k], C_bb[:, k]))
                        if at_rest_all is None else at_rest_all[:, k])
-            solutions.append(self._step(rotvec[:, k], dv[:, k], duration[k], t_all[ends[k]],
-                                        C_bb[:, k], at_rest))
+            rotvec_k, C_bb_k = rotvec[:, k], C_bb[:, k]
+            if self.rate_offset.active:  # the offset's drift, tracked at rest
+                rotvec_k, C_bb_k = self.rate_offset.track(rotvec_k, dv[:, k], duration[k],
+                                                          at_rest)
+            solutions.append(self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]],
+                                        C_bb_k, at_rest))
             if self._filter is None:
                 # A motion reset inside the batch: what follows starts coarse alignment again,
                 # exactly as if it had arrived in later calls. The detector decided the whole
@@ -414,7 +436,7 @@ class StaticAligner:
                         self.rest.interval(f_all, w_all, dt_all, starts[j], ends[j] + 1,
                                            (dv[:, j], C_bb[:, j]))
                 rest = slice(ends[k] + 1, None)
-                return t_all[rest], f_all[:, rest], w_all[:, rest]
+                return t_all[rest], f_all[:, rest], w_raw[:, rest]
         return None
 
     def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None, at_rest=None):
@@ -454,7 +476,8 @@ class StaticAligner:
         f = self._filter
         solution = Solution(
             t_ns=t_ns, phase=PHASE_FINE, C_nb=f.C_nb, P=f.P.copy(),
-            accel_bias_b=f.accel_bias_b, gyro_bias_b=f.gyro_bias_b,
+            accel_bias_b=f.accel_bias_b,
+            gyro_bias_b=f.gyro_bias_b + self.rate_offset.total_b,  # the removed offset too
             velocity_n=result.velocity_n, nis=result.nis, nis_dof=result.nis_dof,
             stationary=stationary, heading_known=f.heading_known,
             heading_aided=f.heading_ref_rad is not None,
@@ -505,11 +528,15 @@ class StaticAligner:
         if data is None:
             return
         t_all, f_all, w_all, dt_all = data
+        w_all = self.rate_offset.remove(w_all)
         rotvec, dv, duration = strapdown.segment_increments(w_all, f_all, dt_all,
                                                             np.array([0]))
         at_rest = self.rest.interval(f_all, w_all, dt_all, 0, t_all.size)
         self.noise.unqueued_step()
-        self._step(rotvec[:, 0], dv[:, 0], duration[0], t_all[-1], at_rest=at_rest)
+        rotvec_b, C_bb = rotvec[:, 0], None
+        if self.rate_offset.active:
+            rotvec_b, C_bb = self.rate_offset.track(rotvec_b, dv[:, 0], duration[0], at_rest)
+        self._step(rotvec_b, dv[:, 0], duration[0], t_all[-1], C_bb, at_rest)
 
 
 def _rot_from_rph(rph_rad, runs):

@@ -22,11 +22,14 @@ a bag's intervals in one call), and whether a window's mean force and rate can b
 
 import numpy as np
 
+from insalign_ros.core.alignment.rest_evidence import (gravity_problem, MAX_NORM_ERROR,
+                                                      norm_error_sd)
 from insalign_ros.core.motion.stationarity import StationarityDetector
 from insalign_ros.core.nav import earth
 
-GRAVITY_TOLERANCE = 0.05
-"""Relative: the mean specific force must be within 5 % of normal gravity."""
+GRAVITY_TOLERANCE = MAX_NORM_ERROR
+"""Relative: the mean specific force must be within 12 % of normal gravity (issue 14: real
+uncalibrated units are off by percents; rest_evidence warns and widens the priors)."""
 MAX_REST_RATE = 0.05
 """Mean angular rate above which the window is motion, or not in rad/s [rad/s]."""
 
@@ -40,19 +43,33 @@ class RestDecider:
     window's detector windows.
     """
 
-    def __init__(self, config, runs: int, period_ns: int, motion, detector_config=None):
-        """Create the decider; the detector is built from ``detector_config`` (else config)."""
+    def __init__(self, config, runs: int, period_ns: int, motion, detector_config=None,
+                 rate_offset=None):
+        """
+        Create the decider; the detector is built from ``detector_config`` (else config).
+
+        ``rate_offset`` (a :class:`~insalign_ros.core.motion.rate_offset.RateOffset`, optional)
+        takes a constant gyro offset out of the coarse window's rates before the detector.
+        """
         self.config = config
         self.runs = int(runs)
         self.period_ns = int(period_ns)
         self.motion = motion
+        self.rate_offset = rate_offset
         self.detector = None
-        self.rebuild(config if detector_config is None else detector_config)
+        self.rebuild(config if detector_config is None else detector_config, coarse=True)
 
-    def rebuild(self, cfg):
-        """Build the detector with the noise and priors of ``cfg`` (None when it is off)."""
+    def rebuild(self, cfg, coarse=False):
+        """
+        Build the detector with the noise and priors of ``cfg`` (None when it is off).
+
+        ``coarse``: before a coarse window has measured |f|, it may be off g by an uncalibrated
+        scale error (rest_evidence.norm_error_sd).
+        """
+        accel_bias_sd = (max(cfg.accel_bias_sd, norm_error_sd(cfg)) if coarse
+                         else cfg.accel_bias_sd)
         self.detector = None if not cfg.stationarity_detector else StationarityDetector(
-            cfg.accel_vrw, cfg.gyro_arw, cfg.accel_bias_sd, cfg.gyro_bias_sd, cfg.latitude_rad,
+            cfg.accel_vrw, cfg.gyro_arw, accel_bias_sd, cfg.gyro_bias_sd, cfg.latitude_rad,
             cfg.height_m, cfg.stationarity_false_alarm, cfg.rest_max_rate_radps,
             cfg.zupt_sigma_mps, self.runs)
 
@@ -63,10 +80,9 @@ class RestDecider:
         ``f_mean`` FRD [m/s^2] must be gravity, ``omega_mean`` FRD [rad/s] below MAX_REST_RATE.
         """
         g = earth.normal_gravity(self.config.latitude_rad, self.config.height_m)
-        f_norm = float(np.max(np.abs(np.linalg.norm(f_mean, axis=-1) - g)))
-        if f_norm > GRAVITY_TOLERANCE * g:
-            return (f'mean specific force is {np.linalg.norm(f_mean[0]):.3f} m/s^2, not gravity '
-                    f'({g:.3f}): accelerations must be m/s^2 with gravity included (REP-145)')
+        problem = gravity_problem(f_mean, g)
+        if problem:
+            return problem
         if float(np.max(np.linalg.norm(omega_mean, axis=-1))) > MAX_REST_RATE:
             return (f'mean angular rate is {np.linalg.norm(omega_mean[0]):.4f} rad/s: the IMU '
                     'is turning, or rates are not in rad/s')
@@ -93,7 +109,10 @@ class RestDecider:
             dt = np.diff(t_all[lo - 1:hi]) * 1e-9
             if self.rest_check(f_all[:, lo:hi].mean(axis=1), np.zeros((self.runs, 3))):
                 continue  # not gravity at all (units): the rest check of the window says so
-            decision = self.detector.window(f_all[:, lo:hi], w_all[:, lo:hi], dt)
+            w = w_all[:, lo:hi]
+            if self.rate_offset is not None:
+                w = self.rate_offset.probe(f_all[:, lo:hi], w, dt)
+            decision = self.detector.window(f_all[:, lo:hi], w, dt)
             moving = not decision.at_rest.all()
             self.motion.coarse_window(t_all[lo - 1], t_all[hi - 1], moving)
             if moving:

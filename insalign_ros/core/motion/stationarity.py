@@ -132,6 +132,17 @@ class StationarityDetector:
         self._g_ref_var = np.full(self.runs, self._accel_bias2)
         self._rest_time_s = np.zeros(self.runs)
 
+    def expect_magnitude(self, norm, variance):
+        """
+        Start the rest magnitude |f| from a known value [m/s^2] (runs,) and its variance.
+
+        A coarse window at rest has measured it: an uncalibrated accelerometer is off g by
+        percents, and the first window must not be called moving for that.
+        """
+        self._g_ref = np.broadcast_to(np.asarray(norm, dtype=float), (self.runs,)).copy()
+        self._g_ref_var = np.broadcast_to(np.asarray(variance, dtype=float),
+                                          (self.runs,)).copy()
+
     def snapshot(self) -> dict:
         """
         Return the detector's state; :meth:`restore` goes back to it.

@@ -43,6 +43,8 @@ NOISE_MARGIN = 10.0
 GIVEN_MISMATCH = 3.0
 """Identified white noise this many times the given figure warns (noise given)."""
 _MAX_GYRO_BIAS = max(c.gyro_bias_sd for c in NOISE_CLASSES.values())
+REST_RATE_LIMIT = RATE_MARGIN * _MAX_GYRO_BIAS
+"""Rest rate beyond Earth rate that no class's gyro bias explains [rad/s]."""
 _MAX_ARW = max(c.gyro_arw for c in NOISE_CLASSES.values())
 _MAX_VRW = max(c.accel_vrw for c in NOISE_CLASSES.values())
 

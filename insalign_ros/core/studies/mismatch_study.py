@@ -36,7 +36,7 @@ import numpy as np
 from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.nav import frames, imu_errors
-from insalign_ros.core.sim import imu_sim
+from insalign_ros.core.sim import imu_sim, presets, sensor_errors
 from insalign_ros.core.studies.montecarlo import ratio_band
 
 LATITUDE_DEG = 35.7
@@ -59,9 +59,12 @@ CASES = {
         sway_amplitude_rad=tuple(math.radians(a) for a in (0.5, 0.5, 0.2)),
         sway_frequency_hz=0.1)),
 }
+CASES.update({f'preset {name}': (name, None) for name in presets.PRESETS})
 """Study name -> (simulator grade, disturbances). The random vibration is the issue's bag
 (0.2 m/s^2 and 0.005 deg/s per sample at 100 Hz), the sinusoidal one an engine at 25 Hz, the
-sway a wave motion of 0.5/0.5/0.2 deg at 0.1 Hz."""
+sway a wave motion of 0.5/0.5/0.2 deg at 0.1 Hz. ``preset NAME`` (disturbances None): a real
+part of :mod:`insalign_ros.core.sim.presets`, its real errors drawn per run (the time-tag
+jitter of the first run is the shared time base's)."""
 
 
 @dataclasses.dataclass
@@ -102,7 +105,11 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
     FRD, and the true rph (runs, n, 3) [rad].
     """
     grade, disturbances = CASES[name]
-    spec = imu_errors.GRADES[grade]
+    real = None
+    if disturbances is None:
+        spec, real = presets.preset(grade)
+    else:
+        spec = imu_errors.GRADES[grade]
     site = imu_sim.Site(math.radians(LATITUDE_DEG))
     seeds = np.random.SeedSequence(seed).spawn(runs + 1)
     rng = np.random.default_rng(seeds[0])
@@ -111,12 +118,19 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
     n = int(round(duration_s * rate_hz)) + 1
     f_b, omega, rph_true = [], [], []
     for k in range(runs):
+        run_rng = np.random.default_rng(seeds[k + 1])
         data = imu_sim.simulate_static_imu(site, np.radians(rph[k]), n / rate_hz, rate_hz, spec,
-                                           np.random.default_rng(seeds[k + 1]), disturbances)
-        f_b.append(data.f_b)
-        omega.append(data.omega_ib_b)
+                                           run_rng, disturbances)
+        f_run, w_run = data.f_b, data.omega_ib_b
+        if real is not None:
+            jitter_s, f_run, w_run = sensor_errors.apply(real, data.t_s, f_run, w_run, run_rng)
+            jitter = jitter_s if k == 0 else jitter
+        f_b.append(f_run)
+        omega.append(w_run)
         rph_true.append(data.rph_true)
     t_ns = T0_NS + np.round(np.arange(n) * (1e9 / rate_hz)).astype(np.int64)
+    if real is not None and real.stamp_jitter_s:
+        t_ns = t_ns + np.round(jitter * 1e9).astype(np.int64)
     return t_ns, np.stack(f_b), np.stack(omega), np.stack(rph_true)
 
 

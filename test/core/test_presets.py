@@ -1,0 +1,71 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""Presets of real parts and their real errors (issue 14, item 6)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from insalign_ros.core.sim import imu_sim, presets, sensor_errors
+from insalign_ros.core.studies import mismatch_study
+
+DEG = math.pi / 180.0
+
+
+def record(name, seed, duration_s=20.0, rate_hz=100.0):
+    spec, real = presets.preset(name)
+    data = imu_sim.simulate_static_imu(imu_sim.Site(0.6), np.radians([1.0, -2.0, 30.0]),
+                                       duration_s, rate_hz, spec, seed)
+    return data, real, sensor_errors.apply(real, data.t_s, data.f_b, data.omega_ib_b,
+                                           np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize('name', sorted(presets.PRESETS))
+def test_every_preset_is_valid_and_in_the_mismatch_study(name):
+    spec, real = presets.preset(name)
+    spec.validate()
+    assert f'preset {name}' in mismatch_study.CASES
+
+
+def test_consumer_preset_has_deg_per_s_offsets_and_percent_norm_errors():
+    offsets, norms = [], []
+    for seed in range(40):
+        data, _, (_, f_b, w_b) = record('xsens-dot', seed, 2.0)
+        offsets.append((w_b - data.omega_ib_b).mean(axis=0))
+        norms.append(np.linalg.norm(f_b.mean(axis=0)) / np.linalg.norm(data.f_b.mean(axis=0)))
+    # 1.5 deg/s per axis and 1.5 % scale (chi-square 120 / 40 dof bands, 99.9 %).
+    assert 1.2 * DEG < np.sqrt(np.mean(np.square(offsets))) < 1.9 * DEG
+    assert 0.008 < np.std(norms) < 0.025
+
+
+def test_industrial_preset_is_quantized_to_its_lsb():
+    _, real, (_, f_b, w_b) = record('adis16405', 1)
+    steps = w_b / real.gyro_lsb_radps
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-9)
+    assert np.unique(np.round(steps[:, 0])).size > 10  # noise spans many LSBs
+    accel_steps = f_b / real.accel_lsb_mps2
+    np.testing.assert_allclose(accel_steps, np.round(accel_steps), atol=1e-9)
+
+
+def test_vibration_line_at_a_non_integer_frequency():
+    data, real, (_, f_b, _) = record('hg4930', 2, 40.0)
+    freq, psd = signal.welch(f_b[:, 0] - data.f_b[:, 0], fs=100.0, nperseg=1024)
+    assert freq[np.argmax(psd)] == pytest.approx(17.3, abs=0.1)
+
+
+def test_time_tag_jitter_over_a_regular_clock():
+    _, real, (jitter, _, _) = record('xsens-dot', 3)
+    assert np.std(jitter) == pytest.approx(real.stamp_jitter_s, rel=0.1)

@@ -1,0 +1,164 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""A constant rate is not motion; a rotation of gravity is (issue 14, items 1-3)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from helpers import stamps_ns
+from insalign_ros.core.alignment.aligner import StaticAligner
+from insalign_ros.core.alignment.rest_evidence import gravity_problem
+from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.core.motion.rate_offset import RateOffset
+from insalign_ros.core.nav import earth, frames, imu_errors
+from insalign_ros.core.sim import imu_sim
+
+DEG = math.pi / 180.0
+L = 32.8 * DEG
+RATE = 100.0
+RPH = np.array([-1.0, 2.0, 40.0]) * DEG
+MEMS = imu_errors.GRADES['mems']
+
+
+def mems_record(duration_s, seed, offset_dps=(0.0, 0.0, 0.0), accel_scale=(1.0, 1.0, 1.0),
+                accel_bias=(0.0, 0.0, 0.0)):
+    data = imu_sim.simulate_static_imu(imu_sim.Site(L), RPH, duration_s, RATE, MEMS, seed)
+    f_b = data.f_b * np.asarray(accel_scale) + np.asarray(accel_bias)
+    w_b = data.omega_ib_b + np.asarray(offset_dps) * DEG
+    return stamps_ns(data.t_s.size, RATE), f_b, w_b, data
+
+
+def tilt_errors_over_sigma(solution):
+    roll, pitch, _ = frames.rph_from_rot_nb(solution.rot_nb)
+    P = solution.phi_cov_n[0]
+    return (abs(float(roll[0]) - RPH[0]) / math.sqrt(P[0, 0]),
+            abs(float(pitch[0]) - RPH[1]) / math.sqrt(P[1, 1]))
+
+
+@pytest.mark.parametrize('offset_dps, seed', [
+    ((3.10, -1.05, 0.94), 1), ((10.0, 0.0, 0.0), 2), ((0.0, -7.0, 7.0), 3)])
+def test_constant_offset_is_estimated_removed_and_named(offset_dps, seed):
+    t_ns, f_b, w_b, data = mems_record(60.0, seed, offset_dps)
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    solutions = aligner.add_samples(t_ns, f_b, w_b)
+    assert solutions and aligner.resets == 0
+    last = solutions[-1]
+    assert not last.heading_known
+    # The offset removed is the mean rate less the vertical Earth rate: the added offset, the
+    # turn-on bias and the horizontal Earth rate (the part a heading would resolve), to the
+    # noise of a 10-s mean (0.3 deg/sqrt(h): 0.0016 deg/s; 5 sigma).
+    omega_ie_b = frames.rot_nb_from_rph(*RPH).inv().apply(earth.omega_ie_n(L))
+    up_b = -frames.rot_nb_from_rph(*RPH).inv().apply([0.0, 0.0, 1.0])
+    expected = (np.asarray(offset_dps) * DEG + data.gyro_bias_b[0]
+                + omega_ie_b - np.dot(omega_ie_b, up_b) * up_b)
+    np.testing.assert_allclose(aligner.rate_offset.offset_b[0], expected, atol=0.008 * DEG)
+    text = [w for w in aligner.noise.warnings if w.startswith('uncalibrated gyro offset')]
+    named = [float(v) for v in text[0].split('(')[1].split(')')[0].split(',')]
+    np.testing.assert_allclose(named, frames.flu_from_frd(expected) / DEG, atol=0.006)
+    # The reported gyro bias is the whole offset; the tilt is honest.
+    np.testing.assert_allclose(last.gyro_bias_b[0], expected, atol=0.01 * DEG)
+    assert max(tilt_errors_over_sigma(last)) < 3.0
+
+
+def test_offset_removal_is_chunking_invariant():
+    t_ns, f_b, w_b, _ = mems_record(30.0, 4, (2.0, 1.0, -3.0))
+    whole = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    a = whole.add_samples(t_ns, f_b, w_b)
+    chunked = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    b = []
+    for k in range(0, t_ns.size, 37):
+        b += chunked.add_samples(t_ns[k:k + 37], f_b[k:k + 37], w_b[k:k + 37])
+    assert len(a) == len(b) > 0
+    np.testing.assert_allclose(b[-1].C_nb, a[-1].C_nb, atol=1e-12)
+    np.testing.assert_allclose(chunked.rate_offset.total_b, whole.rate_offset.total_b,
+                               atol=1e-15)
+
+
+def rotating_record(rate_radps, duration_s=20.0, seed=5):
+    """Simulate a body rolling at a constant rate: gravity turns in the body, the gyro agrees."""
+    n = int(duration_s * RATE)
+    t_s = np.arange(1, n + 1) / RATE
+    rot_nb = frames.rot_nb_from_rph(RPH[0] + rate_radps * t_s, np.full(n, RPH[1]),
+                                    np.full(n, RPH[2]))
+    f_b = rot_nb.inv().apply(-earth.gravity_n(L))
+    w_b = rot_nb.inv().apply(earth.omega_ie_n(L)) + np.array([rate_radps, 0.0, 0.0])
+    rng = np.random.default_rng(seed)
+    f_b = f_b + rng.normal(0.0, MEMS.accel_noise_sd(RATE), f_b.shape)
+    w_b = w_b + rng.normal(0.0, MEMS.gyro_noise_sd(RATE), w_b.shape)
+    return stamps_ns(n, RATE), f_b, w_b
+
+
+@pytest.mark.parametrize('rate_dps', [0.5, 2.0, 10.0])
+def test_a_rotation_of_gravity_is_not_an_offset(rate_dps):
+    t_ns, f_b, w_b = rotating_record(rate_dps * DEG)
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    solutions = aligner.add_samples(t_ns, f_b, w_b)
+    assert not aligner.rate_offset.active
+    assert not any(w.startswith('uncalibrated gyro offset') for w in aligner.noise.warnings)
+    if rate_dps > 1.7:  # above rest_max_rate_radps: motion (slower turns are sway, rest)
+        assert solutions == []
+        assert 'moving' in aligner.last_error
+
+
+def test_probe_tells_an_offset_from_a_turn():
+    dt = np.full(100, 1.0 / RATE)
+    _, f_turn, w_turn = rotating_record(2.0 * DEG, 1.0)
+    probe = RateOffset(L, 1e-4)
+    probe.probe(f_turn[None], w_turn[None], dt)
+    assert not probe.active
+    _, f_still, w_still, _ = mems_record(1.0, 6, (2.0, 0.0, 0.0))
+    probe.probe(f_still[None], w_still[None], dt)
+    assert probe.active
+    assert probe.offset_b[0, 0] == pytest.approx(2.0 * DEG, abs=0.05 * DEG)
+
+
+def test_paper_grade_has_no_offset_to_remove():
+    data = imu_sim.simulate_static_imu(imu_sim.Site(L), RPH, 30.0, RATE,
+                                       imu_errors.GRADES['paper'], 7)
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    assert aligner.add_samples(stamps_ns(data.t_s.size, RATE), data.f_b, data.omega_ib_b)
+    assert not aligner.rate_offset.active
+    assert not any('offset' in w or 'specific force' in w for w in aligner.noise.warnings)
+
+
+@pytest.mark.parametrize('norm, words', [(0.2, 'near 0'), (1.0, 'in g instead of m/s^2'),
+                                         (19.5, 'near 2 g'), (11.4, 'beyond any'),
+                                         (10.9, ''), (8.7, '')])
+def test_only_what_cannot_be_specific_force_is_refused(norm, words):
+    problem = gravity_problem(np.array([[0.0, 0.0, -norm]]), 9.795)
+    assert (words in problem) if words else problem == ''
+
+
+def test_norm_error_of_eight_percent_aligns_with_a_covering_tilt_sigma():
+    # Vertical scale error +8 %, horizontal biases of the same order: the tilt sigma covers
+    # them (assumed uncalibrated), roll/pitch within 3 sigma, the size warned.
+    g = earth.normal_gravity(L)
+    t_ns, f_b, w_b, _ = mems_record(60.0, 8, (1.0, 2.0, 0.5), accel_scale=(1.0, 1.0, 1.08),
+                                    accel_bias=(0.5, -0.4, 0.0))
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    solutions = aligner.add_samples(t_ns, f_b, w_b)
+    assert solutions and aligner.resets == 0
+    norm = np.linalg.norm(f_b.mean(axis=0))
+    text = [w for w in aligner.noise.warnings if w.startswith('mean specific force')]
+    assert text and f'{100.0 * (norm / g - 1.0):+.1f} %' in text[0]
+    assert 'assumed as large on the horizontal' in text[0]
+    P = solutions[-1].phi_cov_n[0]
+    assert math.sqrt(P[0, 0]) > 0.8 * 0.08 * g / g  # ~ the norm error over g [rad]
+    assert max(tilt_errors_over_sigma(solutions[-1])) < 3.0
+    # Calibrated figures given: the user's prior stays, the warning says so.
+    given = StaticAligner(AlignmentConfig(latitude_rad=L).with_sensor(MEMS))
+    assert given.add_samples(t_ns, f_b, w_b)
+    assert any('taken as calibrated' in w for w in given.noise.warnings)
