@@ -40,7 +40,7 @@ def run(args) -> int:
 
     config = study.given_paper_config() if args.given_paper else None
     results = []
-    for name in study.CASES:
+    for name in study.ALL_CASES:
         results.append(study.run_case(name, args.runs, args.duration_s, args.rate_hz,
                                       args.seed, config, args.zero_rate))
         print(f'{name}: done', flush=True)

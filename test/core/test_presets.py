@@ -37,7 +37,7 @@ def record(name, seed, duration_s=20.0, rate_hz=100.0):
 def test_every_preset_is_valid_and_in_the_mismatch_study(name):
     spec, real = presets.preset(name)
     spec.validate()
-    assert f'preset {name}' in mismatch_study.CASES
+    assert f'preset {name}' in mismatch_study.ALL_CASES
 
 
 def test_consumer_preset_has_deg_per_s_offsets_and_percent_norm_errors():
@@ -69,3 +69,23 @@ def test_vibration_line_at_a_non_integer_frequency():
 def test_time_tag_jitter_over_a_regular_clock():
     _, real, (jitter, _, _) = record('xsens-dot', 3)
     assert np.std(jitter) == pytest.approx(real.stamp_jitter_s, rel=0.1)
+
+
+_PESSIMISTIC = pytest.mark.xfail(strict=True, reason=(
+    'uncalibrated part: the tilt sigma assumes horizontal accelerometer errors as large as '
+    '|f| - g (issue 14, item 3), larger than the preset\'s, so RMS(error/sigma) is below the '
+    'band (8 runs of 120 s: 0.2-0.4); docs/real_imus.md'))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('case', [
+    pytest.param(c, marks=_PESSIMISTIC) if c in ('preset xsens-dot', 'preset adis16405') else c
+    for c in mismatch_study.PRESET_CASES])
+def test_preset_mismatch_monte_carlo(case):
+    """Run 50 runs of 600 s per preset, no grade given: in the 95 % band, <= 4 sigma, 0 restarts."""
+    result = mismatch_study.run_case(case, runs=50, duration_s=600.0, seed=1)
+    tested = 3 if result.heading_known else 2
+    low, high = result.band
+    assert result.resets == 0, result
+    assert np.all((result.rms_ratio[:tested] >= low) & (result.rms_ratio[:tested] <= high))
+    assert np.all(result.max_ratio[:tested] <= 4.0), result

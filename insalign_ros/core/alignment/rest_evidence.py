@@ -37,7 +37,7 @@ MAX_NORM_ERROR = 0.12
 _WARN_NORM_ERROR = 0.005
 """Relative norm errors above this and 3 sigma of the accelerometer bias prior are warned
 (0.5 % = 5 mg, the noisiest class's turn-on bias)."""
-_NOISE_Z = 3.0
+_NOISE_Z = 5.0
 """Mean rates beyond this many sigmas of their noise count as a bias the data show."""
 ACCEL_WANDER_S = 3600.0
 """An uncalibrated MEMS accelerometer's bias walks through its turn-on spread within this

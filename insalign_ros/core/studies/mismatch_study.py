@@ -59,12 +59,15 @@ CASES = {
         sway_amplitude_rad=tuple(math.radians(a) for a in (0.5, 0.5, 0.2)),
         sway_frequency_hz=0.1)),
 }
-CASES.update({f'preset {name}': (name, None) for name in presets.PRESETS})
 """Study name -> (simulator grade, disturbances). The random vibration is the issue's bag
 (0.2 m/s^2 and 0.005 deg/s per sample at 100 Hz), the sinusoidal one an engine at 25 Hz, the
-sway a wave motion of 0.5/0.5/0.2 deg at 0.1 Hz. ``preset NAME`` (disturbances None): a real
-part of :mod:`insalign_ros.core.sim.presets`, its real errors drawn per run (the time-tag
-jitter of the first run is the shared time base's)."""
+sway a wave motion of 0.5/0.5/0.2 deg at 0.1 Hz. In :data:`PRESET_CASES`, ``preset NAME``
+(disturbances None) is a real part, its real errors drawn per run (the time-tag jitter of the
+first run is the shared time base's)."""
+PRESET_CASES = {f'preset {name}': (name, None) for name in presets.PRESETS}
+"""The real parts of :mod:`insalign_ros.core.sim.presets` (issue 14, item 6)."""
+ALL_CASES = {**CASES, **PRESET_CASES}
+"""Every case ``insalign mismatch`` runs: the grades and disturbances, then the presets."""
 
 
 @dataclasses.dataclass
@@ -104,7 +107,7 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
     Per-run records with random attitudes: stamps (n,), f_b and omega_ib_b (runs, n, 3)
     FRD, and the true rph (runs, n, 3) [rad].
     """
-    grade, disturbances = CASES[name]
+    grade, disturbances = ALL_CASES[name]
     real = None
     if disturbances is None:
         spec, real = presets.preset(grade)
