@@ -73,7 +73,7 @@ def test_time_tag_jitter_over_a_regular_clock():
 
 _PESSIMISTIC = pytest.mark.xfail(strict=True, reason=(
     'uncalibrated part: the tilt sigma assumes horizontal accelerometer errors as large as '
-    '|f| - g (issue 14, item 3), larger than the preset\'s, so RMS(error/sigma) is below the '
+    "|f| - g (issue 14, item 3), larger than the preset's, so RMS(error/sigma) is below the "
     'band (8 runs of 120 s: 0.2-0.4); docs/real_imus.md'))
 
 
@@ -82,7 +82,7 @@ _PESSIMISTIC = pytest.mark.xfail(strict=True, reason=(
     pytest.param(c, marks=_PESSIMISTIC) if c in ('preset xsens-dot', 'preset adis16405') else c
     for c in mismatch_study.PRESET_CASES])
 def test_preset_mismatch_monte_carlo(case):
-    """Run 50 runs of 600 s per preset, no grade given: in the 95 % band, <= 4 sigma, 0 restarts."""
+    """Run 50 runs of 600 s per preset, no grade given: 95 % band, <= 4 sigma, no restart."""
     result = mismatch_study.run_case(case, runs=50, duration_s=600.0, seed=1)
     tested = 3 if result.heading_known else 2
     low, high = result.band

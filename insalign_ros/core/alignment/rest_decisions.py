@@ -23,7 +23,7 @@ a bag's intervals in one call), and whether a window's mean force and rate can b
 import numpy as np
 
 from insalign_ros.core.alignment.rest_evidence import (gravity_problem, MAX_NORM_ERROR,
-                                                      norm_error_sd)
+                                                       norm_error_sd)
 from insalign_ros.core.motion.stationarity import StationarityDetector
 from insalign_ros.core.nav import earth
 

@@ -34,7 +34,8 @@ PRESETS = {
     'xsens-dot': (ImuErrorSpec(
         accel_bias_sd=5.0 * units.MILLI_G, accel_vrw=0.06 * units.MPS_PER_SQRT_HOUR,
         gyro_bias_sd=36.0 * units.DEG_PER_HOUR, gyro_arw=0.3 * units.DEG_PER_SQRT_HOUR,
-        accel_bias_instability=0.1 * units.MILLI_G, gyro_bias_instability=10.0 * units.DEG_PER_HOUR,
+        accel_bias_instability=0.1 * units.MILLI_G,
+        gyro_bias_instability=10.0 * units.DEG_PER_HOUR,
         bias_correlation_time_s=300.0), RealErrors(
         gyro_offset_sd_radps=1.5 * units.DEG, accel_scale_sd=0.015,
         accel_offset_sd_mps2=10.0 * units.MILLI_G, warmup_gyro_radps=0.02 * units.DEG,

@@ -120,6 +120,7 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
                            rng.uniform(0.0, 360.0, runs)])
     n = int(round(duration_s * rate_hz)) + 1
     f_b, omega, rph_true = [], [], []
+    jitter = np.zeros(n)
     for k in range(runs):
         run_rng = np.random.default_rng(seeds[k + 1])
         data = imu_sim.simulate_static_imu(site, np.radians(rph[k]), n / rate_hz, rate_hz, spec,
@@ -127,7 +128,8 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
         f_run, w_run = data.f_b, data.omega_ib_b
         if real is not None:
             jitter_s, f_run, w_run = sensor_errors.apply(real, data.t_s, f_run, w_run, run_rng)
-            jitter = jitter_s if k == 0 else jitter
+            if k == 0:
+                jitter = jitter_s
         f_b.append(f_run)
         omega.append(w_run)
         rph_true.append(data.rph_true)
