@@ -303,7 +303,7 @@ class StaticAligner:
         t_all, f_all, w_all = buffer.joined()
         dt_all = np.diff(t_all, prepend=t_all[0]) * 1e-9
         dt_all[0] = dt_all[1:].mean() if t_all.size > 1 else cfg.filter_period_s
-        w_all = self.rate_offset.finish(f_all, w_all, dt_all)
+        w_raw, w_all = w_all, self.rate_offset.finish(f_all, w_all, dt_all)
         f_mean, omega_mean = f_all.mean(axis=1), w_all.mean(axis=1)
         problem = self.rest.rest_check(f_mean, omega_mean)
         if problem:
@@ -327,7 +327,8 @@ class StaticAligner:
             if end_ns > int(t_all[-1]):
                 buffer.end_ns = end_ns
                 return rest
-        checked = self.earth.window(f_all, w_all, window.duration_s, self._run_config,
+        # The Earth check sees the rates as measured (an offset removed is its finding too).
+        checked = self.earth.window(f_all, w_raw, window.duration_s, self._run_config,
                                     window.angular_motion, cfg.latitude_known,
                                     self._identified_arw())
         self.noise.add_check(checked.warnings, checked.fields())

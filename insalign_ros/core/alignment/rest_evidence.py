@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from insalign_ros.core.nav import earth, units
+from insalign_ros.core.noise import classes as noise_classes
 
 MAX_NORM_ERROR = 0.12
 """Largest relative error of ``|mean f|`` aligned (a 10 % scale error and some bias)."""
@@ -116,7 +117,9 @@ def data_priors(config, f_mean_b, omega_mean_b, rate_offset, duration_s, calibra
     accel_rw = config.accel_bias_rw
     if rate_offset.active:
         gyro_sd = max(gyro_sd, earth.OMEGA_IE)
-        warnings.append(rate_offset.warning())
+        cls = noise_classes.classify(config.gyro_arw)
+        warnings.append(f'{rate_offset.warning()}; beyond the prior of the {cls.name} class '
+                        f'({config.gyro_bias_sd / units.DEG_PER_HOUR:.3g} deg/h)')
         if not warnings[0].startswith('mean specific force'):  # an uncalibrated unit: say it
             worst = float(norms[np.argmax(np.abs(norms - g))])
             warnings.insert(0, f'mean specific force {worst:.3f} m/s^2 is '
@@ -124,15 +127,6 @@ def data_priors(config, f_mean_b, omega_mean_b, rate_offset, duration_s, calibra
                                f'({g:.3f}): within the accelerometer bias prior')
         if not calibrated:
             accel_rw = max(accel_rw, max(accel_sd, norm_error) / math.sqrt(ACCEL_WANDER_S))
-    elif not angular_motion:
-        noise = config.gyro_arw / math.sqrt(max(duration_s, 1e-9))
-        shown = float(np.max(rate_offset.excess_radps(f_mean_b, omega_mean_b)))
-        shown -= _NOISE_Z * noise
-        if shown > 3.0 * gyro_sd:
-            gyro_sd = shown
-            warnings.append(f'gyro bias prior widened to {shown / units.DEG_PER_HOUR:.3g} deg/h: '
-                            'the rest rate shows that much beyond Earth rate, more than the '
-                            f'{config.gyro_bias_sd / units.DEG_PER_HOUR:.3g} deg/h assumed')
     if (accel_sd, gyro_sd, accel_rw) != (config.accel_bias_sd, config.gyro_bias_sd,
                                          config.accel_bias_rw):
         config = dataclasses.replace(config, accel_bias_sd=accel_sd, gyro_bias_sd=gyro_sd,
