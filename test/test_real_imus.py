@@ -93,8 +93,8 @@ def align_slice(n_samples):
     """Align the first ``n_samples`` of the ADIS16405 record; return (summary, mean f FLU)."""
     from insalign_ros.cli.align import align_arrays
     from insalign_ros.options import align as align_options
-    args = build_parser('align').parse_args(['align', str(REAL / ADIS), '--latitude-deg',
-                                      str(CALGARY_DEG)])
+    args = build_parser('align').parse_args(
+        ['align', str(REAL / ADIS), '--latitude-deg', str(CALGARY_DEG)])
     config = align_options.alignment_config(align_options.values_from_args(args))
     f_mean, data = mean_force_flu(REAL / ADIS, n_samples)
     n = slice(0, n_samples)
