@@ -153,21 +153,46 @@ class CheckedImuStream:
     def __init__(self, path, topic=None, fields=None, frame_id=None):
         """Open the bag (``BagReadError`` names what is wrong); ``fields`` as ImuStream's."""
         from insalign_ros.bag.imu_stream import ImuStream
-        self._frame_id = frame_id
+        self._path, self._topic, self._frame_id = path, topic, frame_id
         self._whole = None
         self._checks = []
         self._ids = collections.Counter()
         try:
             self._stream = ImuStream(path, topic, fields)
         except BagReadError:
-            self._whole = _read_message_compressed(path, topic)
-            if self._whole is None:
+            if not self._read_whole():
                 raise
-            self._stream = None
-            self._report = ReadReport(path=str(path), topic=topic or '', type_name=IMU_TYPE,
-                                      message_count=int(self._whole['stamp_ns'].size),
-                                      finalized=True)
-            self._checks.append(_MESSAGE_COMPRESSED)
+
+    def _read_whole(self) -> bool:
+        """Read a message-compressed bag whole; False if it is not one."""
+        self._whole = _read_message_compressed(self._path, self._topic)
+        if self._whole is None:
+            return False
+        self._stream = None
+        self._report = ReadReport(path=str(self._path), topic=self._topic or '',
+                                  type_name=IMU_TYPE,
+                                  message_count=int(self._whole['stamp_ns'].size),
+                                  finalized=True)
+        self._checks.append(_MESSAGE_COMPRESSED)
+        return True
+
+    def _batches(self):
+        """Yield the stream's batches; a bag whose messages are zstd frames is read whole."""
+        if self._stream is None:
+            yield self._whole
+            return
+        batches = iter(self._stream)
+        try:
+            first = next(batches)
+        except StopIteration:
+            return
+        except BagReadError:
+            if not self._read_whole():
+                raise
+            yield self._whole
+            return
+        yield first
+        yield from batches
 
     @property
     def report(self) -> ReadReport:
@@ -186,7 +211,7 @@ class CheckedImuStream:
 
     def __iter__(self):
         """Yield the checked batches in log-time order."""
-        for arrays in ([self._whole] if self._stream is None else self._stream):
+        for arrays in self._batches():
             ids = arrays['frame_id']
             self._ids.update([ids] if isinstance(ids, str) else ids)
             if self._frame_id is None and len(self._ids) > 1:
