@@ -23,8 +23,16 @@ Modules:
   their cursors.
 - ``fine_intervals``: The fine filter's interval clock: samples buffered until their filter
   interval is complete.
+- ``fine_solution``: The fine phase's solutions: one Solution per filter step, and whether it is
+  aligned.
+- ``fine_start``: The hand-over from coarse to fine alignment: the filter's initial attitude and
+  priors.
+- ``heading_requests``: The aligner's heading requests: a known or measured heading, checked
+  before it is applied.
 - ``input_gate``: Defined reactions to bad IMU input, shared by the live node and offline
   alignment.
+- ``rate_checks``: The aligner's gyro-rate glue: a removed rate offset tracked, the Earth-rate
+  check fed.
 - ``rest_decisions``: The aligner's rest decisions: the stationarity detector, and the rest
   checks of the means.
 - ``solution``: A snapshot of the alignment after one filter step, with derived angles and sigmas.

@@ -24,31 +24,31 @@ This is the one object the live node, offline bag alignment and the Monte Carlo 
 
 The phases only: rest is decided by ``rest_decisions``, the coarse window kept by
 ``coarse_window``, the filter intervals (fixed in integer nanoseconds, so chunking the input
-does not change the result) by ``fine_intervals``.
+does not change the result) by ``fine_intervals``; the hand-over, heading aiding, rate glue
+and solutions by ``fine_start``, ``heading_requests``, ``rate_checks``, ``fine_solution``.
 """
-
-import dataclasses
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.alignment import coarse, heading_check, rest_evidence
+from insalign_ros.core.alignment import coarse, fine_start, rest_evidence
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.earth_monitor import EarthMonitor
 from insalign_ros.core.alignment.fine_intervals import FineIntervals
+from insalign_ros.core.alignment.fine_solution import SolutionBuilder
+from insalign_ros.core.alignment.heading_requests import HeadingRequests
 from insalign_ros.core.alignment.heading_seed import HeadingSeed
 from insalign_ros.core.alignment.input_gate import InputGate
+from insalign_ros.core.alignment.rate_checks import RateChecks
 from insalign_ros.core.alignment.resampling import TrueRate
 from insalign_ros.core.alignment.rest_decisions import RestDecider
-from insalign_ros.core.alignment.solution import (PHASE_ALIGNED, PHASE_COARSE, PHASE_FINE,
+from insalign_ros.core.alignment.solution import (PHASE_COARSE, PHASE_FINE,
                                                   PHASE_WAITING_FOR_DATA, Solution)
-from insalign_ros.core.alignment.turn_advice import TurnAdvisor
-from insalign_ros.core.config import AlignmentConfig, HEADING_MODELS
-from insalign_ros.core.ekf import zero_rate
+from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
 from insalign_ros.core.motion.motion_monitor import MotionMonitor
 from insalign_ros.core.motion.rate_offset import RateOffset
-from insalign_ros.core.nav import frames, strapdown
+from insalign_ros.core.nav import strapdown
 from insalign_ros.core.noise.classes import NOISE_CLASSES
 from insalign_ros.core.noise.plausibility import REST_RATE_LIMIT
 from insalign_ros.core.noise.supervisor import NoiseSupervisor
@@ -76,8 +76,6 @@ class StaticAligner:
         self._batched = runs is not None
         self.gate = InputGate(config.max_gap_s, config.time_jump_back_s)
         self._period_ns = int(round(config.filter_period_s * 1e9))
-        self._heading_request = None
-        self._heading_force = False
         self.resets = 0
         self.last_error = ''
         self.last_reset_reason = ''
@@ -85,6 +83,7 @@ class StaticAligner:
         self.samples_processed = 0
         self.noise = NoiseSupervisor(self.config)
         """Noise identification (noise: auto), consistency monitor and adaptation."""
+        self._headings = HeadingRequests(self.config, self.noise)
         self._run_config = self.config
         self.motion = MotionMonitor(config.max_motion_s, config.motion_reset_count)
         # noise auto: until the coarse window is identified, the detector assumes the noisiest
@@ -104,6 +103,9 @@ class StaticAligner:
         """Sample-and-hold or interpolated input taken back to the sensor's rate."""
         self.earth = EarthMonitor()
         """The Earth-rate check over the rest record (its findings outlive restarts)."""
+        self._rate_checks = RateChecks(self.rate_offset, self.earth, self.noise)
+        self._solutions = SolutionBuilder(self.config, self.runs, self.rate_offset, self.motion,
+                                          self.gate, self.noise)
         self._intervals = FineIntervals(self._period_ns)
         self._restart()
 
@@ -141,7 +143,7 @@ class StaticAligner:
     @property
     def heading_aided(self) -> bool:
         """Whether a heading reference is in use (or waiting for fine alignment)."""
-        return self._heading_request is not None
+        return self._headings.active
 
     def reset(self, reason=''):
         """Start over at coarse alignment; a heading request stays and is re-applied."""
@@ -161,25 +163,7 @@ class StaticAligner:
         non-finite heading or a non-positive sigma; the filter is untouched then. Returns a
         human-readable description of what happened.
         """
-        heading = np.asarray(heading_rad, dtype=float)
-        if not np.all(np.isfinite(heading)):
-            raise ValueError(f'`heading` must be finite, got {heading_rad}')
-        sigma = float(sigma_rad)
-        if not (np.isfinite(sigma) and sigma > 0.0):
-            raise ValueError(f'`sigma` must be a positive finite angle, got {sigma_rad}')
-        model = self.config.heading_model if model is None else model
-        if model not in HEADING_MODELS:
-            raise ValueError(f'`model` must be one of {HEADING_MODELS}, got {model!r}')
-        self._heading_request = (heading, sigma, model)
-        self._heading_force = bool(force)
-        if self._filter is None:
-            return 'heading stored; it is applied when fine alignment starts'
-        problem = self._heading_contradiction()
-        if problem:
-            return problem
-        reset = self._filter.set_heading(heading, sigma, model)
-        return ('heading aiding started; INS heading re-initialized to the reference'
-                if np.any(reset) else 'heading aiding started')
+        return self._headings.set_heading(self._filter, heading_rad, sigma_rad, model, force)
 
     def heading_measurement(self, heading_rad, sigma_rad, model=None) -> str:
         """
@@ -189,25 +173,11 @@ class StaticAligner:
         same model only replace the measured value, so a ``constant`` reference error stays
         one state and a ``white`` one is a fresh independent error at every filter update.
         """
-        model = self.config.heading_model if model is None else model
-        request = self._heading_request
-        if request is None or request[2] != model or self._filter is None \
-                or self._filter.heading_ref_rad is None:
-            return self.set_heading(heading_rad, sigma_rad, model)
-        heading = np.asarray(heading_rad, dtype=float)
-        sigma = float(sigma_rad)
-        if not (np.all(np.isfinite(heading)) and np.isfinite(sigma) and sigma > 0.0):
-            raise ValueError('`heading` must be finite and `sigma` positive')
-        self._heading_request = (heading, sigma, model)
-        self._filter.update_reference(heading, sigma)
-        return 'heading reading applied'
+        return self._headings.measurement(self._filter, heading_rad, sigma_rad, model)
 
     def clear_heading(self) -> str:
         """Stop heading aiding (back to ZUPT only, case 1)."""
-        self._heading_request = None
-        if self._filter is not None:
-            self._filter.clear_heading()
-        return 'heading aiding stopped'
+        return self._headings.clear(self._filter)
 
     def add_samples(self, t_ns, f_b, omega_ib_b) -> list:
         """
@@ -328,15 +298,12 @@ class StaticAligner:
                 buffer.end_ns = end_ns
                 return rest
         # The Earth check sees the rates as measured (an offset removed is its finding too).
-        checked = self.earth.window(f_all, w_raw, window.duration_s, self._run_config,
-                                    window.angular_motion, cfg.latitude_known,
-                                    self._identified_arw())
-        self.noise.add_check(checked.warnings, checked.fields())
-        if checked.refusal:
-            self.last_error = checked.refusal
+        refusal, checked_config = self._rate_checks.window(f_all, w_raw, window,
+                                                           self._run_config, cfg.latitude_known)
+        if refusal:
+            self.last_error = refusal
             buffer.clear()
             return rest
-        checked_config = self.earth.apply(self._run_config, checked)
         if checked_config is not self._run_config:
             self._run_config = checked_config
             window = coarse.CoarseWindow(t_all, f_all, w_all, self._run_config)
@@ -344,61 +311,24 @@ class StaticAligner:
         self._start_fine(t_all[-1], window)
         return rest
 
-    def _identified_arw(self) -> float:
-        """Return the gyro ARW the data show [rad/sqrt(s)] (0 before any estimate)."""
-        estimate = self.noise.identifier.estimate()
-        return 0.0 if estimate is None else estimate.gyro_arw
-
     def _start_fine(self, t_ns, window):
         cfg = self._run_config
-        sd = list(cfg.initial_attitude_sd_rad)
-        heading_known = True
-        if window is None:
-            rot_nb = (_rot_from_rph(cfg.initial_rph_rad, self.runs)
-                      if self._initial_rot_nb is None else self._initial_rot_nb)
-        elif cfg.initial_rph_rad is not None:
-            rot_nb = window.level(cfg.initial_rph_rad[2])
-        elif window.heading_sd <= cfg.heading_resolvable_sd_rad:
-            rot_nb = window.attitude()
-            # The window's own honest sigma (its data are not filtered again); ``paper``
-            # keeps at least eq. 35's prior, as before the zero-rate work.
-            sd[2] = (window.heading_sd if cfg.coarse_prior == 'window'
-                     else max(sd[2], window.heading_sd))
-        else:
-            rot_nb = window.level(0.0)
-            heading_known = False
-        filter_config = dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd))
+        rot_nb, filter_config, heading_known = fine_start.initial_attitude(
+            cfg, window, self.runs, self._initial_rot_nb)
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
         # A heading the window could not resolve: the growing gyrocompass may later.
         self.heading_seed = None if heading_known else HeadingSeed(cfg, self.runs, window)
-        self._turn_advisor = TurnAdvisor(filter_config) if self.runs == 1 else None
         self.noise.start_filter(self._filter)
         if self.noise.auto and self.detector is not None:
             self.rest.rebuild(cfg)  # with the identified noise and priors
             if window is not None and self._norm_warned:  # the |f| the window measured
                 self.detector.expect_magnitude(np.linalg.norm(window.f_mean, axis=-1),
                                                cfg.accel_vrw ** 2 / window.duration_s)
-        if window is not None and cfg.zero_rate == 'auto' and not window.angular_motion:
-            # The coarse window's gyro scatter is the first evidence of the body's stillness.
-            dt_s = window.duration_s / max(window.t_ns.size - 1, 1)
-            self._filter.zero_rate_estimator.prime(zero_rate.window_increments_n(
-                rot_nb.as_matrix().reshape(-1, 3, 3), window.omega_ib_b[:, 1:], dt_s,
-                cfg.filter_period_s))
+        fine_start.prime_zero_rate(self._filter, cfg, window, rot_nb)
         self._phase = PHASE_FINE
         self._intervals.start(t_ns)
-        self._fine_start_ns = int(t_ns)
-        if self._heading_request is not None and not self._heading_contradiction():
-            self._filter.set_heading(*self._heading_request)
-
-    def _heading_contradiction(self) -> str:
-        """Drop a heading request the gyrocompass contradicts (unless forced); say why."""
-        heading, sigma, _ = self._heading_request
-        problem = '' if self._heading_force else heading_check.contradiction(
-            self._filter, heading, sigma)
-        if problem:
-            self._heading_request = None
-            self.noise.add_check([problem])
-        return problem
+        self._solutions.start(filter_config, t_ns)
+        self._headings.apply(self._filter)
 
     def _fine(self, t_ns, f_b, omega_ib_b, solutions):
         """Append the solutions of the completed intervals; return the samples after a reset."""
@@ -421,10 +351,8 @@ class StaticAligner:
             at_rest = (self.rest.interval(f_all, w_all, dt_all, starts[k], ends[k] + 1,
                                           (dv[:, k], C_bb[:, k]))
                        if at_rest_all is None else at_rest_all[:, k])
-            rotvec_k, C_bb_k = rotvec[:, k], C_bb[:, k]
-            if self.rate_offset.active:  # the offset's drift, tracked at rest
-                rotvec_k, C_bb_k = self.rate_offset.track(rotvec_k, dv[:, k], duration[k],
-                                                          at_rest)
+            rotvec_k, C_bb_k = self._rate_checks.track(rotvec[:, k], C_bb[:, k], dv[:, k],
+                                                       duration[k], at_rest)
             solutions.append(self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]],
                                         C_bb_k, at_rest))
             if self._filter is None:
@@ -444,11 +372,9 @@ class StaticAligner:
         f = self._filter
         result = f.step(rotvec_b, dv_b, duration_s, C_bb, at_rest=at_rest)
         self.noise.after_step(f, result)
-        earth_reason, earth_warnings = self.earth.interval(
+        earth_reason = self._rate_checks.interval(
             rotvec_b, dv_b, duration_s, result.accepted if at_rest is None
-            else np.asarray(at_rest) & result.accepted, self._run_config, self._identified_arw)
-        if earth_warnings or self.earth.checked:
-            self.noise.add_check(earth_warnings, self.earth.fields)
+            else np.asarray(at_rest) & result.accepted, self._run_config)
         if self.heading_seed is not None:
             fresh = self.heading_seed.after_step(f, rotvec_b, dv_b, duration_s, at_rest)
             if fresh is not None:
@@ -456,62 +382,27 @@ class StaticAligner:
                 self.noise.start_filter(fresh)
         stationary = bool(result.accepted.all())
         if self.detector is None:
-            self._last_at_rest = None
             self._motion_count = 0 if stationary else self._motion_count + 1
-            solution = self._make_solution(t_ns, result, stationary)
+            solution = self._make_solution(t_ns, result, stationary, None)
             if self._motion_count >= self.config.motion_reset_count:
                 self.reset('not at rest: ZUPTs rejected repeatedly, alignment restarted')
             elif earth_reason:
                 self.reset(earth_reason)
             return solution
         rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
-        self._last_at_rest = rest
         reason = self.motion.interval(int(t_ns) - int(round(duration_s * 1e9)), t_ns, rest,
                                       result.accepted, result.velocity_n)
-        solution = self._make_solution(t_ns, result, stationary)
+        solution = self._make_solution(t_ns, result, stationary, rest)
         if reason or earth_reason:
             self.reset(reason or earth_reason)
         return solution
 
-    def _make_solution(self, t_ns, result, stationary):
-        f = self._filter
-        solution = Solution(
-            t_ns=t_ns, phase=PHASE_FINE, C_nb=f.C_nb, P=f.P.copy(),
-            accel_bias_b=f.accel_bias_b,
-            gyro_bias_b=f.gyro_bias_b + self.rate_offset.total_b,  # the removed offset too
-            velocity_n=result.velocity_n, nis=result.nis, nis_dof=result.nis_dof,
-            stationary=stationary, heading_known=f.heading_known,
-            heading_aided=f.heading_ref_rad is not None,
-            elapsed_s=(t_ns - self._fine_start_ns) * 1e-9, samples=self.samples_processed,
-            rejected=self.samples_rejected, moving=self.motion.moving,
-            motion_events=self.motion.events, motion_s=self.motion.current_s,
-            at_rest=self._last_at_rest, zupt_applied=result.accepted,
-            zero_rate_active=result.zero_rate_active,
-            zero_rate_variance=result.zero_rate_variance, noise=self.noise.summary())
-        solution.turn_advice = (None if self._turn_advisor is None else
-                                self._turn_advisor.advice(f, solution.elapsed_s))
-        self._phase = PHASE_ALIGNED if self._is_aligned(solution) else PHASE_FINE
-        solution.phase = self._phase
+    def _make_solution(self, t_ns, result, stationary, at_rest):
+        solution = self._solutions.make(self._filter, t_ns, result, stationary, at_rest,
+                                        self.samples_processed)
+        self._phase = solution.phase
         self._solution = solution
         return solution
-
-    def _is_aligned(self, solution) -> bool:
-        """
-        Return whether the heading and tilt sigmas are below the thresholds.
-
-        Tilt is bounded by the largest horizontal attitude-error eigenvalue, which bounds both roll
-        and pitch sigmas.
-        """
-        if not (solution.heading_known and solution.stationary):
-            return False
-        cfg = self.config
-        P_h = solution.phi_cov_n[:, :2, :2]
-        half_trace = 0.5 * (P_h[:, 0, 0] + P_h[:, 1, 1])
-        spread = np.hypot(0.5 * (P_h[:, 0, 0] - P_h[:, 1, 1]), P_h[:, 0, 1])
-        tilt_sd = np.sqrt(half_trace + spread)
-        heading_sd = np.sqrt(self._filter.heading_variance())
-        return bool(np.all(tilt_sd < cfg.aligned_tilt_sd_rad)
-                    and np.all(heading_sd < cfg.aligned_heading_sd_rad))
 
     def _on_gap(self, gap_ns):
         """Handle a long gap: finish the partial interval, grow the covariance, restart."""
@@ -534,12 +425,6 @@ class StaticAligner:
                                                             np.array([0]))
         at_rest = self.rest.interval(f_all, w_all, dt_all, 0, t_all.size)
         self.noise.unqueued_step()
-        rotvec_b, C_bb = rotvec[:, 0], None
-        if self.rate_offset.active:
-            rotvec_b, C_bb = self.rate_offset.track(rotvec_b, dv[:, 0], duration[0], at_rest)
+        rotvec_b, C_bb = self._rate_checks.track(rotvec[:, 0], None, dv[:, 0], duration[0],
+                                                 at_rest)
         self._step(rotvec_b, dv[:, 0], duration[0], t_all[-1], C_bb, at_rest)
-
-
-def _rot_from_rph(rph_rad, runs):
-    rph = np.broadcast_to(np.asarray(rph_rad, dtype=float), (runs, 3))
-    return frames.rot_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])

@@ -1,0 +1,83 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+The fine phase's solutions: one Solution per filter step, and whether it is aligned.
+
+The builder keeps what a fine phase needs besides the filter: when it started (the solutions'
+elapsed time) and the turn advisor of a single run.
+"""
+
+import numpy as np
+
+from insalign_ros.core.alignment.solution import PHASE_ALIGNED, PHASE_FINE, Solution
+from insalign_ros.core.alignment.turn_advice import TurnAdvisor
+
+
+class SolutionBuilder:
+    """Build the Solution of each fine filter step from the filter and the monitors."""
+
+    def __init__(self, config, runs, rate_offset, motion, gate, noise):
+        """Keep the configuration (the aligned thresholds) and the parts a solution reports."""
+        self._config = config
+        self._runs = runs
+        self._rate_offset = rate_offset
+        self._motion = motion
+        self._gate = gate
+        self._noise = noise
+        self._turn_advisor = None
+        self._fine_start_ns = 0
+
+    def start(self, filter_config, t_ns):
+        """Start a fine phase at ``t_ns`` with a filter configured by ``filter_config``."""
+        self._turn_advisor = TurnAdvisor(filter_config) if self._runs == 1 else None
+        self._fine_start_ns = int(t_ns)
+
+    def make(self, fine_filter, t_ns, result, stationary, at_rest, samples) -> Solution:
+        """Return the solution of a filter step, its phase PHASE_ALIGNED or PHASE_FINE."""
+        f = fine_filter
+        solution = Solution(
+            t_ns=t_ns, phase=PHASE_FINE, C_nb=f.C_nb, P=f.P.copy(),
+            accel_bias_b=f.accel_bias_b,
+            gyro_bias_b=f.gyro_bias_b + self._rate_offset.total_b,  # the removed offset too
+            velocity_n=result.velocity_n, nis=result.nis, nis_dof=result.nis_dof,
+            stationary=stationary, heading_known=f.heading_known,
+            heading_aided=f.heading_ref_rad is not None,
+            elapsed_s=(t_ns - self._fine_start_ns) * 1e-9, samples=samples,
+            rejected=self._gate.counters.rejected, moving=self._motion.moving,
+            motion_events=self._motion.events, motion_s=self._motion.current_s,
+            at_rest=at_rest, zupt_applied=result.accepted,
+            zero_rate_active=result.zero_rate_active,
+            zero_rate_variance=result.zero_rate_variance, noise=self._noise.summary())
+        solution.turn_advice = (None if self._turn_advisor is None else
+                                self._turn_advisor.advice(f, solution.elapsed_s))
+        solution.phase = PHASE_ALIGNED if self._is_aligned(f, solution) else PHASE_FINE
+        return solution
+
+    def _is_aligned(self, fine_filter, solution) -> bool:
+        """
+        Return whether the heading and tilt sigmas are below the thresholds.
+
+        Tilt is bounded by the largest horizontal attitude-error eigenvalue, which bounds both roll
+        and pitch sigmas.
+        """
+        if not (solution.heading_known and solution.stationary):
+            return False
+        cfg = self._config
+        P_h = solution.phi_cov_n[:, :2, :2]
+        half_trace = 0.5 * (P_h[:, 0, 0] + P_h[:, 1, 1])
+        spread = np.hypot(0.5 * (P_h[:, 0, 0] - P_h[:, 1, 1]), P_h[:, 0, 1])
+        tilt_sd = np.sqrt(half_trace + spread)
+        heading_sd = np.sqrt(fine_filter.heading_variance())
+        return bool(np.all(tilt_sd < cfg.aligned_tilt_sd_rad)
+                    and np.all(heading_sd < cfg.aligned_heading_sd_rad))
