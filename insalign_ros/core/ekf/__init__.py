@@ -21,8 +21,11 @@ Modules:
 - ``fine_filter``: The closed-loop error-state EKF of the paper (eq. 19-36), batched over runs;
   composed of the parts below.
 - ``discretization``: Phi and Qd of an interval (Van Loan), reused while F barely moves.
+- ``feedback``: The closed loop's attitude feedback (whole and tilt part) and re-orthonormalizing.
 - ``heading_reference``: The heading reference (case 2) and its measurement row; the heading
   reset and the heading-state functions on the filter's explicit state.
+- ``interval_motion``: The runs that moved over an interval and the specific force of their F.
+- ``measurements``: The ZUPT rows, their stacking with the heading row and the gate's ZUPT NIS.
 - ``process_noise``: Qc, its inflation and version; inflation and wider bias priors of P.
 - ``single_run``: The filter step's single-run fast paths (3-D maths on floats).
 - ``zero_rate``: The zero-angular-rate aid: at rest the true attitude is constant.

@@ -25,9 +25,12 @@ States: the paper's 12 (:mod:`insalign_ros.core.nav.error_model`, biases in the 
 a 13th, the fixed error of a ``constant``-model heading reference (inert otherwise).
 
 The filter is composed of a :class:`~insalign_ros.core.ekf.process_noise.ProcessNoise` (Qc and
-its inflation) and, while heading aiding is on, a
+its inflation), a :class:`~insalign_ros.core.ekf.measurements.ZuptRows` (the ZUPT rows and their
+stacking) and, while heading aiding is on, a
 :class:`~insalign_ros.core.ekf.heading_reference.HeadingReference` (the reference and its
-measurement row); its own public methods delegate to them.
+measurement row); its own public methods delegate to them. The interval's motion check
+(:mod:`~insalign_ros.core.ekf.interval_motion`) and the attitude feedback
+(:mod:`~insalign_ros.core.ekf.feedback`) are functions on its state.
 """
 
 import dataclasses
@@ -37,6 +40,7 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf import discretization, heading_reference, process_noise
+from insalign_ros.core.ekf import feedback, interval_motion, measurements
 from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, zero_rate
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
@@ -116,11 +120,8 @@ class FineAlignmentFilter:
         self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
-        self._H_zupt = np.zeros((3, N_STATES))
-        self._H_zupt[:, error_model.DV] = np.eye(3)
-        self._R_zupt = np.eye(3) * config.zupt_sigma_mps ** 2
-        self._H_zupt_runs = np.broadcast_to(self._H_zupt, (runs, 3, N_STATES))
-        self._R_stacked = None  # ZUPT and heading R (4, 4), while the reference keeps its sigma
+        self.zupt = measurements.ZuptRows(runs, config.zupt_sigma_mps)
+        """The ZUPT rows and their stacking with the heading row."""
         self.zero_rate_aid = zero_rate.ZeroRateAid(
             runs, config.zero_rate, config.zero_rate_sigma_rad, config.zupt_gate_nis,
             config.gyro_arw ** 2 * config.filter_period_s)
@@ -160,32 +161,8 @@ class FineAlignmentFilter:
         T = float(duration_s)
         C_start = self.C_nb
         zr_variance = self.zero_rate_aid.step_variance(self.heading_known)
-        f_n = None
-        if at_rest is not None:
-            if not (type(at_rest) is np.ndarray and at_rest.dtype == bool
-                    and at_rest.shape == (self.runs,)):  # the aligner's own: as it is
-                at_rest = np.broadcast_to(np.asarray(at_rest, dtype=bool), (self.runs,))
-            # The interval's mean specific force in NED (dv_b is in the start-of-interval
-            # frame). It replaces the rest value -g_n in F where the body moved: the runs not
-            # at rest, and those whose mean acceleration is beyond the rest motion a ZUPT
-            # allows (a constant acceleration the detector may not see; the gate rejects it).
-            # The INS's own tilt error shows up as g phi in f_meas: it is budgeted too.
-            tilt_var = self.P[:, 3, 3] + self.P[:, 4, 4]
-            rest_sd = np.sqrt(cfg.accel_vrw ** 2 / T + 2.0 * (cfg.zupt_sigma_mps / T) ** 2
-                              + self._g_n[2] ** 2 * tilt_var)
-            if self.runs == 1 and at_rest[0]:
-                moved = np.array([single_run.accelerating(
-                    self.C_nb[0].tolist(), dv_b[0].tolist(), T, self._g_n.tolist(),
-                    5.0 * float(rest_sd[0]))])
-            else:
-                f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
-                accelerating = np.linalg.norm(f_meas + self._g_n, axis=-1) > 5.0 * rest_sd
-                moved = ~at_rest | accelerating
-            if moved.any():
-                f_meas = (self.C_nb @ dv_b[..., None])[..., 0] / T
-                f_n = np.where(moved[:, None], f_meas, -self._g_n)
-            if at_rest.all():
-                at_rest = None
+        f_n, at_rest = interval_motion.specific_force_n(cfg, self.C_nb, self.P, dv_b, T,
+                                                        self._g_n, at_rest)
         if cfg.bias_feedback:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
@@ -233,14 +210,7 @@ class FineAlignmentFilter:
         if cfg.zupt_gate_nis > 0.0:
             # The motion gate looks at the ZUPT part alone; without other aiding that is
             # the update's own NIS. Gated runs keep their prior (zero gain).
-            zupt_nis = nis
-            if H.shape[-2] > 3 and self.runs == 1:
-                zupt_nis = np.array([single_run.zupt_nis(
-                    (self.P[0, :3, :3] + self._R_zupt).tolist(), innovation[0, :3].tolist())])
-            elif H.shape[-2] > 3:
-                zupt_S_inv = np.linalg.inv(self.P[:, :3, :3] + self._R_zupt)
-                zupt_nis = np.einsum('ri,rij,rj->r', innovation[:, :3], zupt_S_inv,
-                                     innovation[:, :3])
+            zupt_nis = self.zupt.gate_nis(self.P, innovation, nis, H.shape[-2])
             accepted = zupt_nis <= cfg.zupt_gate_nis
         gain = accepted if rest is None else accepted & rest
         if not gain.all():
@@ -277,18 +247,10 @@ class FineAlignmentFilter:
 
     def _measurements(self, C_nb, velocity_n):
         """Stacked H, R and innovations of ZUPT (eq. 28, 31) and heading (eq. 29, 32)."""
-        x_dv = self.x[:, error_model.DV]
-        innovation = velocity_n - x_dv
         if self.heading_reference is None:
-            return self._H_zupt, self._R_zupt, innovation
-        H_psi, R_psi, nu_psi = self.heading_reference.rows(self.x, C_nb, self.heading_rad)
-        H = np.concatenate([self._H_zupt_runs, H_psi], axis=1)
-        R = self._R_stacked
-        if R is None or R[3, 3] != R_psi[0, 0]:  # the reference's variance is fixed mostly
-            R = self._R_stacked = np.zeros((4, 4))
-            R[:3, :3] = self._R_zupt
-            R[3:, 3:] = R_psi
-        return H, R, np.concatenate([innovation, nu_psi], axis=1)
+            return self.zupt.stack(self.x, velocity_n)
+        return self.zupt.stack(self.x, velocity_n,
+                               self.heading_reference.rows(self.x, C_nb, self.heading_rad))
 
     def _feed_back(self):
         """Feed back (closed loop): correct velocity and attitude, zero those states."""
@@ -296,22 +258,12 @@ class FineAlignmentFilter:
         phi = self.x[:, error_model.PHI]
         # The estimate takes the whole correction, the linearization attitude its tilt part
         # only (see __init__: no turns from heading corrections).
-        if self.runs == 1:  # scipy's algorithm on floats: the same bits, a tenth of the time
-            p = phi[0].tolist()
-            C_phi = np.array([single_run.rotvec_to_dcm(*p)])
-            C_tilt = np.array([single_run.rotvec_to_dcm(p[0], p[1], 0.0)])
-        else:
-            tilt = phi.copy()
-            tilt[:, 2] = 0.0
-            both = Rotation.from_rotvec(np.concatenate([phi, tilt])).as_matrix()
-            C_phi, C_tilt = both[:self.runs], both[self.runs:]
-        self.C_nb = C_phi @ self.C_nb
-        self._C_lin = C_tilt @ self._C_lin
+        self.C_nb, self._C_lin = feedback.correct_attitudes(phi, self.C_nb, self._C_lin)
         self.x[:, :6] = 0.0
         self._steps += 1
-        if self._steps % 100 == 0:  # keep the DCM orthonormal against round-off
-            self.C_nb = Rotation.from_matrix(self.C_nb).as_matrix()
-            self._C_lin = Rotation.from_matrix(self._C_lin).as_matrix()
+        if self._steps % feedback.ORTHONORMALIZE_STEPS == 0:  # against round-off
+            self.C_nb = feedback.orthonormalize(self.C_nb)
+            self._C_lin = feedback.orthonormalize(self._C_lin)
         if self.config.bias_feedback:
             self.accel_bias_feedback_b += self.x[:, error_model.BA]
             self.gyro_bias_feedback_b += self.x[:, error_model.BG]
@@ -439,7 +391,7 @@ class FineAlignmentFilter:
                 cache.Phi, (self.runs, N_STATES, N_STATES))[:, :3, :3],
                 axis1=-2, axis2=-1))) / 3.0
         s = (float(np.mean(np.trace(self.P[:, :3, :3], axis1=-2, axis2=-1)))
-             + float(np.trace(self._R_zupt))) / 3.0 + qd
+             + float(np.trace(self.zupt.R))) / 3.0 + qd
         return s, qd
 
     # -- outputs ------------------------------------------------------------------------

@@ -17,6 +17,7 @@ Synthetic IMU data: the simulator and its motion profiles.
 Modules:
 
 - ``imu_sim``: Vectorized simulation of a static (or swaying) strapdown IMU on the rotating Earth.
+- ``disturbances``: The disturbances of rest for the simulator: sway and vibration.
 - ``motion_profile``: Motion scenarios for the simulator: a vehicle that rests, is knocked, turns
   and drives.
 """

@@ -39,6 +39,8 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.nav import earth, frames, strapdown
 from insalign_ros.core.nav.imu_errors import ImuErrorSpec
+from insalign_ros.core.sim.disturbances import add_vibration, attitude_history
+from insalign_ros.core.sim.disturbances import body_rate_from_euler_rates, Disturbances
 from insalign_ros.core.sim.motion_profile import MotionProfile
 
 DRAW_COLUMNS = 18
@@ -51,9 +53,6 @@ MAX_RATE_HZ = 1e5
 _ACCEL_NOISE, _GYRO_NOISE = slice(0, 3), slice(3, 6)
 _ACCEL_GM, _GYRO_GM = slice(6, 9), slice(9, 12)
 _ACCEL_VIB, _GYRO_VIB = slice(12, 15), slice(15, 18)
-# Fixed phases keep the axes from moving in lock-step, without consuming random numbers.
-_ANGULAR_PHASES = np.array([0.0, np.pi / 3.0, 2.0 * np.pi / 3.0])
-_LINEAR_PHASES = np.array([0.0, 1.0, 2.0])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,50 +72,6 @@ class Site:
         if not math.isfinite(self.height_m) or not -1e4 < self.height_m < 1e5:
             raise ValueError(f'`height_m` must be within (-10 km, 100 km), got {self.height_m}')
         return self
-
-
-@dataclasses.dataclass(frozen=True)
-class Disturbances:
-    """
-    The violations of rest the paper names; everything is off by default.
-
-    Sway (wave or wind) and sinusoidal angular vibration move the attitude about its fixed mean
-    (the measured rate follows from the attitude motion); sinusoidal and random engine
-    vibration add to the measured specific force and rate.
-    """
-
-    sway_amplitude_rad: tuple = (0.0, 0.0, 0.0)
-    """Roll, pitch, heading amplitude of the slow sway [rad]."""
-    sway_frequency_hz: float = 0.1
-    """Sway frequency [Hz]."""
-    vibration_frequency_hz: float = 25.0
-    """Engine vibration frequency [Hz]."""
-    vibration_accel_amplitude_mps2: float = 0.0
-    """Sinusoidal linear vibration amplitude on every axis [m/s^2]."""
-    vibration_angular_amplitude_rad: float = 0.0
-    """Sinusoidal angular vibration amplitude (attitude, every axis) [rad]."""
-    vibration_accel_random_sd_mps2: float = 0.0
-    """Random (white, per sample) linear vibration [m/s^2]."""
-    vibration_gyro_random_sd_radps: float = 0.0
-    """Random (white, per sample) angular-rate vibration [rad/s]."""
-
-    def validate(self) -> 'Disturbances':
-        """Raise ValueError on negative or non-finite figures."""
-        values = dict(dataclasses.asdict(self))
-        amplitudes = values.pop('sway_amplitude_rad')
-        if len(amplitudes) != 3:
-            raise ValueError('`sway_amplitude_rad` must hold roll, pitch, heading amplitudes')
-        for name, value in [('sway_amplitude_rad', a) for a in amplitudes] + list(values.items()):
-            if not math.isfinite(value) or value < 0.0:
-                raise ValueError(f'`{name}` must be finite and non-negative, got {value}')
-        if self.sway_frequency_hz <= 0.0 or self.vibration_frequency_hz <= 0.0:
-            raise ValueError('disturbance frequencies must be positive [Hz]')
-        return self
-
-    @property
-    def moves_attitude(self) -> bool:
-        """Return True if sway or angular vibration makes the attitude time-varying."""
-        return bool(np.any(self.sway_amplitude_rad) or self.vibration_angular_amplitude_rad)
 
 
 @dataclasses.dataclass
@@ -156,34 +111,6 @@ class StaticImuData:
     def rot_nb_true(self) -> Rotation:
         """Return the true rotation FRD body -> NED per sample (n rotations)."""
         return frames.rot_nb_from_rph(*self.rph_true.T)
-
-
-def _attitude_history(t_s, rph_rad, disturbances):
-    """Return the true Euler angles [rad] and rates [rad/s], shape (n, 3), under sway/vibration."""
-    rph = np.broadcast_to(np.asarray(rph_rad, dtype=float), (len(t_s), 3)).copy()
-    rph_dot = np.zeros_like(rph)
-    oscillations = [(np.asarray(disturbances.sway_amplitude_rad, dtype=float),
-                     disturbances.sway_frequency_hz),
-                    (np.full(3, disturbances.vibration_angular_amplitude_rad),
-                     disturbances.vibration_frequency_hz)]
-    for amplitude, frequency in oscillations:
-        if not np.any(amplitude):
-            continue
-        w = 2.0 * np.pi * frequency
-        arg = w * t_s[:, None] + _ANGULAR_PHASES
-        rph += amplitude * np.sin(arg)
-        rph_dot += amplitude * w * np.cos(arg)
-    return rph, rph_dot
-
-
-def _body_rate_from_euler_rates(rph, rph_dot):
-    """Angular rate of body w.r.t. NED in FRD [rad/s] from ZYX Euler angles and rates."""
-    roll, pitch = rph[:, 0], rph[:, 1]
-    droll, dpitch, dheading = rph_dot.T
-    return np.stack([
-        droll - dheading * np.sin(pitch),
-        dpitch * np.cos(roll) + dheading * np.sin(roll) * np.cos(pitch),
-        -dpitch * np.sin(roll) + dheading * np.cos(roll) * np.cos(pitch)], axis=-1)
 
 
 def _check_rph(rph_rad) -> np.ndarray:
@@ -383,13 +310,8 @@ class StaticImuSimulator:
         f_b = f_true_b + accel_bias + draws[..., _ACCEL_NOISE] * accel_noise_sd
         omega_ib_b = omega_true_b + gyro_bias + draws[..., _GYRO_NOISE] * gyro_noise_sd
 
-        if d.vibration_accel_amplitude_mps2:
-            f_b = f_b + d.vibration_accel_amplitude_mps2 * np.sin(
-                2.0 * np.pi * d.vibration_frequency_hz * t_s[:, None] + _LINEAR_PHASES)
-        if d.vibration_accel_random_sd_mps2:
-            f_b = f_b + draws[..., _ACCEL_VIB] * d.vibration_accel_random_sd_mps2
-        if d.vibration_gyro_random_sd_radps:
-            omega_ib_b = omega_ib_b + draws[..., _GYRO_VIB] * d.vibration_gyro_random_sd_radps
+        f_b, omega_ib_b = add_vibration(d, t_s, f_b, omega_ib_b, draws[..., _ACCEL_VIB],
+                                        draws[..., _GYRO_VIB])
 
         first = self._samples
         self._k_since_base += n
@@ -408,12 +330,12 @@ class StaticImuSimulator:
             f = rot_bn.apply(-self._g_n)
             omega = rot_bn.apply(self._omega_ie_n)
             return np.tile(f, (len(t_s), 1)), np.tile(omega, (len(t_s), 1)), rph
-        rph, rph_dot = _attitude_history(t_s, self._rph, self._disturbances)
+        rph, rph_dot = attitude_history(t_s, self._rph, self._disturbances)
         if len(t_s) == 0:
             return np.zeros((0, 3)), np.zeros((0, 3)), rph
         rot_bn = frames.rot_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2]).inv()
         f_true_b = rot_bn.apply(-self._g_n)
-        omega_true_b = rot_bn.apply(self._omega_ie_n) + _body_rate_from_euler_rates(rph, rph_dot)
+        omega_true_b = rot_bn.apply(self._omega_ie_n) + body_rate_from_euler_rates(rph, rph_dot)
         return f_true_b, omega_true_b, rph
 
     def _motion_truth(self, t_s, dt):
@@ -429,8 +351,8 @@ class StaticImuSimulator:
         both turned into the body at mid-sample; Earth and transport rate are added there.
         """
         motion, heading0 = self._motion, self._rph[2]
-        rph_k, _ = _attitude_history(t_s, self._rph, self._disturbances)
-        rph_p, _ = _attitude_history(t_s - dt, self._rph, self._disturbances)
+        rph_k, _ = attitude_history(t_s, self._rph, self._disturbances)
+        rph_p, _ = attitude_history(t_s - dt, self._rph, self._disturbances)
         yaw_k, v_k = motion.evaluate(t_s, heading0)
         yaw_p, v_p = motion.evaluate(t_s - dt, heading0)
         rph_k[:, 2] += yaw_k
