@@ -29,8 +29,8 @@ overlap in time are merged as there.
 import numpy as np
 
 from insalign_ros.bag import imu_cdr
-from insalign_ros.bag.mcap_file import BagFile, BagReadError
-from insalign_ros.bag.reader import _imu_channels, IMU_TYPE, ReadReport
+from insalign_ros.bag.mcap_file import BagFile
+from insalign_ros.bag.reader import _imu_channels, decode_in_log_order, IMU_TYPE, ReadReport
 
 STREAM_MESSAGES = 1 << 17
 """Messages per batch by default (131 072: 22 min at 100 Hz, 37 MB with every field)."""
@@ -134,24 +134,10 @@ class ImuStream:
             arrays = bag.messages(chunk, self._cids)
             if arrays is not None and arrays[1].size:
                 parts.append((bag.data(chunk), arrays))
-        try:
-            arrays = imu_cdr.decode_imu_segments(
-                [(data, off, n) for data, (_, _, off, n) in parts])
-        except imu_cdr.CdrDecodeError as err:
-            raise BagReadError(f'{bag.path!r}: {err}') from None
-        log_time = (np.concatenate([a[1] for _, a in parts]) if parts
-                    else np.empty(0, dtype=np.int64))
-        out = {'stamp_ns': arrays['stamp_ns'], 'frame_id': arrays['frame_id']}
+        arrays = decode_in_log_order(bag.path, parts)
+        out = {'stamp_ns': arrays['stamp_ns'], 'frame_id': arrays['frame_id'],
+               'log_time_ns': arrays['log_time_ns']}
         out.update((name, arrays[name]) for name in self._fields)
-        if log_time.size > 1 and np.any(log_time[1:] < log_time[:-1]):
-            order = np.argsort(log_time, kind='stable')
-            log_time = log_time[order]
-            for key, value in out.items():
-                if isinstance(value, np.ndarray):
-                    out[key] = value[order]
-                elif isinstance(value, list):
-                    out[key] = [value[i] for i in order.tolist()]
-        out['log_time_ns'] = log_time
         return out
 
     def _update_report(self, overlap=False):

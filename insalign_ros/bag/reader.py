@@ -195,6 +195,31 @@ def _imu_channels(table, topic):
     raise BagReadError(f'several {IMU_TYPE} topics {names}; pass `topic`')
 
 
+def decode_in_log_order(path, parts) -> dict:
+    """
+    Decode Imu message segments and order them by log time (``log_time_ns`` added).
+
+    ``parts`` is ``[(chunk data, (.., log times, offsets, sizes)), ...]`` as the chunk reader
+    gives them; a decoding failure is a ``BagReadError`` naming ``path``.
+    """
+    try:
+        arrays = imu_cdr.decode_imu_segments([(data, off, n) for data, (_, _, off, n) in parts])
+    except imu_cdr.CdrDecodeError as err:
+        raise BagReadError(f'{path!r}: {err}') from None
+    log_time = (np.concatenate([index[1] for _, index in parts]) if parts
+                else np.empty(0, dtype=np.int64))
+    if log_time.size > 1 and np.any(log_time[1:] < log_time[:-1]):
+        order = np.argsort(log_time, kind='stable')
+        log_time = log_time[order]
+        for key, value in arrays.items():
+            if isinstance(value, np.ndarray):
+                arrays[key] = value[order]
+            elif isinstance(value, list):
+                arrays[key] = [value[i] for i in order.tolist()]
+    arrays['log_time_ns'] = log_time
+    return arrays
+
+
 def read_imu(path, topic=None):
     """
     Read and decode every ``sensor_msgs/msg/Imu`` message of one topic in bulk.
@@ -225,25 +250,10 @@ def read_imu(path, topic=None):
     bag = _Bag(path)
     table = bag.topic_table()
     cids = _imu_channels(table, topic)
-    parts = _ordered(bag, cids)
-    try:
-        arrays = imu_cdr.decode_imu_segments([(data, off, n) for data, (_, _, off, n) in parts])
-    except imu_cdr.CdrDecodeError as err:
-        raise BagReadError(f'{bag.path!r}: {err}') from None
-    log_time = (np.concatenate([arrays[1] for _, arrays in parts]) if parts
-                else np.empty(0, dtype=np.int64))
-    if log_time.size > 1 and np.any(log_time[1:] < log_time[:-1]):
-        order = np.argsort(log_time, kind='stable')
-        log_time = log_time[order]
-        for key, value in arrays.items():
-            if isinstance(value, np.ndarray):
-                arrays[key] = value[order]
-            elif isinstance(value, list):
-                arrays[key] = [value[i] for i in order.tolist()]
-    arrays['log_time_ns'] = log_time
+    arrays = decode_in_log_order(bag.path, _ordered(bag, cids))
     name = table[next(iter(cids))][0] if cids else ''
     report = ReadReport(path=bag.path, topic=name, type_name=IMU_TYPE,
-                        message_count=int(log_time.size), truncated=bag.truncated,
+                        message_count=int(arrays['log_time_ns'].size), truncated=bag.truncated,
                         finalized=bag.summary is not None, warnings=list(bag.warnings))
     return arrays, report
 
