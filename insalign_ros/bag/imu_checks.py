@@ -29,7 +29,7 @@ import dataclasses
 import numpy as np
 
 from insalign_ros.bag import imu_cdr
-from insalign_ros.bag.reader import BagReadError, IMU_TYPE, iter_bag, read_imu, ReadReport
+from insalign_ros.bag.reader import BagReadError, IMU_TYPE, iter_bag, ReadReport
 
 MAX_RATE_HZ = 10_000.0
 """Stamps closer than this rate implies are not an IMU's (a unit mistake)."""
@@ -40,25 +40,28 @@ _MESSAGE_COMPRESSED = ('the bag is message-compressed (rosbag2 --compression-mod
 
 def read_imu_checked(path, topic=None, frame_id=None):
     """
-    Read an Imu topic like :func:`read_imu`, then check it; returns ``(arrays, report)``.
+    Read and check an Imu topic whole: :class:`CheckedImuStream`'s batches joined.
 
-    ``report.warnings`` gains the warnings of the checks; a refusal is a ``BagReadError``
-    whose text names the cause.
+    Returns ``(arrays, report)`` like :func:`read_imu`; ``report.warnings`` gains the warnings
+    of the checks and ``report.message_count`` counts the messages kept. A refusal is a
+    ``BagReadError`` whose text names the cause.
     """
-    try:
-        arrays, report = read_imu(path, topic)
-    except BagReadError:
-        arrays = _read_message_compressed(path, topic)
-        if arrays is None:
-            raise
-        report = ReadReport(path=str(path), topic=topic or '', type_name=IMU_TYPE,
-                            message_count=0, finalized=True)
-        report.warnings.append(_MESSAGE_COMPRESSED)
-    arrays = select_frame(arrays, frame_id)
-    arrays, warnings = check_stamps(arrays)
-    report.warnings.extend(warnings)
+    from insalign_ros.bag.imu_stream import join_batches
+    stream = CheckedImuStream(path, topic, None, frame_id)
+    batches = list(stream)
+    report = stream.report
+    if not batches:
+        raise BagReadError(f'{path!r}: no Imu message on {report.topic or "the topic"}')
+    arrays = join_batches(batches)
     report.message_count = int(arrays['stamp_ns'].size)
     return arrays, report
+
+
+def _interleaved(ids: collections.Counter) -> BagReadError:
+    """Return the refusal of a topic whose ``frame_id`` takes several values (ids named)."""
+    found = ', '.join(f'{k!r} ({v} messages)' for k, v in ids.most_common())
+    return BagReadError(f'{len(ids)} sensors interleaved on one topic: frame_id takes the '
+                        f'values {found}; they are not one IMU. Choose one with --frame-id')
 
 
 def select_frame(arrays: dict, frame_id=None) -> dict:
@@ -69,10 +72,9 @@ def select_frame(arrays: dict, frame_id=None) -> dict:
             raise BagReadError(f'no message has frame_id {frame_id!r}; the topic has {ids!r}')
         return arrays
     counts = collections.Counter(ids)
-    found = ', '.join(f'{k!r} ({v} messages)' for k, v in counts.most_common())
     if frame_id is None:
-        raise BagReadError(f'{len(counts)} sensors interleaved on one topic: frame_id takes the '
-                           f'values {found}; they are not one IMU. Choose one with --frame-id')
+        raise _interleaved(counts)
+    found = ', '.join(f'{k!r} ({v} messages)' for k, v in counts.most_common())
     keep = np.array([i == frame_id for i in ids])
     if not keep.any():
         raise BagReadError(f'no message has frame_id {frame_id!r}; the topic has {found}')
@@ -215,10 +217,7 @@ class CheckedImuStream:
             ids = arrays['frame_id']
             self._ids.update([ids] if isinstance(ids, str) else ids)
             if self._frame_id is None and len(self._ids) > 1:
-                found = ', '.join(f'{k!r}' for k, _ in self._ids.most_common())
-                raise BagReadError(f'{len(self._ids)} sensors interleaved on one topic: '
-                                   f'frame_id takes the values {found}; they are not one IMU. '
-                                   'Choose one with --frame-id')
+                raise _interleaved(self._ids)
             if (self._frame_id is not None and isinstance(ids, str)
                     and ids != self._frame_id):
                 continue  # a batch of another sensor only

@@ -111,10 +111,10 @@ class ImuStream:
             pending.append(decoded)
             count += n
             if count >= self._batch:
-                yield _join(pending)
+                yield join_batches(pending)
                 pending, count = [], 0
         if pending:
-            yield _join(pending)
+            yield join_batches(pending)
 
     def last_frame_id(self) -> str:
         """Return the ``frame_id`` of the bag's last message in log-time order ('' if none)."""
@@ -175,7 +175,7 @@ def _groups(bag, cids):
     return groups
 
 
-def _join(decoded):
+def join_batches(decoded):
     """One dict from the dicts of consecutive groups (frame_id: one str while they agree)."""
     if len(decoded) == 1:
         return decoded[0]
