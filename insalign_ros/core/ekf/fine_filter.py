@@ -385,10 +385,8 @@ class FineAlignmentFilter:
         the current noise.
         """
         cache = self._discretizer.current(self.process_noise)
-        # NOTE: the velocity block of Phi is read, not Qd's (so since the moving-interval
-        # work put f_n into the cache tuple); kept for unchanged outputs, reported.
         qd = 0.0 if cache is None else float(np.mean(np.trace(np.broadcast_to(
-                cache.Phi, (self.runs, N_STATES, N_STATES))[:, :3, :3],
+                cache.Qd, (self.runs, N_STATES, N_STATES))[:, :3, :3],
                 axis1=-2, axis2=-1))) / 3.0
         s = (float(np.mean(np.trace(self.P[:, :3, :3], axis1=-2, axis2=-1)))
              + float(np.trace(self.zupt.R))) / 3.0 + qd
