@@ -78,7 +78,9 @@ _PESSIMISTIC = pytest.mark.xfail(strict=True, reason=(
 
 
 _NOT_MET = {  # issue 14, item 6: measured (50 runs of 600 s, seed 1), open
-    'preset adis16470': '25 restarts, tilt RMS(error/sigma) 1.47 (overconfident)',
+    'preset adis16470': ('0 restarts (offsets decided per run), tilt RMS(error/sigma) '
+                         '0.39/0.38, max 0.95: pessimistic, the mems class assumes a 5-mg '
+                         "accelerometer bias, the part's is 2 mg"),
     'preset hg4930': 'heading RMS(error/sigma) 1.37 (overconfident)',
     'preset rlg-nav': 'RMS(error/sigma) 0.10-0.26 (pessimistic)',
 }

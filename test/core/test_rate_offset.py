@@ -162,3 +162,28 @@ def test_norm_error_of_eight_percent_aligns_with_a_covering_tilt_sigma():
     given = StaticAligner(AlignmentConfig(latitude_rad=L).with_sensor(MEMS))
     assert given.add_samples(t_ns, f_b, w_b)
     assert any('taken as calibrated' in w for w in given.noise.warnings)
+
+
+def test_each_run_has_its_own_offset():
+    """Two IMUs in one batch: the one whose rate a class's bias explains keeps its rate."""
+    _, f0, w0, data = mems_record(20.0, 5, (0.5, -0.2, 0.3))
+    _, f1, w1, _ = mems_record(20.0, 6)
+    f_b, w_b = np.stack([f0, f1]), np.stack([w0, w1])
+    dt = np.full(f_b.shape[1], 1.0 / RATE)
+    offset = RateOffset(L, 0.05 * DEG, runs=2)
+    corrected = offset.finish(f_b, w_b, dt)
+    assert offset.active and list(offset.active_runs) == [True, False]
+    # The added offset, the turn-on bias and the horizontal Earth rate (as above).
+    omega_ie_b = frames.rot_nb_from_rph(*RPH).inv().apply(earth.omega_ie_n(L))
+    up_b = -frames.rot_nb_from_rph(*RPH).inv().apply([0.0, 0.0, 1.0])
+    expected = (np.array([0.5, -0.2, 0.3]) * DEG + data.gyro_bias_b[0]
+                + omega_ie_b - np.dot(omega_ie_b, up_b) * up_b)
+    np.testing.assert_allclose(offset.offset_b[0], expected, atol=0.008 * DEG)
+    np.testing.assert_array_equal(offset.offset_b[1], 0.0)
+    np.testing.assert_array_equal(corrected[1], w_b[1])
+    # Tracking refines run 0's offset and leaves run 1's Earth rate and bias in its rates.
+    rotvec = np.stack([w0[:100].sum(axis=0), w1[:100].sum(axis=0)]) / RATE
+    dv = np.stack([f0[:100].sum(axis=0), f1[:100].sum(axis=0)]) / RATE
+    out, _ = offset.track(rotvec - offset.offset_b, dv, 1.0, None)
+    np.testing.assert_array_equal(out[1], rotvec[1])
+    assert np.all(offset.drift_b[1] == 0.0) and np.any(offset.drift_b[0] != 0.0)

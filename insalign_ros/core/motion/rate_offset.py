@@ -74,7 +74,10 @@ class RateOffset:
         self.offset_b = np.zeros((self.runs, 3))
         """Offset removed from the rates, FRD [rad/s], (runs, 3); zeros when none."""
         self.active = False
-        """Whether an offset is removed."""
+        """Whether an offset is removed (in any run)."""
+        self.active_runs = np.zeros(self.runs, dtype=bool)
+        """Which runs have an offset removed, (runs,) bool: each IMU has its own (a run whose
+        mean rate a class's bias explains keeps its rate, Earth rate included)."""
         self.window_s = 0.0
         """Length of the rest window the offset was last estimated from [s]."""
         self.drift_b = None
@@ -114,6 +117,7 @@ class RateOffset:
         offset = self._offset_if_still(f_b, w, dt_s)
         if offset is not None:
             self.offset_b = self.offset_b + offset if self.active else offset
+            self.active_runs = self.active_runs | np.any(offset != 0.0, axis=-1)
             self.active = True
             self.window_s = float(np.sum(dt_s))
             w = omega_ib_b - self.offset_b[:, None]
@@ -131,12 +135,14 @@ class RateOffset:
             return self.remove(omega_ib_b)
         self.established = True
         self.active = False
+        self.active_runs = np.zeros(self.runs, dtype=bool)
         self.offset_b = np.zeros((self.runs, 3))
         self.drift_b = None
         offset = self._offset_if_still(f_b, omega_ib_b, dt_s)
         if offset is None:
             return omega_ib_b
         self.offset_b, self.active = offset, True
+        self.active_runs = np.any(offset != 0.0, axis=-1)
         self.window_s = float(np.sum(dt_s))
         return omega_ib_b - offset[:, None]
 
@@ -160,6 +166,7 @@ class RateOffset:
             residual = rotvec / duration_s - self._omega_up * up_b
             gain = min(duration_s / TRACK_S, 1.0)
             rest = np.ones(self.runs, dtype=bool) if at_rest is None else np.asarray(at_rest)
+            rest = rest & self.active_runs  # a run without an offset keeps its Earth rate
             self.drift_b = self.drift_b + np.where(rest[:, None], gain * residual, 0.0)
         return rotvec, Rotation.from_rotvec(rotvec).as_matrix()
 
@@ -172,7 +179,7 @@ class RateOffset:
         """Return the warning naming the removed offset ('' when none)."""
         if not self.active:
             return ''
-        frd = self.offset_b[0] / units.DEG
+        frd = self.offset_b[int(np.argmax(self.active_runs))] / units.DEG
         flu = flu_from_frd(frd)
         return ('uncalibrated gyro offset ({:+.2f}, {:+.2f}, {:+.2f}) deg/s removed (FLU; '
                 'FRD ({:+.2f}, {:+.2f}, {:+.2f})): a constant rate with the gravity direction '
@@ -181,7 +188,12 @@ class RateOffset:
                     *flu, *frd, self.window_s, earth.OMEGA_IE / units.DEG_PER_HOUR))
 
     def _offset_if_still(self, f_b, omega_ib_b, dt_s):
-        """Return the offset (runs, 3) of a still window with a constant rate, else None."""
+        """
+        Return the offsets (runs, 3) of a still window with a constant rate, else None.
+
+        Per run: a run whose excess rate a class's bias explains gets a zero offset; None when
+        no run needs one, or when one that does is not still and steady (motion).
+        """
         n = f_b.shape[1]
         if n < 4:
             return None
@@ -191,7 +203,8 @@ class RateOffset:
         w_mean = np.einsum('rni,n->ri', omega_ib_b, weights) / T
         # Beyond what a class's bias explains, and beyond the window mean's own noise.
         rate_noise = 3.0 * np.sqrt(np.sum(omega_ib_b.var(axis=1), axis=-1) / n)
-        if not np.all(self.excess_radps(f_mean, w_mean) > self.rate_limit_radps + rate_noise):
+        needs = self.excess_radps(f_mean, w_mean) > self.rate_limit_radps + rate_noise
+        if not np.any(needs):
             return None
         half = n // 2
         f1, f2 = f_b[:, :half].mean(axis=1), f_b[:, half:].mean(axis=1)
@@ -213,6 +226,6 @@ class RateOffset:
             2.0 * rate_noise + _STEADY_FRACTION * np.linalg.norm(w_mean, axis=-1))
         offset = w_mean - self._omega_up * up_b
         too_large = np.linalg.norm(offset, axis=-1) > MAX_OFFSET_RADPS
-        if not np.all(still & steady) or np.any(too_large):
+        if not np.all((still & steady & ~too_large) | ~needs):
             return None
-        return offset
+        return np.where(needs[:, None], offset, 0.0)
