@@ -96,3 +96,25 @@ def test_add_bias_variance_level_north_closed_form():
     P3 = process_noise.add_bias_variance(P, C, g, latitude, False, 0.0, g_var)
     assert P3[0, error_model.PHI_D, error_model.PHI_D] == 0.0
     assert P3[0, bg.start + 1, bg.start + 1] == 0.0 and not P3[0, ba].any()
+
+
+def test_turn_variance_is_the_bound_of_the_moved_misprojection():
+    """A 180-deg turn moves an Earth rate misprojected by up to 2 Omega cos L by twice that."""
+    L = math.radians(40.0)
+    w = earth.OMEGA_IE * math.cos(L)
+    # Magnitude 2 sin(turn/2) * 2 w, isotropic in the horizontal plane: half of it squared.
+    assert process_noise.turn_variance(math.pi, L) == pytest.approx((4.0 * w) ** 2 / 2.0)
+    assert process_noise.turn_variance(math.pi / 3.0, L) == pytest.approx((2.0 * w) ** 2 / 2.0)
+    assert process_noise.turn_variance(0.0, L) == 0.0
+
+
+def test_horizontal_gyro_variance_goes_along_north_and_east_in_body_axes():
+    yaw = math.radians(30.0)
+    C_nb = np.array([[[math.cos(yaw), -math.sin(yaw), 0.0],
+                      [math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]]])
+    P = process_noise.add_horizontal_gyro_variance(np.zeros((1, N_STATES, N_STATES)), C_nb,
+                                                   np.array([4.0]))
+    block = P[0, error_model.BG, error_model.BG]
+    # Level: N and E span the body's x-y plane whatever the yaw; nothing on z or elsewhere.
+    np.testing.assert_allclose(block, np.diag([4.0, 4.0, 0.0]), atol=1e-12)
+    assert P[0].sum() == pytest.approx(8.0) and np.trace(P[0]) == pytest.approx(8.0)

@@ -48,6 +48,8 @@ from insalign_ros.core.nav import earth, error_model, frames, kalman, strapdown
 
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
+_TURN_RAD = np.radians(1.0)
+"""A heading change below this over a rest step: steady (not turning)."""
 
 
 @dataclasses.dataclass
@@ -118,6 +120,9 @@ class FineAlignmentFilter:
         self._no_runs = np.zeros(runs, dtype=bool)
         self._no_runs.flags.writeable = False
         self._nav_cache = None  # (T, C_nn of the Earth rate)
+        self._turn_ref_rad = None  # heading when last steady at rest (heading unknown)
+        self._last_heading_rad = None
+        self._turn_var_added = None  # gyro variance added since, per axis
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
         self.zupt = measurements.ZuptRows(runs, config.zupt_sigma_mps)
@@ -194,6 +199,7 @@ class FineAlignmentFilter:
             self.x, self.P = augmented[0][:, :N_STATES], augmented[1][:, :N_STATES, :N_STATES]
         if not self.heading_known:
             heading_reference.freeze_heading(self.x, self.P)
+            self._widen_after_turns(at_rest)
 
         rest = at_rest
         velocity_n = self.v_n.copy()
@@ -228,6 +234,32 @@ class FineAlignmentFilter:
                           accepted=gain, at_rest=at_rest,
                           zero_rate_active=self.zero_rate_active,
                           zero_rate_variance=zr_variance)
+
+    def _widen_after_turns(self, at_rest):
+        """
+        Widen the gyro bias as a turn moves the misprojected Earth rate (heading unknown).
+
+        The move is coherent over the turn: the variance follows the whole turn since the
+        heading was last steady at rest (added as it grows), not the sum of its steps.
+        """
+        heading = self.heading_rad
+        if self._turn_ref_rad is None:
+            self._turn_ref_rad, self._last_heading_rad = heading, heading
+            self._turn_var_added = np.zeros(self.runs)
+            return
+        turned = np.angle(np.exp(1j * (heading - self._turn_ref_rad)))
+        target = np.where(np.abs(turned) > _TURN_RAD, process_noise.turn_variance(
+            turned, self.config.latitude_rad), 0.0)
+        extra = np.maximum(target - self._turn_var_added, 0.0)
+        if np.any(extra > 0.0):
+            self.P = process_noise.add_horizontal_gyro_variance(self.P, self.C_nb, extra)
+            self._turn_var_added = self._turn_var_added + extra
+        rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
+        steady = rest & (np.abs(np.angle(np.exp(1j * (heading - self._last_heading_rad))))
+                         < _TURN_RAD)
+        self._turn_ref_rad = np.where(steady, heading, self._turn_ref_rad)
+        self._turn_var_added = np.where(steady, 0.0, self._turn_var_added)
+        self._last_heading_rad = heading
 
     def _heading_only_update(self, C_nb, runs):
         """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""

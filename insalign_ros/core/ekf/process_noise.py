@@ -115,3 +115,31 @@ def add_bias_variance(P, C_nb, g, latitude_rad, heading_known, accel_var, gyro_v
         down[:, bias] = C[:, 2, :]
         P = P + var * down[:, :, None] * down[:, None, :]
     return P
+
+
+
+def turn_variance(turned_rad, latitude_rad):
+    """
+    Return the gyro bias variance per horizontal axis a turn adds with the heading unknown.
+
+    With the heading unknown, the horizontal Earth rate the INS removes is off by a vector
+    fixed in NED, of up to ``2 Omega cos L`` (a heading 180 deg off), which the filter carries
+    in its body-fixed gyro bias (the heading-unknown prior of the fine filter). A turn by
+    ``turned_rad`` about the vertical moves it in body axes by ``2 sin(turn / 2)`` of its size,
+    in a direction the filter cannot know: at most ``8 sin^2(turn / 2) (Omega cos L)^2`` per
+    horizontal axis [rad^2/s^2] (the bound, not the mean: the heading error is one per run).
+    """
+    return 8.0 * (np.sin(0.5 * turned_rad) * earth.OMEGA_IE * math.cos(latitude_rad)) ** 2
+
+
+def add_horizontal_gyro_variance(P, C_nb, var):
+    """
+    Return ``P`` with ``var`` (runs,) [rad^2/s^2] added to the gyro bias along NED N and E.
+
+    ``C_nb`` (runs, 3, 3): its rows 0 and 1 are the north and east axes in body coordinates.
+    """
+    horizontal = C_nb[:, :2, :]
+    P = P.copy()
+    P[:, error_model.BG, error_model.BG] += var[:, None, None] * np.einsum(
+        'rai,raj->rij', horizontal, horizontal)
+    return P
