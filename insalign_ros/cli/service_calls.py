@@ -32,10 +32,11 @@ import sys
 import time
 import uuid
 
+from insalign_ros.core.alignment.phase import Phase
+
 DEFAULT_NODE = '/fine_alignment'
 DEFAULT_TIMEOUT_S = 5.0
 DEFAULT_SIGMA_DEG = 1.0
-PHASE_NAMES = {0: 'WAITING_FOR_DATA', 1: 'COARSE', 2: 'FINE', 3: 'ALIGNED'}
 
 
 class CallError(RuntimeError):
@@ -143,10 +144,18 @@ def message_to_dict(msg):
     return msg
 
 
+def phase_name(value) -> str:
+    """Return an AlignmentStatus phase's name ('ALIGNED'), or 'UNKNOWN(7)'."""
+    try:
+        return Phase(value).name
+    except ValueError:
+        return f'UNKNOWN({value})'
+
+
 def status_dict(msg) -> dict:
     """Convert an AlignmentStatus to a dict, plus ``phase_name`` and ``stamp`` [s]."""
     out = message_to_dict(msg)
-    out['phase_name'] = PHASE_NAMES.get(msg.phase, f'UNKNOWN({msg.phase})')
+    out['phase_name'] = phase_name(msg.phase)
     out['stamp'] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
     return out
 
@@ -157,7 +166,7 @@ def _vec(v, fmt):
 
 def format_status(msg, topic='') -> str:
     """Format an AlignmentStatus as a readable block."""
-    phase = PHASE_NAMES.get(msg.phase, f'UNKNOWN({msg.phase})')
+    phase = phase_name(msg.phase)
     stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
     lines = [
         f'{topic or "status"}  stamp {stamp:.3f}  frame {msg.header.frame_id or "-"}',

@@ -31,6 +31,7 @@ Modules:
   before it is applied.
 - ``input_gate``: Defined reactions to bad IMU input, shared by the live node and offline
   alignment.
+- ``phase``: The phases of the streaming aligner (no numpy: the service CLI names them too).
 - ``rate_checks``: The aligner's gyro-rate glue: a removed rate offset tracked, the Earth-rate
   check fed.
 - ``rest_decisions``: The aligner's rest decisions: the stationarity detector, and the rest

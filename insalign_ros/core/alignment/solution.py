@@ -18,27 +18,13 @@ Derived quantities (Euler angles, their sigmas) are computed on first access onl
 offline alignment of long records pays for them only where they are used.
 """
 
-import enum
 import functools
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from insalign_ros.core.alignment.phase import Phase
 from insalign_ros.core.nav import error_model, frames
-
-
-class Phase(enum.IntEnum):
-    """Phase of the streaming aligner; the values are AlignmentStatus.PHASE_*."""
-
-    WAITING_FOR_DATA = 0
-    COARSE = 1
-    FINE = 2
-    ALIGNED = 3
-
-    @property
-    def word(self) -> str:
-        """Return the phase as reported: 'waiting_for_data', 'coarse', 'fine', 'aligned'."""
-        return self.name.lower()
 
 
 # The names the aligner and its tests use.

@@ -117,7 +117,6 @@ def add_bias_variance(P, C_nb, g, latitude_rad, heading_known, accel_var, gyro_v
     return P
 
 
-
 def turn_variance(turned_rad, latitude_rad):
     """
     Return the gyro bias variance per horizontal axis a turn adds with the heading unknown.
