@@ -124,9 +124,8 @@ def test_mems_turned_heading_unknown_or_bounded_never_beyond_4_sigma():
     print(f'mems 0/180: heading known {s.heading_known}, tilt RMS error/sigma {rms:.2f}')
     # The turn moves the Earth rate an unknown heading misprojects (a NED-fixed error) in body
     # axes: the gyro bias is widened by its bound (process_noise.turn_variance). Measured:
-    # 1.53 before, 1.17 (roll 1.29, pitch 1.03; max 3.1) after, the band's top 1.14: the
-    # widening forgets, it does not model the error as a state; a guard, not the band.
-    assert rms < 1.25 and np.abs(z_tilt).max() < 4.0
+    # RMS 1.53 before, roll 1.10 / pitch 0.98 (max 2.5) after.
+    assert_honest(z_tilt)
 
 
 def test_paper_turned_heading_no_worse_tilt_below_1_mdeg_and_honest():

@@ -23,7 +23,6 @@ new filter sees only later data, so nothing is counted twice: the past is all in
 """
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -31,7 +30,7 @@ from insalign_ros.core.alignment import coarse
 from insalign_ros.core.alignment.gyrocompass import GrowingGyrocompass
 from insalign_ros.core.ekf import N_STATES
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
-from insalign_ros.core.nav import earth, error_model
+from insalign_ros.core.nav import error_model
 
 
 class HeadingSeed:
@@ -45,8 +44,6 @@ class HeadingSeed:
             self.gyrocompass.seed(window.f_mean, window.omega_mean, window.duration_s)
         self.seeded_at_s = None
         """Rest time [s] of the gyrocompass the filter was restarted from (None: not yet)."""
-        self._rest_C_nb = None  # attitude at the last rest interval, (runs, 3, 3)
-        self._moving = np.zeros(runs, dtype=bool)
 
     def after_step(self, fine_filter, rotvec_b, dv_b, duration_s, at_rest=None):
         """
@@ -56,7 +53,6 @@ class HeadingSeed:
         """
         if fine_filter.heading_known:
             return None
-        self._after_turn(fine_filter, at_rest)
         g = self.gyrocompass
         g.add(dv_b, rotvec_b, duration_s, at_rest)
         cfg = self.config
@@ -69,31 +65,6 @@ class HeadingSeed:
         if not np.all(sd <= limit):
             return None
         return self._restart(fine_filter, sd)
-
-    def _after_turn(self, fine_filter, at_rest):
-        """
-        Widen the gyro-bias states of the runs back at rest after a motion (heading frozen).
-
-        With the heading unknown, the misprojected horizontal Earth rate is carried as extra
-        gyro drift (``Omega cos L`` per axis), but it is fixed in NED, not in the body: a turn
-        ``R`` (body after to before) changes it by ``(R^T - I) d``, which is added as variance.
-        A MEMS IMU turned 180 deg ended with its tilt RMS error/sigma 1.9 without it, 1.6 with
-        it (20 runs; the correlations learnt before the turn still mislead, see the docs).
-        """
-        rest = (np.ones(fine_filter.runs, dtype=bool) if at_rest is None
-                else np.asarray(at_rest, dtype=bool))
-        if self._rest_C_nb is None:
-            self._rest_C_nb = fine_filter.C_nb.copy()
-        back = rest & self._moving
-        if back.any():
-            R = np.swapaxes(self._rest_C_nb[back], -1, -2) @ fine_filter.C_nb[back]
-            M = np.swapaxes(R, -1, -2) - np.eye(3)
-            extra = (earth.OMEGA_IE * math.cos(self.config.latitude_rad)) ** 2
-            bg = np.arange(error_model.BG.start, error_model.BG.stop)
-            fine_filter.P[np.ix_(np.flatnonzero(back), bg, bg)] += (
-                extra * M @ np.swapaxes(M, -1, -2))
-        self._moving = ~rest
-        self._rest_C_nb[rest] = fine_filter.C_nb[rest]
 
     def _restart(self, old, heading_sd):
         g = self.gyrocompass
