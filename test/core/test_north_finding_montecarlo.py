@@ -18,6 +18,7 @@ Issue 17's acceptance by Monte Carlo: heading whenever the data hold it, and mul
 the aligner end to end (noise auto where the issue says so). Slow: ~1-2 min per case.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -41,7 +42,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(3600)]
 def study(grade, motion='', duration_s=600.0, runs=RUNS, seed=17, rate_hz=100.0,
           noise_auto=True):
     """Run the aligner over ``runs`` simulated IMUs; return (aligner, last solution, true rot)."""
-    spec = imu_errors.grade(grade)
+    spec = grade if isinstance(grade, imu_errors.ImuErrorSpec) else imu_errors.grade(grade)
     rng = np.random.default_rng(seed)
     rph = np.radians(np.column_stack([rng.uniform(-20, 20, runs), rng.uniform(-20, 20, runs),
                                       rng.uniform(0, 360, runs)]))
@@ -137,3 +138,20 @@ def test_paper_turned_heading_no_worse_tilt_below_1_mdeg_and_honest():
     assert sd <= 1.05 * sd_static
     assert tilt <= 0.001
     assert_honest(z_scores(s, rot))
+
+
+MID = dataclasses.replace(imu_errors.grade('tactical'), gyro_bias_sd=3.5 * units.DEG_PER_HOUR)
+"""A 3.5 deg/h gyro: 16 deg of floor at one rest, unknown there; the bias cancels after a turn."""
+
+
+@pytest.mark.parametrize('motion, duration_s, sd_deg', [
+    (TWO, 610.0, 1.6), (FOUR, 630.0, 1.55)])
+def test_mid_grade_turned_heading_from_two_positions_honest(motion, duration_s, sd_deg):
+    """Measured (50 runs): 0/180 heading 1.49 deg, RMS 0.97; 0/90/180/270 1.41 deg, RMS 1.15."""
+    aligner, s, rot = study(MID, motion, duration_s=duration_s, noise_auto=False)
+    assert aligner.heading_seed.two_position and s.heading_known
+    sd = np.degrees(s.rph_sd[:, 2])
+    print(f'3.5 deg/h {motion}: heading sigma {sd.mean():.3f} deg')
+    assert sd.max() <= sd_deg
+    assert_honest(z_scores(s, rot)[:, 2])
+    assert_honest(z_scores(s, rot)[:, :2])

@@ -317,7 +317,9 @@ class StaticAligner:
             cfg, window, self.runs, self._initial_rot_nb)
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
         # A heading the window could not resolve: the growing gyrocompass may later.
-        self.heading_seed = None if heading_known else HeadingSeed(cfg, self.runs, window)
+        # A removed rate offset is tracked at rest: it would absorb what a turn shows.
+        self.heading_seed = None if heading_known else HeadingSeed(
+            cfg, self.runs, window, two_position=not self.rate_offset.active)
         self.noise.start_filter(self._filter)
         if self.noise.auto and self.detector is not None:
             self.rest.rebuild(cfg)  # with the identified noise and priors

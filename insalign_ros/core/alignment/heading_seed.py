@@ -25,9 +25,11 @@ new filter sees only later data, so nothing is counted twice: the past is all in
 import dataclasses
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment import coarse
 from insalign_ros.core.alignment.gyrocompass import GrowingGyrocompass
+from insalign_ros.core.alignment.two_position import SEED_SD_RAD, TwoPosition
 from insalign_ros.core.ekf import N_STATES
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
 from insalign_ros.core.nav import error_model
@@ -36,12 +38,21 @@ from insalign_ros.core.nav import error_model
 class HeadingSeed:
     """Watch a heading-frozen filter's intervals and hand over a filter with a heading."""
 
-    def __init__(self, config, runs, window=None):
-        """``config``: the run's (identified) configuration; ``window``: the coarse window."""
+    def __init__(self, config, runs, window=None, two_position=True):
+        """
+        Watch from the coarse ``window`` on, with the run's (identified) ``config``.
+
+        ``two_position``: also try the two-position gyrocompass after a turn (not where a
+        removed gyro offset is tracked at rest: the tracking takes in what the turn shows).
+        """
         self.config = config
         self.gyrocompass = GrowingGyrocompass(config, runs)
         if window is not None and not window.angular_motion:
             self.gyrocompass.seed(window.f_mean, window.omega_mean, window.duration_s)
+        self.positions = TwoPosition(config, runs) if two_position else None
+        """The rest before the last turn (the two-position gyrocompass)."""
+        self.two_position = False
+        """Whether the filter was restarted from the two-position gyrocompass."""
         self.seeded_at_s = None
         """Rest time [s] of the gyrocompass the filter was restarted from (None: not yet)."""
 
@@ -54,17 +65,64 @@ class HeadingSeed:
         if fine_filter.heading_known:
             return None
         g = self.gyrocompass
+        if self.positions is not None:
+            self.positions.observe(fine_filter.C_nb, g, duration_s, at_rest)
         g.add(dv_b, rotvec_b, duration_s, at_rest)
         cfg = self.config
         limit = cfg.heading_resolvable_sd_rad
         # The first-order sigma (cheap) first: the joint prior costs a Jacobian per run.
         if coarse.coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw, float(g.duration_s.min()),
                                     cfg.latitude_rad) > 1.2 * limit:
-            return None
+            return self._two_position(fine_filter)
         sd = g.heading_sd()
         if not np.all(sd <= limit):
-            return None
+            return self._two_position(fine_filter)
         return self._restart(fine_filter, sd)
+
+    def _two_position(self, old):
+        """Restart from the two-position gyrocompass once it holds the heading, else None."""
+        solution = (None if self.positions is None
+                    else self.positions.solve(old.C_nb, self.gyrocompass))
+        if solution is None:
+            return None
+        alpha, var_alpha, b, P_b, cov_alpha_b = solution
+        sd_alpha = np.sqrt(var_alpha)
+        if not np.all(sd_alpha <= min(self.config.heading_resolvable_sd_rad, SEED_SD_RAD)):
+            return None
+        # The INS frame is NED turned by alpha about the vertical: turn the attitude back.
+        c, s = np.cos(-alpha), np.sin(-alpha)
+        R = np.zeros((old.runs, 3, 3))
+        R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
+        sd = list(self.config.initial_attitude_sd_rad)
+        sd[2] = float(np.max(sd_alpha))
+        fresh = FineAlignmentFilter(dataclasses.replace(
+            self.config, initial_attitude_sd_rad=tuple(sd), zero_rate='off'),
+            Rotation.from_matrix(R @ old.C_nb), True)
+        # Velocity, tilt and accelerometer bias go on as the old filter had them; heading and
+        # gyro bias are the two-position solution's (phi_D = alpha_hat - alpha: the error of
+        # the estimate of alpha, against the bias state's true-minus-estimate: minus).
+        # Velocity and attitude errors are in the INS frame: turned with it.
+        T = np.tile(np.eye(old.P.shape[-1]), (old.runs, 1, 1))
+        T[:, error_model.DV, error_model.DV] = R
+        T[:, error_model.PHI, error_model.PHI] = R
+        P = T @ old.P @ np.swapaxes(T, -1, -2)
+        d, bg = error_model.PHI_D, np.arange(error_model.BG.start, error_model.BG.stop)
+        P[:, d, :] = P[:, :, d] = 0.0
+        P[:, bg, :] = P[:, :, bg] = 0.0
+        P[:, d, d] = var_alpha
+        P[:, bg[:, None], bg] = P_b
+        P[:, d, bg] = P[:, bg, d] = -cov_alpha_b
+        P[:, N_STATES - 1:, :] = P[:, :, N_STATES - 1:] = 0.0
+        P[:, N_STATES - 1:, N_STATES - 1:] = fresh.P[:, N_STATES - 1:, N_STATES - 1:]
+        fresh.P = P
+        fresh.x[:, error_model.BA] = old.x[:, error_model.BA]
+        fresh.x[:, error_model.BG] = b - old.gyro_bias_feedback_b
+        fresh.accel_bias_feedback_b = old.accel_bias_feedback_b.copy()
+        fresh.gyro_bias_feedback_b = old.gyro_bias_feedback_b.copy()
+        fresh.v_n = np.einsum('rij,rj->ri', R, old.v_n)
+        self.two_position = True
+        self.seeded_at_s = float(self.gyrocompass.duration_s.min())
+        return fresh
 
     def _restart(self, old, heading_sd):
         g = self.gyrocompass
