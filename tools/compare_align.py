@@ -18,7 +18,8 @@ Compare ``insalign align --json`` of a reference tree and this one, number by nu
 bypassed) on the three sample bags and on simulated bags that reach the other paths (knock,
 heading reference, zero-rate off, bias feedback, a 600-s record) and writes one JSON file per
 case into OUT. ``diff A B`` compares two such directories: every number to a relative
-tolerance (default 1e-9 of the larger magnitude), every string and flag exactly. Run::
+tolerance (default 1e-9 of the larger magnitude, or of the largest magnitude of its
+array for a component near zero), every string and flag exactly. Run::
 
     .venv/bin/python tools/compare_align.py snap /work/main /tmp/ref
     .venv/bin/python tools/compare_align.py snap . /tmp/new
@@ -102,6 +103,16 @@ def leaves(value, path=''):
         yield path, value
 
 
+def array_scales(flat):
+    """Return the largest magnitude of each list of numbers, by the list's path."""
+    scales = {}
+    for key, value in flat.items():
+        if key.endswith(']') and isinstance(value, (int, float)):
+            head = key.rsplit('[', 1)[0]
+            scales[head] = max(scales.get(head, 0.0), abs(value))
+    return scales
+
+
 def diff(a, b, rtol, ignore):
     """Print the cases' worst relative differences; return the number of failures."""
     failures = 0
@@ -114,6 +125,7 @@ def diff(a, b, rtol, ignore):
             continue
         la = dict(leaves(json.loads(ra['out'])))
         lb = dict(leaves(json.loads(rb['out'])))
+        scales = array_scales(la)
         bad, worst, where = [], 0.0, ''
         for key in sorted(set(la) | set(lb)):
             if any(word in key for word in ignore):
@@ -124,11 +136,14 @@ def diff(a, b, rtol, ignore):
                     or isinstance(x, float) and isinstance(y, int)):
                 if math.isnan(x) and math.isnan(y):
                     continue
+                # A component near zero (a bias of 0.002 sigma) is compared on the scale of
+                # its array: a last-bit change moves it by ~1e-9 of itself.
                 scale = max(abs(x), abs(y))
                 rel = abs(x - y) / scale if scale else 0.0
                 if rel > worst:
                     worst, where = rel, key
-                if rel > rtol:
+                scale = max(scale, scales.get(key.rsplit('[', 1)[0], 0.0))
+                if abs(x - y) > rtol * scale:
                     bad.append(f'{key}: {x!r} != {y!r} (rel {rel:.2e})')
             elif x != y:
                 bad.append(f'{key}: {x!r} != {y!r}')

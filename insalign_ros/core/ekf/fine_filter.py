@@ -123,6 +123,7 @@ class FineAlignmentFilter:
         self._turn_ref_rad = None  # heading when last steady at rest (heading unknown)
         self._last_heading_rad = None
         self._turn_var_added = None  # gyro variance added since, per axis
+        self._one_run_site = None  # gravity, Earth rate, tan L, radii + h as floats
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._steps = 0
         self.zupt = measurements.ZuptRows(runs, config.zupt_sigma_mps)
@@ -172,19 +173,10 @@ class FineAlignmentFilter:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
             C_bb = None
-        omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m,
-                                                self._radii)
-        self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,
-                                             self._omega_ie_n, omega_en_n, T)
-        nav_rotation = self._nav_rotation(omega_en_n, T)
-        if C_bb is None:  # once for both attitudes
-            C_bb = Rotation.from_rotvec(rotvec_b).as_matrix()
-        self.C_nb = strapdown.update_attitude(self.C_nb, rotvec_b,
-                                              self._omega_ie_n + omega_en_n, T, C_bb,
-                                              nav_rotation)
-        self._C_lin = strapdown.update_attitude(self._C_lin, rotvec_b,
-                                                self._omega_ie_n + omega_en_n, T, C_bb,
-                                                nav_rotation)
+        if self.runs == 1:
+            self._mechanize_one(rotvec_b, dv_b, C_bb, T)
+        else:
+            self._mechanize(rotvec_b, dv_b, C_bb, T)
         self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
             self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
@@ -260,6 +252,45 @@ class FineAlignmentFilter:
         self._turn_ref_rad = np.where(steady, heading, self._turn_ref_rad)
         self._turn_var_added = np.where(steady, 0.0, self._turn_var_added)
         self._last_heading_rad = heading
+
+    def _mechanize(self, rotvec_b, dv_b, C_bb, T):
+        """Velocity and both attitudes over one interval (``nav.strapdown``), any runs."""
+        cfg = self.config
+        omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m,
+                                                self._radii)
+        self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,
+                                             self._omega_ie_n, omega_en_n, T)
+        nav_rotation = self._nav_rotation(omega_en_n, T)
+        if C_bb is None:  # once for both attitudes
+            C_bb = Rotation.from_rotvec(rotvec_b).as_matrix()
+        self.C_nb = strapdown.update_attitude(self.C_nb, rotvec_b,
+                                              self._omega_ie_n + omega_en_n, T, C_bb,
+                                              nav_rotation)
+        self._C_lin = strapdown.update_attitude(self._C_lin, rotvec_b,
+                                                self._omega_ie_n + omega_en_n, T, C_bb,
+                                                nav_rotation)
+
+    def _mechanize_one(self, rotvec_b, dv_b, C_bb, T):
+        """:meth:`_mechanize` of one run: the 3-vector maths on floats, 2-D matmuls."""
+        if self._one_run_site is None:
+            cfg = self.config
+            r_n, r_e = self._radii
+            self._one_run_site = (self._g_n.tolist(), self._omega_ie_n.tolist(),
+                                  float(np.tan(cfg.latitude_rad)),
+                                  (float(r_n + cfg.height_m), float(r_e + cfg.height_m)))
+        g_n, omega_ie_n, tan_latitude, radii_h = self._one_run_site
+        C_nb = self.C_nb[0]
+        v_n, omega_en_n = single_run.mechanize(self.v_n[0].tolist(), C_nb.tolist(),
+                                               dv_b[0].tolist(), g_n, omega_ie_n,
+                                               tan_latitude, radii_h, T)
+        self.v_n = np.array([v_n])
+        if self._nav_cache is None or self._nav_cache[0] != T:
+            self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
+        C_nn = single_run.frame_turn(self._nav_cache[1], omega_en_n, T)
+        C_bb = (np.array(single_run.rotvec_to_dcm(*rotvec_b[0].tolist())) if C_bb is None
+                else C_bb.reshape(3, 3))
+        self.C_nb = (C_nn @ C_nb @ C_bb)[None]
+        self._C_lin = (C_nn @ self._C_lin[0] @ C_bb)[None]
 
     def _heading_only_update(self, C_nb, runs):
         """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""

@@ -27,6 +27,8 @@ more than the arithmetic. Each function here does the same arithmetic on floats:
 
 import math
 
+import numpy as np
+
 
 def rotvec_to_dcm(x, y, z):
     """
@@ -79,3 +81,33 @@ def zupt_nis(S, nu):
     x, y, z = nu
     return (x * (A * x + B * y + C * z) + y * (B * x + D * y + E * z)
             + z * (C * x + E * y + F * z)) / det
+
+
+def mechanize(v_n, C_nb, dv_b, g_n, omega_ie_n, tan_latitude, radii_h, T):
+    """
+    One run's velocity update and transport rate (``nav.strapdown``, eq. 4) on floats.
+
+    ``v_n`` (3,) NED [m/s] and ``C_nb`` (3 x 3) at the interval's start, ``dv_b`` (3,) FRD
+    [m/s], ``g_n`` and ``omega_ie_n`` (3,) NED [m/s^2, rad/s], ``tan_latitude`` of the
+    configured site, ``radii_h`` its meridian and prime-vertical radii plus the height [m],
+    ``T`` [s]. Returns the new ``v_n`` and ``omega_en_n`` [rad/s] (lists of 3): the same
+    equations as :func:`~insalign_ros.core.nav.strapdown.update_velocity` and
+    :func:`~insalign_ros.core.nav.strapdown.transport_rate_n`, summed in their own order.
+    """
+    v0, v1, v2 = v_n
+    r_n, r_e = radii_h
+    wn0, wn1, wn2 = v1 / r_e, -v0 / r_n, -v1 * tan_latitude / r_e
+    d0, d1, d2 = (row[0] * dv_b[0] + row[1] * dv_b[1] + row[2] * dv_b[2] for row in C_nb)
+    ie0, ie1, ie2 = omega_ie_n
+    a0, a1, a2 = (ie0 + wn0) * T, (ie1 + wn1) * T, (ie2 + wn2) * T  # frame turn over T
+    c0, c1, c2 = 2.0 * ie0 + wn0, 2.0 * ie1 + wn1, 2.0 * ie2 + wn2  # Coriolis rate
+    return [v0 + d0 - 0.5 * (a1 * d2 - a2 * d1) + (g_n[0] - (c1 * v2 - c2 * v1)) * T,
+            v1 + d1 - 0.5 * (a2 * d0 - a0 * d2) + (g_n[1] - (c2 * v0 - c0 * v2)) * T,
+            v2 + d2 - 0.5 * (a0 * d1 - a1 * d0) + (g_n[2] - (c0 * v1 - c1 * v0)) * T], \
+        [wn0, wn1, wn2]
+
+
+def frame_turn(C_ie, omega_en_n, T):
+    """Return ``C_ie (I - [omega_en_n T x])`` (3 x 3 array): the navigation frame's turn."""
+    x, y, z = omega_en_n[0] * T, omega_en_n[1] * T, omega_en_n[2] * T
+    return C_ie @ np.array([[1.0, z, -y], [-z, 1.0, x], [y, -x, 1.0]])

@@ -116,6 +116,20 @@ def predict_with_clone(x, P, Phi_a, Qd_a):
     Returns ``x_a`` (runs, n + 3) and ``P_a`` (runs, n + 3, n + 3), see
     :func:`clone_transition`.
     """
+    if x.shape[0] == 1:  # one run: the clone's blocks are slices of Phi P
+        n = x.shape[-1]
+        Phi0 = Phi_a[0, :n]
+        A = Phi0 @ P[0]
+        P_a = np.empty((1, n + 3, n + 3))
+        P_nn = A @ Phi0.T + Qd_a[0, :n, :n]
+        P_a[0, :n, :n] = 0.5 * (P_nn + P_nn.T)
+        P_a[0, :n, n:] = A[:, _PHI]
+        P_a[0, n:, :n] = A[:, _PHI].T
+        P_a[0, n:, n:] = P[0, _PHI, _PHI]
+        x_a = np.empty((1, n + 3))
+        x_a[0, :n] = Phi0 @ x[0]
+        x_a[0, n:] = x[0, _PHI]
+        return x_a, P_a
     x_a = np.einsum('...ij,...j->...i', Phi_a, x)
     P_a = Phi_a @ P @ np.swapaxes(Phi_a, -1, -2) + Qd_a
     return x_a, 0.5 * (P_a + np.swapaxes(P_a, -1, -2))

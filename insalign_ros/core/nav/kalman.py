@@ -55,6 +55,10 @@ def van_loan(F, Qc, T):
 
 def predict(x, P, Phi, Qd):
     """Propagate mean and covariance: ``x <- Phi x``, ``P <- Phi P Phi^T + Qd``."""
+    if x.ndim == 2 and x.shape[0] == 1 and Phi.ndim == 3:  # one run: 2-D BLAS, no einsum
+        Phi0 = Phi[0]
+        P0 = Phi0 @ P[0] @ Phi0.T + (Qd[0] if Qd.ndim == 3 else Qd)
+        return (Phi0 @ x[0])[None], (0.5 * (P0 + P0.T))[None]
     x = np.einsum('...ij,...j->...i', Phi, x)
     P = Phi @ P @ np.swapaxes(Phi, -1, -2) + Qd
     return x, 0.5 * (P + np.swapaxes(P, -1, -2))
@@ -93,6 +97,10 @@ def update(x, P, innovation, H, R, accept=None):
         degrees of freedom when the filter is consistent).
 
     """
+    if x.ndim == 2 and x.shape[0] == 1:
+        return _update_one(x[0], P[0], innovation[0], H[0] if H.ndim == 3 else H,
+                           R[0] if R.ndim == 3 else R,
+                           None if accept is None else bool(np.asarray(accept).reshape(-1)[0]))
     PHt = P @ np.swapaxes(H, -1, -2)
     S_inv = np.linalg.inv(H @ PHt + R)
     nis = np.einsum('...i,...ij,...j->...', innovation, S_inv, innovation)
@@ -103,3 +111,20 @@ def update(x, P, innovation, H, R, accept=None):
     P = I_KH @ P @ np.swapaxes(I_KH, -1, -2) + K @ R @ np.swapaxes(K, -1, -2)
     x = x + np.einsum('...ij,...j->...i', K, innovation)
     return x, 0.5 * (P + np.swapaxes(P, -1, -2)), nis
+
+
+def _update_one(x, P, innovation, H, R, accept):
+    """
+    :func:`update` of one run on 2-D arrays: the same operations, without the batch loops.
+
+    Returns the batched shapes (leading axis 1).
+    """
+    PHt = P @ H.T
+    S_inv = np.linalg.inv(H @ PHt + R)
+    nis = np.array([innovation @ S_inv @ innovation])
+    if accept is False:  # zero gain: the prior, as the general path gives it
+        return x[None].copy(), (0.5 * (P + P.T))[None], nis
+    K = PHt @ S_inv
+    I_KH = _identity(P.shape[-1]) - K @ H
+    P = I_KH @ P @ I_KH.T + K @ R @ K.T
+    return (x + K @ innovation)[None], (0.5 * (P + P.T))[None], nis
