@@ -23,10 +23,10 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.ekf import single_run
-from insalign_ros.core.ekf.single_run import rotvec_to_dcm
 from helpers import paper_config, perfect_measurements
+from insalign_ros.core.ekf import single_run
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
+from insalign_ros.core.ekf.single_run import rotvec_to_dcm
 from insalign_ros.core.nav import error_model, kalman, strapdown
 
 

@@ -18,6 +18,8 @@ The builder keeps what a fine phase needs besides the filter: when it started (t
 elapsed time) and the turn advisor of a single run.
 """
 
+import math
+
 import numpy as np
 
 from insalign_ros.core.alignment.solution import PHASE_ALIGNED, PHASE_FINE, Solution
@@ -74,6 +76,11 @@ class SolutionBuilder:
         if not (solution.heading_known and solution.stationary):
             return False
         cfg = self._config
+        if self._runs == 1:  # the same on floats (numpy calls cost more than the maths)
+            (a, b), (_, d) = solution.P[0, 3:5, 3:5].tolist()
+            tilt_sd = math.sqrt(0.5 * (a + d) + math.hypot(0.5 * (a - d), b))
+            heading_sd = math.sqrt(fine_filter.heading_variance()[0])
+            return tilt_sd < cfg.aligned_tilt_sd_rad and heading_sd < cfg.aligned_heading_sd_rad
         P_h = solution.phi_cov_n[:, :2, :2]
         half_trace = 0.5 * (P_h[:, 0, 0] + P_h[:, 1, 1])
         spread = np.hypot(0.5 * (P_h[:, 0, 0] - P_h[:, 1, 1]), P_h[:, 0, 1])

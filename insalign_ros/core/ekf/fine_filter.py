@@ -177,8 +177,14 @@ class FineAlignmentFilter:
             self._mechanize_one(rotvec_b, dv_b, C_bb, T)
         else:
             self._mechanize(rotvec_b, dv_b, C_bb, T)
-        self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
-            self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
+        if self.runs == 1:
+            self.latitude_rad, self.longitude_rad, self.height_m = (
+                np.array([value]) for value in single_run.update_position(
+                    float(self.latitude_rad[0]), float(self.longitude_rad[0]),
+                    float(self.height_m[0]), self.v_n[0].tolist(), T, self._radii))
+        else:
+            self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
+                self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
 
         C_nb = self.C_nb
         Phi, Qd = self._discretizer.transition(self._C_lin, T, f_n, self.process_noise)
@@ -289,8 +295,8 @@ class FineAlignmentFilter:
         C_nn = single_run.frame_turn(self._nav_cache[1], omega_en_n, T)
         C_bb = (np.array(single_run.rotvec_to_dcm(*rotvec_b[0].tolist())) if C_bb is None
                 else C_bb.reshape(3, 3))
-        self.C_nb = (C_nn @ C_nb @ C_bb)[None]
-        self._C_lin = (C_nn @ self._C_lin[0] @ C_bb)[None]
+        self.C_nb = C_nn.dot(C_nb).dot(C_bb)[None]
+        self._C_lin = C_nn.dot(self._C_lin[0]).dot(C_bb)[None]
 
     def _heading_only_update(self, C_nb, runs):
         """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""
@@ -383,9 +389,9 @@ class FineAlignmentFilter:
         if not self.heading_known:
             return np.full(self.runs, np.inf)
         if self.runs == 1:
-            h = np.array([single_run.heading_jacobian(self.C_nb[0].tolist())])
-            P_phi = self.P[:, error_model.PHI, error_model.PHI]
-            return np.einsum('ri,rij,rj->r', h, P_phi, h)
+            return np.array([single_run.quadratic_form(
+                single_run.heading_jacobian(self.C_nb[0].tolist()),
+                self.P[0, error_model.PHI, error_model.PHI].tolist())])
         return heading_reference.heading_variance(self.C_nb, self.P)
 
     @property

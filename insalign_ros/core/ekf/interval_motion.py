@@ -20,6 +20,8 @@ allows) :func:`specific_force_n` gives the interval's own mean specific force in
 covariance grows by what the motion does to the attitude errors.
 """
 
+import math
+
 import numpy as np
 
 from insalign_ros.core.ekf import single_run
@@ -46,14 +48,15 @@ def specific_force_n(config, C_nb, P, dv_b, T, g_n, at_rest):
     # at rest, and those whose mean acceleration is beyond the rest motion a ZUPT
     # allows (a constant acceleration the detector may not see; the gate rejects it).
     # The INS's own tilt error shows up as g phi in f_meas: it is budgeted too.
-    tilt_var = P[:, 3, 3] + P[:, 4, 4]
-    rest_sd = np.sqrt(config.accel_vrw ** 2 / T + 2.0 * (config.zupt_sigma_mps / T) ** 2
-                      + g_n[2] ** 2 * tilt_var)
     if runs == 1 and at_rest[0]:
+        rest_sd = math.sqrt(config.accel_vrw ** 2 / T + 2.0 * (config.zupt_sigma_mps / T) ** 2
+                            + float(g_n[2]) ** 2 * (float(P[0, 3, 3]) + float(P[0, 4, 4])))
         moved = np.array([single_run.accelerating(
-            C_nb[0].tolist(), dv_b[0].tolist(), T, g_n.tolist(),
-            5.0 * float(rest_sd[0]))])
+            C_nb[0].tolist(), dv_b[0].tolist(), T, g_n.tolist(), 5.0 * rest_sd)])
     else:
+        tilt_var = P[:, 3, 3] + P[:, 4, 4]
+        rest_sd = np.sqrt(config.accel_vrw ** 2 / T + 2.0 * (config.zupt_sigma_mps / T) ** 2
+                          + g_n[2] ** 2 * tilt_var)
         f_meas = (C_nb @ dv_b[..., None])[..., 0] / T
         accelerating = np.linalg.norm(f_meas + g_n, axis=-1) > 5.0 * rest_sd
         moved = ~at_rest | accelerating

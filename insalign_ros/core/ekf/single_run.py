@@ -110,4 +110,17 @@ def mechanize(v_n, C_nb, dv_b, g_n, omega_ie_n, tan_latitude, radii_h, T):
 def frame_turn(C_ie, omega_en_n, T):
     """Return ``C_ie (I - [omega_en_n T x])`` (3 x 3 array): the navigation frame's turn."""
     x, y, z = omega_en_n[0] * T, omega_en_n[1] * T, omega_en_n[2] * T
-    return C_ie @ np.array([[1.0, z, -y], [-z, 1.0, x], [y, -x, 1.0]])
+    return C_ie.dot(np.array([[1.0, z, -y], [-z, 1.0, x], [y, -x, 1.0]]))
+
+
+def update_position(latitude_rad, longitude_rad, height_m, v_n, T, radii):
+    """:func:`~insalign_ros.core.nav.strapdown.update_position` of one run on floats."""
+    r_n, r_e = radii
+    return (latitude_rad + v_n[0] / (r_n + height_m) * T,
+            longitude_rad + v_n[1] / ((r_e + height_m) * math.cos(latitude_rad)) * T,
+            height_m - v_n[2] * T)
+
+
+def quadratic_form(h, M):
+    """Return ``h^T M h`` of a 3-vector and a 3 x 3 matrix (nested lists)."""
+    return sum(h[i] * (M[i][0] * h[0] + M[i][1] * h[1] + M[i][2] * h[2]) for i in range(3))

@@ -119,15 +119,15 @@ def predict_with_clone(x, P, Phi_a, Qd_a):
     if x.shape[0] == 1:  # one run: the clone's blocks are slices of Phi P
         n = x.shape[-1]
         Phi0 = Phi_a[0, :n]
-        A = Phi0 @ P[0]
+        A = Phi0.dot(P[0])
         P_a = np.empty((1, n + 3, n + 3))
-        P_nn = A @ Phi0.T + Qd_a[0, :n, :n]
+        P_nn = A.dot(Phi0.T) + Qd_a[0, :n, :n]
         P_a[0, :n, :n] = 0.5 * (P_nn + P_nn.T)
         P_a[0, :n, n:] = A[:, _PHI]
         P_a[0, n:, :n] = A[:, _PHI].T
         P_a[0, n:, n:] = P[0, _PHI, _PHI]
         x_a = np.empty((1, n + 3))
-        x_a[0, :n] = Phi0 @ x[0]
+        x_a[0, :n] = Phi0.dot(x[0])
         x_a[0, n:] = x[0, _PHI]
         return x_a, P_a
     x_a = np.einsum('...ij,...j->...i', Phi_a, x)
@@ -161,6 +161,26 @@ def innovation_and_prior(z, x_a, P_a):
 def _diagonal_gather(n_a):
     clone = n_a - 3 + np.arange(3)
     return np.concatenate([_PHI_IDX * (n_a + 1), clone * (n_a + 1), _PHI_IDX * n_a + clone])
+
+
+def _innovation_one(C_start, C_end, x_a, P_a, variance, inactive_above):
+    """
+    One run's innovation, its prior variance and its total variance, (1, 3) arrays each.
+
+    :func:`attitude_increment_n`, :func:`innovation_and_prior` and the ``total`` of
+    :meth:`ZeroRateAid.augment` on floats (``variance`` a list of 3).
+    """
+    (_, m01, m02), (m10, _, m12), (m20, m21, _) = C_start.dot(C_end.T).tolist()
+    n = x_a.shape[-1] - 3
+    x = x_a.tolist()
+    z = (0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01))
+    nu, s0, total = [], [], []
+    for i in range(3):
+        a, c = 3 + i, n + i
+        nu.append(z[i] - x[a] + x[c])
+        s0.append(float(P_a[a, a]) + float(P_a[c, c]) - 2.0 * float(P_a[a, c]))
+        total.append(s0[i] + min(variance[i], inactive_above))
+    return np.array([nu]), np.array([s0]), np.array([total])
 
 
 class DisturbanceEstimator:
@@ -291,10 +311,14 @@ class ZeroRateAid:
         None, active`` when no run is active.
         """
         x_a, P_a = augmented
-        nu, s0 = innovation_and_prior(attitude_increment_n(C_start, C_end), x_a, P_a)
         estimator = self.estimator
-        # Predicted innovation variance per axis (the floor until the noise is identified).
-        total = s0 + np.minimum(variance, estimator.inactive_above)
+        if self.runs == 1:
+            nu, s0, total = _innovation_one(C_start[0], C_end[0], x_a[0], P_a[0],
+                                            variance[0].tolist(), estimator.inactive_above)
+        else:
+            nu, s0 = innovation_and_prior(attitude_increment_n(C_start, C_end), x_a, P_a)
+            # Predicted innovation variance per axis (the floor until the noise is identified).
+            total = s0 + np.minimum(variance, estimator.inactive_above)
         if self.mode == 'auto':
             active = estimator.active(variance)
             if rest is not None:

@@ -57,8 +57,8 @@ def predict(x, P, Phi, Qd):
     """Propagate mean and covariance: ``x <- Phi x``, ``P <- Phi P Phi^T + Qd``."""
     if x.ndim == 2 and x.shape[0] == 1 and Phi.ndim == 3:  # one run: 2-D BLAS, no einsum
         Phi0 = Phi[0]
-        P0 = Phi0 @ P[0] @ Phi0.T + (Qd[0] if Qd.ndim == 3 else Qd)
-        return (Phi0 @ x[0])[None], (0.5 * (P0 + P0.T))[None]
+        P0 = Phi0.dot(P[0]).dot(Phi0.T) + (Qd[0] if Qd.ndim == 3 else Qd)
+        return Phi0.dot(x[0])[None], (0.5 * (P0 + P0.T))[None]
     x = np.einsum('...ij,...j->...i', Phi, x)
     P = Phi @ P @ np.swapaxes(Phi, -1, -2) + Qd
     return x, 0.5 * (P + np.swapaxes(P, -1, -2))
@@ -119,12 +119,13 @@ def _update_one(x, P, innovation, H, R, accept):
 
     Returns the batched shapes (leading axis 1).
     """
-    PHt = P @ H.T
-    S_inv = np.linalg.inv(H @ PHt + R)
-    nis = np.array([innovation @ S_inv @ innovation])
+    # ndarray.dot: the same BLAS calls as @ on 2-D arrays, with less overhead per call.
+    PHt = P.dot(H.T)
+    S_inv = np.linalg.inv(H.dot(PHt) + R)
+    nis = np.array([innovation.dot(S_inv.dot(innovation))])
     if accept is False:  # zero gain: the prior, as the general path gives it
         return x[None].copy(), (0.5 * (P + P.T))[None], nis
-    K = PHt @ S_inv
-    I_KH = _identity(P.shape[-1]) - K @ H
-    P = I_KH @ P @ I_KH.T + K @ R @ K.T
-    return (x + K @ innovation)[None], (0.5 * (P + P.T))[None], nis
+    K = PHt.dot(S_inv)
+    I_KH = _identity(P.shape[-1]) - K.dot(H)
+    P = I_KH.dot(P).dot(I_KH.T) + K.dot(R).dot(K.T)
+    return (x + K.dot(innovation))[None], (0.5 * (P + P.T))[None], nis
