@@ -18,8 +18,8 @@ This top-level package must never import rclpy: ``insalign_ros.core`` is ROS-fre
 importing it must not pull in ROS.
 
 :func:`limit_blas_threads` is the one bootstrap of the entry points: the ``insalign_ros.node``
-package calls it before any node module imports rclpy or numpy, ``insalign montecarlo`` before
-its first numpy import.
+package calls it before any node module imports rclpy or numpy, ``insalign`` (cli.main) before
+it imports a sub-command.
 """
 
 import os

@@ -24,6 +24,8 @@ import argparse
 import importlib
 import sys
 
+import insalign_ros
+
 # (command name, module, one-line help); modules are imported only when needed.
 COMMANDS = (
     ('sim', 'sim', 'simulate a static IMU and write a ROS 2 MCAP bag'),
@@ -69,6 +71,9 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     known = {name for name, _, _ in COMMANDS}
     command = argv[0] if argv and argv[0] in known else None
+    # Before a sub-command imports numpy: OpenBLAS threads only spin on the filter's small
+    # matrices (measured: 2-3x the CPU time of `align` on this 2-core machine).
+    insalign_ros.limit_blas_threads()
     parser = build_parser(command)
     args = parser.parse_args(argv)
     if getattr(args, 'func', None) is None:
