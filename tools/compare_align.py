@@ -16,10 +16,11 @@ Compare ``insalign align --json`` of a reference tree and this one, number by nu
 
 ``snap ROOT OUT`` runs the CLI of the package at ROOT (a checkout; the editable install is
 bypassed) on the three sample bags and on simulated bags that reach the other paths (knock,
-heading reference, zero-rate off, bias feedback, a 600-s record) and writes one JSON file per
-case into OUT. ``diff A B`` compares two such directories: every number to a relative
-tolerance (default 1e-9 of the larger magnitude, or of the largest magnitude of its
-array for a component near zero), every string and flag exactly. Run::
+heading reference, zero-rate off, bias feedback, a 600-s record) and on two real records (if
+/work/shared/real is there), and writes one JSON file per case into OUT. ``diff A B`` compares
+two such directories: every number to a relative tolerance (default 1e-9 of the larger
+magnitude, or of the largest magnitude of its array for a component near zero), every string
+and flag exactly. Run::
 
     .venv/bin/python tools/compare_align.py snap /work/main /tmp/ref
     .venv/bin/python tools/compare_align.py snap . /tmp/new
@@ -62,6 +63,13 @@ CASES = [
      ['--latitude-deg', '45', '--heading-deg', '200', '--heading-sigma-deg', '1',
       '--heading-model', 'white']),
 ]
+REAL = '/work/shared/real'
+"""Real records (read in place, never copied); their cases are skipped where absent."""
+if os.path.isdir(REAL):
+    CASES += [
+        ('xsens_dot_s01', f'{REAL}/xsens_dot_static120s_s01.mcap', ['--latitude-deg', '32.8']),
+        ('adis16405_run1', f'{REAL}/adis16405_static_run1.mcap', ['--latitude-deg', '51.08']),
+    ]
 RUNNER = ('import sys; root = sys.argv.pop(1); '
           "sys.meta_path = [f for f in sys.meta_path if 'editable' not in repr(f)]; "
           'sys.path.insert(0, root); from insalign_ros.cli.main import main; '
@@ -70,8 +78,9 @@ RUNNER = ('import sys; root = sys.argv.pop(1); '
 
 def run(root, args, cwd=None):
     """Run the CLI of the checkout at ``root`` in ``cwd``; return its stdout, exit status."""
+    env = dict(os.environ, PYTHONDONTWRITEBYTECODE='1', OPENBLAS_NUM_THREADS='1')
     done = subprocess.run([sys.executable, '-c', RUNNER, str(root), *args],
-                          capture_output=True, text=True, cwd=cwd or root)
+                          capture_output=True, text=True, cwd=cwd or root, env=env)
     return done.stdout, done.returncode
 
 
@@ -85,8 +94,11 @@ def snap(root, out):
         assert status == 0, (name, text)
     for name, sim, args in CASES:
         # Relative paths: the JSON names the bag.
-        bag = f'{sim}.mcap' if sim else f'bags/{name}.mcap'
-        text, status = run(root, ['align', bag, '--json', *args], out if sim else root)
+        if sim is not None and sim.startswith('/'):
+            bag, cwd = sim, root
+        else:
+            bag, cwd = (f'{sim}.mcap', out) if sim else (f'bags/{name}.mcap', root)
+        text, status = run(root, ['align', bag, '--json', *args], cwd)
         (out / f'{name}.json').write_text(json.dumps({'status': status, 'out': text}))
         print(name, 'exit', status)
 
@@ -117,6 +129,9 @@ def diff(a, b, rtol, ignore):
     """Print the cases' worst relative differences; return the number of failures."""
     failures = 0
     for name, _, _ in CASES:
+        if not (pathlib.Path(a) / f'{name}.json').exists():
+            print(f'{name}: not in {a}')
+            continue
         ra = json.loads((pathlib.Path(a) / f'{name}.json').read_text())
         rb = json.loads((pathlib.Path(b) / f'{name}.json').read_text())
         if ra['status'] != rb['status']:

@@ -26,8 +26,8 @@ from scipy.spatial.transform import Rotation
 from helpers import paper_config, perfect_measurements
 from insalign_ros.core.ekf import single_run
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
-from insalign_ros.core.ekf.single_run import rotvec_to_dcm
 from insalign_ros.core.nav import error_model, kalman, strapdown
+from insalign_ros.core.nav.rotvec import rotvec_to_dcm
 
 
 def test_rotvec_to_dcm_is_bit_identical_to_scipy():

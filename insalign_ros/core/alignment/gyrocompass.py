@@ -138,13 +138,16 @@ class GrowingGyrocompass:
 
     def add(self, dv_b, rotvec_b, duration_s, at_rest=None):
         """Add one interval; runs not at rest (bool (runs,), None: all) start over."""
-        if at_rest is not None:
-            moving = ~np.asarray(at_rest, dtype=bool)
-            if moving.any():
-                self.restart(moving)
-        else:
-            moving = np.zeros(self.runs, dtype=bool)
         T = float(duration_s)
+        moving = None if at_rest is None else ~np.asarray(at_rest, dtype=bool)
+        if moving is None or not moving.any():  # all at rest: whole arrays, no masks
+            self.dv_b += dv_b
+            self.rotvec_b += rotvec_b
+            self.duration_s += T
+            self._rate_sq += rotvec_b ** 2 / T
+            self._intervals += 1
+            return
+        self.restart(moving)
         keep = ~moving
         self.dv_b[keep] += dv_b[keep]
         self.rotvec_b[keep] += rotvec_b[keep]

@@ -23,7 +23,7 @@ orthonormal against round-off.
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.ekf import single_run
+from insalign_ros.core.nav import rotvec
 
 ORTHONORMALIZE_STEPS = 100
 """Feedbacks between two re-orthonormalizations of the DCMs."""
@@ -39,8 +39,8 @@ def correct_attitudes(phi, C_nb, C_lin):
     runs = phi.shape[0]
     if runs == 1:  # scipy's algorithm on floats: the same bits, a tenth of the time
         p = phi[0].tolist()
-        C_phi = np.array(single_run.rotvec_to_dcm(*p))
-        C_tilt = np.array(single_run.rotvec_to_dcm(p[0], p[1], 0.0))
+        C_phi = np.array(rotvec.rotvec_to_dcm(*p))
+        C_tilt = np.array(rotvec.rotvec_to_dcm(p[0], p[1], 0.0))
         return C_phi.dot(C_nb[0])[None], C_tilt.dot(C_lin[0])[None]
     else:
         tilt = phi.copy()

@@ -44,7 +44,7 @@ from insalign_ros.core.ekf import feedback, interval_motion, measurements
 from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, zero_rate
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
-from insalign_ros.core.nav import earth, error_model, frames, kalman, strapdown
+from insalign_ros.core.nav import earth, error_model, frames, kalman, rotvec, strapdown
 
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
@@ -293,7 +293,7 @@ class FineAlignmentFilter:
         if self._nav_cache is None or self._nav_cache[0] != T:
             self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
         C_nn = single_run.frame_turn(self._nav_cache[1], omega_en_n, T)
-        C_bb = (np.array(single_run.rotvec_to_dcm(*rotvec_b[0].tolist())) if C_bb is None
+        C_bb = (np.array(rotvec.rotvec_to_dcm(*rotvec_b[0].tolist())) if C_bb is None
                 else C_bb.reshape(3, 3))
         self.C_nb = C_nn.dot(C_nb).dot(C_bb)[None]
         self._C_lin = C_nn.dot(self._C_lin[0]).dot(C_bb)[None]

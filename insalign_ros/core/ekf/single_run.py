@@ -17,9 +17,12 @@ The fine filter's single-run fast paths: small 3-D maths on Python floats.
 With one run, a numpy call on a 3-vector costs 1-2 us and scipy's ``Rotation`` 20-30 us, far
 more than the arithmetic. Each function here does the same arithmetic on floats:
 
-- :func:`rotvec_to_dcm` and :func:`heading_jacobian` are bit for bit what scipy and
-  :mod:`insalign_ros.core.nav.error_model` compute (the same element-wise operations in the
-  same order; ``test/core/test_single_run.py`` compares the bits on random inputs);
+- :func:`heading_jacobian` is bit for bit what :mod:`insalign_ros.core.nav.error_model`
+  computes (the same element-wise operations in the same order; ``test/core/test_single_run.py``
+  compares the bits on random inputs; scipy's DCM on floats is
+  :func:`insalign_ros.core.nav.rotvec.rotvec_to_dcm`);
+- :func:`mechanize`, :func:`update_position` and :func:`quadratic_form` are the strapdown
+  and covariance formulas summed in their own order (last-bit differences from numpy's);
 - :func:`accelerating` and :func:`zupt_nis` feed only yes/no decisions (a threshold): they
   sum in their own order, which can move a result by an ulp, so a decision could differ only
   when a value ties its threshold to 1e-16.
@@ -28,26 +31,6 @@ more than the arithmetic. Each function here does the same arithmetic on floats:
 import math
 
 import numpy as np
-
-
-def rotvec_to_dcm(x, y, z):
-    """
-    Return the DCM of the rotation vector ``(x, y, z)`` [rad] as nested lists (3 x 3).
-
-    Active rotation, the same convention as ``Rotation.from_rotvec(...).as_matrix()``.
-    """
-    angle = math.sqrt(x * x + y * y + z * z)
-    if angle <= 1e-3:
-        angle2 = angle * angle
-        scale = 0.5 - angle2 / 48 + angle2 * angle2 / 3840
-    else:
-        scale = math.sin(angle / 2) / angle
-    qx, qy, qz, w = scale * x, scale * y, scale * z, math.cos(angle / 2)
-    x2, y2, z2, w2 = qx * qx, qy * qy, qz * qz, w * w
-    xy, zw, xz, yw, yz, xw = qx * qy, qz * w, qx * qz, qy * w, qy * qz, qx * w
-    return [[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
-            [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
-            [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]]
 
 
 def heading_jacobian(C_nb):

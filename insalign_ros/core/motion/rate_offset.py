@@ -35,6 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.nav import earth, units
 from insalign_ros.core.nav.frames import flu_from_frd
+from insalign_ros.core.nav.rotvec import rotvec_to_dcm
 
 MAX_OFFSET_RADPS = 20.0 * units.DEG
 """Largest offset taken for one [rad/s]: consumer MEMS zero-rate offsets reach +-20 deg/s
@@ -168,6 +169,8 @@ class RateOffset:
             rest = np.ones(self.runs, dtype=bool) if at_rest is None else np.asarray(at_rest)
             rest = rest & self.active_runs  # a run without an offset keeps its Earth rate
             self.drift_b = self.drift_b + np.where(rest[:, None], gain * residual, 0.0)
+        if self.runs == 1:  # scipy's bits on floats, without its per-call cost
+            return rotvec, np.array([rotvec_to_dcm(*rotvec[0].tolist())])
         return rotvec, Rotation.from_rotvec(rotvec).as_matrix()
 
     @property
