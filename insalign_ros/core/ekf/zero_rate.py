@@ -165,7 +165,7 @@ def _diagonal_gather(n_a):
 
 def _innovation_one(C_start, C_end, x_a, P_a, variance, inactive_above):
     """
-    One run's innovation, its prior variance and its total variance, (1, 3) arrays each.
+    One run's innovation, its prior variance and its total variance, lists of 3 each.
 
     :func:`attitude_increment_n`, :func:`innovation_and_prior` and the ``total`` of
     :meth:`ZeroRateAid.augment` on floats (``variance`` a list of 3).
@@ -180,7 +180,7 @@ def _innovation_one(C_start, C_end, x_a, P_a, variance, inactive_above):
         nu.append(z[i] - x[a] + x[c])
         s0.append(float(P_a[a, a]) + float(P_a[c, c]) - 2.0 * float(P_a[a, c]))
         total.append(s0[i] + min(variance[i], inactive_above))
-    return np.array([nu]), np.array([s0]), np.array([total])
+    return nu, s0, total
 
 
 class DisturbanceEstimator:
@@ -238,12 +238,24 @@ class DisturbanceEstimator:
         self.sum_model += w * s0
         self.count += w
 
+    def add_one(self, nu, s0, at_rest, clip):
+        """:meth:`add` of one run on floats (lists of 3; ``at_rest`` the mask)."""
+        excess, model, count = self.sum_excess[0], self.sum_model[0], self.count[0]
+        for i in range(3):
+            nu2 = min(nu[i] * nu[i], clip[i])
+            w = float(s0[i] <= self.clean_below) * float(at_rest)
+            excess[i] += w * (nu2 - s0[i])
+            model[i] += w * s0[i]
+            count[i] += w
+
     def variance(self):
         """
         Return the measurement variance per run and axis [rad^2], shape (runs, 3).
 
         It is inf until ``MIN_SAMPLES`` intervals are in.
         """
+        if self.count.shape[0] == 1 and not BOUND_SIGMAS:
+            return self._variance_one()
         n = np.maximum(self.count, 1.0)
         bound = self.sum_excess / n
         if BOUND_SIGMAS:
@@ -257,6 +269,17 @@ class DisturbanceEstimator:
             others = np.where(known, var, -np.inf).max(axis=-1, keepdims=True)
             var = np.where(known, var, np.where(np.isfinite(others), others, np.inf))
         return var
+
+    def _variance_one(self):
+        """:meth:`variance` of one run on floats (the same element-wise operations)."""
+        count = self.count[0].tolist()
+        excess = self.sum_excess[0].tolist()
+        var = [max(e / max(c, 1.0), self.floor_var) for e, c in zip(excess, count)]
+        known = [c >= MIN_SAMPLES for c in count]
+        if not all(known):
+            others = max((v for v, k in zip(var, known) if k), default=math.inf)
+            var = [v if k else others for v, k in zip(var, known)]
+        return np.array([var])
 
     def active(self, variance=None):
         """Return the runs for which the aid is worth applying, shape (runs,)."""
@@ -311,25 +334,10 @@ class ZeroRateAid:
         None, active`` when no run is active.
         """
         x_a, P_a = augmented
-        estimator = self.estimator
         if self.runs == 1:
-            nu, s0, total = _innovation_one(C_start[0], C_end[0], x_a[0], P_a[0],
-                                            variance[0].tolist(), estimator.inactive_above)
+            nu, active = self._decide_one(C_start[0], C_end[0], x_a[0], P_a[0], variance, rest)
         else:
-            nu, s0 = innovation_and_prior(attitude_increment_n(C_start, C_end), x_a, P_a)
-            # Predicted innovation variance per axis (the floor until the noise is identified).
-            total = s0 + np.minimum(variance, estimator.inactive_above)
-        if self.mode == 'auto':
-            active = estimator.active(variance)
-            if rest is not None:
-                active = active & rest
-            estimator.add(nu, s0, rest, CLIP_SIGMAS ** 2 * total)
-        else:
-            active = np.ones(self.runs, dtype=bool) if rest is None else rest
-        if self.gate_nis > 0.0:
-            # The aid's own motion gate: a rotation the detector and the ZUPT gate missed
-            # (a motion edge) must not pull the attitude.
-            active = active & (np.add.reduce(nu * nu / total, axis=-1) <= self.gate_nis)
+            nu, active = self._decide(C_start, C_end, x_a, P_a, variance, rest)
         if not active.any():
             return None, None, None, active
         m, n = H.shape[-2], H.shape[-1]
@@ -346,6 +354,42 @@ class ZeroRateAid:
         R_a = self._augmented_noise(R, m)
         R_a[:, m + _DIAG3, m + _DIAG3] = var
         return H_a, R_a, np.concatenate([innovation, nu], axis=1), active
+
+    def _decide(self, C_start, C_end, x_a, P_a, variance, rest):
+        """Return the innovations (runs, 3) and the active runs; ``auto`` learns first."""
+        estimator = self.estimator
+        nu, s0 = innovation_and_prior(attitude_increment_n(C_start, C_end), x_a, P_a)
+        # Predicted innovation variance per axis (the floor until the noise is identified).
+        total = s0 + np.minimum(variance, estimator.inactive_above)
+        if self.mode == 'auto':
+            active = estimator.active(variance)
+            if rest is not None:
+                active = active & rest
+            estimator.add(nu, s0, rest, CLIP_SIGMAS ** 2 * total)
+        else:
+            active = np.ones(self.runs, dtype=bool) if rest is None else rest
+        if self.gate_nis > 0.0:
+            # The aid's own motion gate: a rotation the detector and the ZUPT gate missed
+            # (a motion edge) must not pull the attitude.
+            active = active & (np.add.reduce(nu * nu / total, axis=-1) <= self.gate_nis)
+        return nu, active
+
+    def _decide_one(self, C_start, C_end, x_a, P_a, variance, rest):
+        """:meth:`_decide` of one run on floats: the same element-wise operations."""
+        estimator = self.estimator
+        var = variance[0].tolist()
+        nu, s0, total = _innovation_one(C_start, C_end, x_a, P_a, var,
+                                        estimator.inactive_above)
+        at_rest = True if rest is None else bool(rest[0])
+        if self.mode == 'auto':
+            active = at_rest and all(v <= estimator.inactive_above for v in var)
+            estimator.add_one(nu, s0, at_rest, [CLIP_SIGMAS ** 2 * t for t in total])
+        else:
+            active = at_rest
+        if self.gate_nis > 0.0:
+            active = active and (nu[0] * nu[0] / total[0] + nu[1] * nu[1] / total[1]
+                                 + nu[2] * nu[2] / total[2]) <= self.gate_nis
+        return np.array([nu]), np.array([active])
 
     def _augmented_noise(self, R, m):
         """
