@@ -15,7 +15,8 @@
 The filter's single-run fast paths: the bits of scipy and error_model, the decisions.
 
 The one-run step (floats and 2-D arrays) against the batched one (the same run twice): equal to
-1e-9 of each quantity's scale after 120 steps with every aid on.
+1e-9 of each quantity's scale after 120 steps with every aid on; the detector's one-run loop
+bit for bit.
 """
 
 import math
@@ -26,6 +27,7 @@ from scipy.spatial.transform import Rotation
 from helpers import paper_config, perfect_measurements
 from insalign_ros.core.ekf import single_run
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
+from insalign_ros.core.motion.stationarity import StationarityDetector
 from insalign_ros.core.nav import error_model, kalman, strapdown
 from insalign_ros.core.nav.rotvec import rotvec_to_dcm
 
@@ -130,3 +132,23 @@ def test_one_run_kalman_and_strapdown_equal_the_batch():
                                         w_ie.tolist(), math.tan(lat), (r_n + h, r_e + h), T)
     np.testing.assert_allclose(got_w, w_en, rtol=1e-14, atol=0)
     np.testing.assert_allclose(got_v, want, rtol=1e-14, atol=1e-16)
+
+
+def test_one_run_detector_loop_equals_the_batch_loop():
+    rng = np.random.default_rng(9)
+    k, n = 40, 100
+    g = np.array([0.0, 0.0, -9.80])
+    f = np.broadcast_to(g, (1, k, n, 3)) + rng.normal(size=(1, k, n, 3)) * 0.01
+    f[0, 20:22] += 0.3  # a knock: windows not at rest, then the rest magnitude relearnt
+    w = rng.normal(size=(1, k, n, 3)) * 1e-4
+    dt = np.full((k, n), 0.01)
+    one, two = (StationarityDetector(1e-3, 1e-5, 1e-3, 1e-7, 0.6, runs=r) for r in (1, 2))
+    rest = []
+    for half in (slice(0, 25), slice(25, k)):  # two calls: the state carries over
+        got = one.windows(f[:, half], w[:, half], dt[half])
+        want = two.windows(np.repeat(f[:, half], 2, 0), np.repeat(w[:, half], 2, 0), dt[half])
+        for name in ('at_rest', 'change', 'magnitude'):
+            assert np.array_equal(getattr(got, name)[0], getattr(want, name)[1]), name
+        rest.extend(got.at_rest[0])
+    assert not rest[20] and rest[10] and rest[-1]  # the knock, and rest before and after
+    assert np.array_equal(one._g_ref, two._g_ref[:1])

@@ -221,10 +221,15 @@ class StationarityDetector:
         quiet = (rate <= self._rate_limit(dt)) & (velocity <= self.velocity_threshold)
 
         runs, k = norm.shape
+        rest_var = self._vrw2 / T + 2.0 * self._zupt2 / T ** 2
+        if runs == 1:
+            change, magnitude, at_rest = self._sequence_one(f_mean, f_end, norm, quiet, T,
+                                                            rest_var)
+            return WindowDecision(at_rest=at_rest, change=change, magnitude=magnitude,
+                                  rate_radps=rate, velocity=velocity)
         change = np.zeros((runs, k))
         magnitude = np.zeros((runs, k))
         at_rest = np.zeros((runs, k), dtype=bool)
-        rest_var = self._vrw2 / T + 2.0 * self._zupt2 / T ** 2
         for j in range(k):  # the window-to-window part: each window depends on the last
             if self._prev is not None:
                 f_prev, T_prev = self._prev
@@ -247,6 +252,47 @@ class StationarityDetector:
             self._learn(norm[:, j], float(T[j]), at_rest[:, j])
         return WindowDecision(at_rest=at_rest, change=change, magnitude=magnitude,
                               rate_radps=rate, velocity=velocity)
+
+    def _sequence_one(self, f_mean, f_end, norm, quiet, T, rest_var):
+        """
+        Run the window-to-window loop of :meth:`windows` for one run, on floats.
+
+        The same operations in the same order as the batched loop and :meth:`_learn`; the state
+        arrays are replaced at the end, never changed in place (see :meth:`snapshot`).
+        """
+        k = T.shape[0]
+        f_means, norms, quiets = f_mean[0].tolist(), norm[0].tolist(), quiet[0].tolist()
+        change, magnitude, at_rest = [0.0] * k, [0.0] * k, [False] * k
+        g_ref, g_ref_var = float(self._g_ref[0]), float(self._g_ref_var[0])
+        rest_time = float(self._rest_time_s[0])
+        f_prev = None if self._prev is None else self._prev[0][0].tolist()
+        T_prev = None if self._prev is None else self._prev[1]
+        for j in range(k):
+            if f_prev is not None:
+                Tj = T[j]
+                zupt = self._zupt2 * (1.0 / Tj ** 2 + (1.0 / Tj + 1.0 / T_prev) ** 2
+                                      + 1.0 / T_prev ** 2)
+                var = (self._vrw2 * (1.0 / Tj + 1.0 / T_prev) + zupt
+                       + self._g ** 2 * (self._rate_budget2 * T_prev ** 2
+                                         + self._arw2 * T_prev))
+                d = [a - b for a, b in zip(f_means[j], f_prev)]
+                change[j] = float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / var)
+            e = norms[j] - g_ref
+            magnitude[j] = float(e * e / (rest_var[j] + g_ref_var))
+            at_rest[j] = bool(quiets[j] and change[j] <= self.change_threshold
+                              and magnitude[j] <= self.magnitude_threshold)
+            f_prev, T_prev = f_end[0, j].tolist(), float(T[j])
+            if at_rest[j]:  # _learn
+                total = min(rest_time + T_prev, _MEMORY_S)
+                g_ref = norms[j] if rest_time == 0.0 else (
+                    g_ref + T_prev / total * (norms[j] - g_ref))
+                g_ref_var = self._vrw2 / total
+                rest_time = rest_time + T_prev
+        if k:
+            self._prev = (f_end[:, k - 1], float(T[k - 1]))
+            self._g_ref, self._g_ref_var = np.array([g_ref]), np.array([g_ref_var])
+            self._rest_time_s = np.array([rest_time])
+        return np.array([change]), np.array([magnitude]), np.array([at_rest])
 
     def _velocity_excursion(self, f_b, omega_ib_b, dt):
         """
