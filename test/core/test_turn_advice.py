@@ -15,6 +15,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from insalign_ros.core.alignment import coarse, turn_advice
@@ -53,3 +54,27 @@ def test_no_advice_where_arw_limits_or_early():
     tactical = AlignmentConfig(latitude_rad=L).with_sensor(imu_errors.grade('tactical'))
     P, _ = covariance_after(tactical, 20.0)
     assert turn_advice.advise(P, 0.0, math.radians(9.0), tactical) is None
+
+
+def test_deferred_advice_is_the_advice_of_the_state_it_was_taken_from():
+    config = AlignmentConfig(latitude_rad=L).with_sensor(imu_errors.grade('tactical'))
+    P, sd = covariance_after(config, 300.0)
+
+    class Filter:  # what TurnAdvisor reads of a FineAlignmentFilter
+        heading_known, heading_ref_rad, heading_rad = True, None, np.array([0.0])
+
+        def __init__(self):
+            self.config, self.P = config, np.array([P])
+
+        def heading_variance(self):
+            return np.array([sd ** 2])
+
+    fine_filter = Filter()
+    advisor = turn_advice.TurnAdvisor(config)
+    deferred = advisor.deferred(fine_filter, 0.0)
+    assert advisor.deferred(fine_filter, 59.0) is deferred  # within the period: the same
+    fine_filter.P[:] = 0.0  # the filter moves on in place; the advice keeps its state
+    expected = turn_advice.advise(P, 0.0, sd, config)
+    assert deferred() == expected and deferred() is deferred()
+    solution_advice = turn_advice.TurnAdvisor(config).advice(Filter(), 0.0)
+    assert solution_advice == expected

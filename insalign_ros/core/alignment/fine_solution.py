@@ -62,7 +62,7 @@ class SolutionBuilder:
             zero_rate_active=result.zero_rate_active,
             zero_rate_variance=result.zero_rate_variance, noise=self._noise.summary())
         solution.turn_advice = (None if self._turn_advisor is None else
-                                self._turn_advisor.advice(f, solution.elapsed_s))
+                                self._turn_advisor.deferred(f, solution.elapsed_s))
         solution.phase = PHASE_ALIGNED if self._is_aligned(f, solution) else PHASE_FINE
         return solution
 

@@ -72,9 +72,7 @@ class Solution:
         """Motion events since start-up."""
         self.motion_s = float(motion_s)
         """Duration of the running motion event [s] (0 at rest)."""
-        self.turn_advice = None
-        """What turning in place would buy the heading (``turn_advice.TurnAdvice``) when it is
-        limited by the gyro bias; None otherwise (and in batched runs)."""
+        self._turn_advice = None  # a TurnAdvice, None, or a callable giving one on demand
         self.at_rest = at_rest
         """The stationarity detector's decision on the interval, bool (runs,); None when the
         detector is off."""
@@ -88,6 +86,22 @@ class Solution:
         self.noise = noise
         """What the noise model is (identified or given), its assumptions, the consistency
         monitor and warnings: a dict of NoiseSupervisor.summary(), or None."""
+
+    @property
+    def turn_advice(self):
+        """
+        What turning in place would buy the heading (``turn_advice.TurnAdvice``).
+
+        Set when the heading is limited by the gyro bias; None otherwise (and in batched runs).
+        Computed on first access (``TurnAdvisor.deferred``).
+        """
+        if callable(self._turn_advice):
+            self._turn_advice = self._turn_advice()
+        return self._turn_advice
+
+    @turn_advice.setter
+    def turn_advice(self, value):
+        self._turn_advice = value
 
     @functools.cached_property
     def rot_nb(self) -> Rotation:

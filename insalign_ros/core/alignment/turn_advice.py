@@ -111,12 +111,36 @@ class TurnAdvisor:
 
     def advice(self, fine_filter, elapsed_s, run=0):
         """Return the TurnAdvice (or None) for ``run`` of a filter at ``elapsed_s`` [s]."""
+        result = self.deferred(fine_filter, elapsed_s, run)
+        return result() if callable(result) else result
+
+    def deferred(self, fine_filter, elapsed_s, run=0):
+        """
+        Return :meth:`advice` as a callable that computes it on its first call, or None.
+
+        The filter's state is taken now; the two covariance sequences (about 40 Kalman steps)
+        run only if someone asks: a bag aligned in bulk keeps one solution of thousands.
+        """
         if not fine_filter.heading_known or fine_filter.heading_ref_rad is not None:
             return None
         if elapsed_s - self._last[0] < self.period_s:
             return self._last[1]
         heading_sd = float(np.sqrt(fine_filter.heading_variance()[run]))
-        result = advise(fine_filter.P[run], float(fine_filter.heading_rad[run]), heading_sd,
-                        fine_filter.config)
+        result = _Deferred(advise, fine_filter.P[run].copy(), float(fine_filter.heading_rad[run]),
+                           heading_sd, fine_filter.config)
         self._last = (elapsed_s, result)
         return result
+
+
+class _Deferred:
+    """A call of ``function(*args)`` made on first use, its result kept."""
+
+    def __init__(self, function, *args):
+        self._call = (function, args)
+        self._result = None
+
+    def __call__(self):
+        if self._call is not None:
+            function, args = self._call
+            self._result, self._call = function(*args), None
+        return self._result
