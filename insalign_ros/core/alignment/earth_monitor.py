@@ -90,10 +90,15 @@ class EarthMonitor:
         rotvec_b, dv_b = np.asarray(rotvec_b, dtype=float), np.asarray(dv_b, dtype=float)
         if self._rotvec is None:
             self._rotvec, self._dv = np.zeros_like(rotvec_b), np.zeros_like(dv_b)
-        self._rotvec = self._rotvec + rotvec_b
-        self._dv = self._dv + dv_b
+        self._rotvec += rotvec_b  # the sums are this monitor's own arrays
+        self._dv += dv_b
         self._duration += float(duration_s)
-        self._rate_sq += float(np.max(np.einsum('ri,ri->r', rotvec_b, rotvec_b))) / duration_s
+        if rotvec_b.shape[0] == 1:  # one run: |rotvec|^2 on floats (einsum costs ~5 us)
+            x, y, z = rotvec_b[0].tolist()
+            self._rate_sq += (x * x + y * y + z * z) / duration_s
+        else:
+            self._rate_sq += float(np.max(np.einsum('ri,ri->r', rotvec_b,
+                                                    rotvec_b))) / duration_s
         self._intervals += 1
         if self._duration < self._next_check_s:
             return '', ()

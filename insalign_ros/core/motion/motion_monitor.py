@@ -73,9 +73,15 @@ class MotionMonitor:
         at_rest = np.asarray(at_rest, dtype=bool)
         accepted = np.asarray(accepted, dtype=bool)
         self._track(t_start_ns, t_end_ns, not accepted.all())
-        gate_only = at_rest & ~accepted
-        self._gate_only = (np.where(gate_only, 1, 0) if self._gate_only is None
-                           else np.where(gate_only, self._gate_only + 1, 0))
+        if accepted.shape == (1,):  # one run: the same count on Python ints
+            gate_only = bool(at_rest.reshape(-1)[0]) and not accepted[0]
+            count = 0 if self._gate_only is None else int(self._gate_only[0])
+            self._gate_only = np.array([count + 1 if gate_only else 0])
+            gate_only = np.array([gate_only])
+        else:
+            gate_only = at_rest & ~accepted
+            self._gate_only = (np.where(gate_only, 1, 0) if self._gate_only is None
+                               else np.where(gate_only, self._gate_only + 1, 0))
         if self.moving and self.current_s > self.max_motion_s + 1e-9:
             return (f'moving for more than max_motion_s = {self.max_motion_s:g} s: the INS '
                     'drift is beyond what the filter keeps, alignment restarted')
