@@ -28,7 +28,8 @@ The filter is composed of a :class:`~insalign_ros.core.ekf.process_noise.Process
 its inflation), a :class:`~insalign_ros.core.ekf.measurements.ZuptRows` (the ZUPT rows and their
 stacking) and, while heading aiding is on, a
 :class:`~insalign_ros.core.ekf.heading_reference.HeadingReference` (the reference and its
-measurement row); its own public methods delegate to them. The interval's motion check
+measurement row); its own public methods delegate to them. The strapdown update is a
+:class:`~insalign_ros.core.ekf.mechanization.Mechanization`; the interval's motion check
 (:mod:`~insalign_ros.core.ekf.interval_motion`) and the attitude feedback
 (:mod:`~insalign_ros.core.ekf.feedback`) are functions on its state.
 """
@@ -40,14 +41,12 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf import discretization, heading_reference, process_noise
-from insalign_ros.core.ekf import feedback, interval_motion, measurements
+from insalign_ros.core.ekf import feedback, interval_motion, measurements, mechanization
 from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, zero_rate
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
-from insalign_ros.core.nav import earth, error_model, frames, kalman, rotvec, strapdown
+from insalign_ros.core.nav import earth, error_model, frames, kalman
 
-_EYE3 = np.eye(3)
-_EYE3.flags.writeable = False
 _TURN_RAD = np.radians(1.0)
 """A heading change below this over a rest step: steady (not turning)."""
 
@@ -119,12 +118,12 @@ class FineAlignmentFilter:
                                                        config.height_m)
         self._no_runs = np.zeros(runs, dtype=bool)
         self._no_runs.flags.writeable = False
-        self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._turn_ref_rad = None  # heading when last steady at rest (heading unknown)
         self._last_heading_rad = None
         self._turn_var_added = None  # gyro variance added since, per axis
-        self._one_run_site = None  # gravity, Earth rate, tan L, radii + h as floats
         self._radii = earth.radii_of_curvature(config.latitude_rad)
+        self._mechanization = mechanization.Mechanization(self.config, self._g_n,
+                                                          self._omega_ie_n, self._radii)
         self._steps = 0
         self.zupt = measurements.ZuptRows(runs, config.zupt_sigma_mps)
         """The ZUPT rows and their stacking with the heading row."""
@@ -173,18 +172,7 @@ class FineAlignmentFilter:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
             C_bb = None
-        if self.runs == 1:
-            self._mechanize_one(rotvec_b, dv_b, C_bb, T)
-        else:
-            self._mechanize(rotvec_b, dv_b, C_bb, T)
-        if self.runs == 1:
-            self.latitude_rad, self.longitude_rad, self.height_m = (
-                np.array([value]) for value in single_run.update_position(
-                    float(self.latitude_rad[0]), float(self.longitude_rad[0]),
-                    float(self.height_m[0]), self.v_n[0].tolist(), T, self._radii))
-        else:
-            self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
-                self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
+        self._mechanization.step(self, rotvec_b, dv_b, C_bb, T)
 
         C_nb = self.C_nb
         Phi, Qd = self._discretizer.transition(self._C_lin, T, f_n, self.process_noise)
@@ -259,60 +247,10 @@ class FineAlignmentFilter:
         self._turn_var_added = np.where(steady, 0.0, self._turn_var_added)
         self._last_heading_rad = heading
 
-    def _mechanize(self, rotvec_b, dv_b, C_bb, T):
-        """Velocity and both attitudes over one interval (``nav.strapdown``), any runs."""
-        cfg = self.config
-        omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m,
-                                                self._radii)
-        self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,
-                                             self._omega_ie_n, omega_en_n, T)
-        nav_rotation = self._nav_rotation(omega_en_n, T)
-        if C_bb is None:  # once for both attitudes
-            C_bb = Rotation.from_rotvec(rotvec_b).as_matrix()
-        self.C_nb = strapdown.update_attitude(self.C_nb, rotvec_b,
-                                              self._omega_ie_n + omega_en_n, T, C_bb,
-                                              nav_rotation)
-        self._C_lin = strapdown.update_attitude(self._C_lin, rotvec_b,
-                                                self._omega_ie_n + omega_en_n, T, C_bb,
-                                                nav_rotation)
-
-    def _mechanize_one(self, rotvec_b, dv_b, C_bb, T):
-        """:meth:`_mechanize` of one run: the 3-vector maths on floats, 2-D matmuls."""
-        if self._one_run_site is None:
-            cfg = self.config
-            r_n, r_e = self._radii
-            self._one_run_site = (self._g_n.tolist(), self._omega_ie_n.tolist(),
-                                  float(np.tan(cfg.latitude_rad)),
-                                  (float(r_n + cfg.height_m), float(r_e + cfg.height_m)))
-        g_n, omega_ie_n, tan_latitude, radii_h = self._one_run_site
-        C_nb = self.C_nb[0]
-        v_n, omega_en_n = single_run.mechanize(self.v_n[0].tolist(), C_nb.tolist(),
-                                               dv_b[0].tolist(), g_n, omega_ie_n,
-                                               tan_latitude, radii_h, T)
-        self.v_n = np.array([v_n])
-        if self._nav_cache is None or self._nav_cache[0] != T:
-            self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
-        C_nn = single_run.frame_turn(self._nav_cache[1], omega_en_n, T)
-        C_bb = (np.array(rotvec.rotvec_to_dcm(*rotvec_b[0].tolist())) if C_bb is None
-                else C_bb.reshape(3, 3))
-        self.C_nb = C_nn.dot(C_nb).dot(C_bb)[None]
-        self._C_lin = C_nn.dot(self._C_lin[0]).dot(C_bb)[None]
-
     def _heading_only_update(self, C_nb, runs):
         """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""
         H, R, innovation = self.heading_reference.rows(self.x, C_nb, self.heading_rad)
         self.x, self.P, _ = kalman.update(self.x, self.P, innovation, H, R, runs)
-
-    def _nav_rotation(self, omega_en_n, T):
-        """
-        Return the DCM of ``-(omega_ie + omega_en) T``.
-
-        The Earth-rate part is cached per ``T``, the transport rate (|omega_en T| ~ 1e-9 rad at
-        rest) enters to first order.
-        """
-        if self._nav_cache is None or self._nav_cache[0] != T:
-            self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
-        return self._nav_cache[1] @ (_EYE3 - error_model.skew(omega_en_n * T))
 
     def _measurements(self, C_nb, velocity_n):
         """Stacked H, R and innovations of ZUPT (eq. 28, 31) and heading (eq. 29, 32)."""
