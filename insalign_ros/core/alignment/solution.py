@@ -90,7 +90,7 @@ class Solution:
     @property
     def turn_advice(self):
         """
-        What turning in place would buy the heading (``turn_advice.TurnAdvice``).
+        Return what turning in place would buy the heading (``turn_advice.TurnAdvice``).
 
         Set when the heading is limited by the gyro bias; None otherwise (and in batched runs).
         Computed on first access (``TurnAdvisor.deferred``).
