@@ -106,4 +106,6 @@ def update_position(latitude_rad, longitude_rad, height_m, v_n, T, radii):
 
 def quadratic_form(h, M):
     """Return ``h^T M h`` of a 3-vector and a 3 x 3 matrix (nested lists)."""
-    return sum(h[i] * (M[i][0] * h[0] + M[i][1] * h[1] + M[i][2] * h[2]) for i in range(3))
+    (a, b, c), (d, e, f), (g, k, m) = M
+    x, y, z = h
+    return x * (a * x + b * y + c * z) + y * (d * x + e * y + f * z) + z * (g * x + k * y + m * z)
