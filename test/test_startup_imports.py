@@ -14,6 +14,7 @@
 """What ``insalign --help`` and ``insalign align`` import (issue 16: start-up in 0.25 s)."""
 
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -75,3 +76,20 @@ def test_align_help_imports_only_the_align_command():
         'insalign_ros.cli.main']
     for package in HEAVY:
         assert _loaded(modules, package) == [], package
+
+
+def test_openblas_runs_one_thread_unless_the_environment_says_otherwise():
+    # Its worker thread only spins on the filter's small products (the ADIS16405 record: 37-43 s
+    # of CPU with it, 6 s without); the variable must be set before numpy is imported.
+    probe = ('import contextlib, io, os, sys\n'
+             'from insalign_ros.cli.main import main\n'
+             'with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n'
+             '    main(["align", "--help"])\n'
+             'print(os.environ.get("OPENBLAS_NUM_THREADS"), "numpy" in sys.modules)')
+    for given, expected in ((None, '1 True'), ('2', '2 True')):
+        env = {k: v for k, v in os.environ.items() if k != 'OPENBLAS_NUM_THREADS'}
+        if given is not None:
+            env['OPENBLAS_NUM_THREADS'] = given
+        done = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, env=env,
+                              capture_output=True, text=True, timeout=120, check=True)
+        assert done.stdout.strip().splitlines()[-1] == expected
