@@ -28,7 +28,8 @@ The filter is composed of a :class:`~insalign_ros.core.ekf.process_noise.Process
 its inflation), a :class:`~insalign_ros.core.ekf.measurements.ZuptRows` (the ZUPT rows and their
 stacking) and, while heading aiding is on, a
 :class:`~insalign_ros.core.ekf.heading_reference.HeadingReference` (the reference and its
-measurement row); its own public methods delegate to them. The interval's motion check
+measurement row); its own public methods delegate to them. The strapdown update is a
+:class:`~insalign_ros.core.ekf.mechanization.Mechanization`; the interval's motion check
 (:mod:`~insalign_ros.core.ekf.interval_motion`) and the attitude feedback
 (:mod:`~insalign_ros.core.ekf.feedback`) are functions on its state.
 """
@@ -40,14 +41,12 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf import discretization, heading_reference, process_noise
-from insalign_ros.core.ekf import feedback, interval_motion, measurements
+from insalign_ros.core.ekf import feedback, interval_motion, measurements, mechanization
 from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, zero_rate
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
-from insalign_ros.core.nav import earth, error_model, frames, kalman, strapdown
+from insalign_ros.core.nav import earth, error_model, frames, kalman
 
-_EYE3 = np.eye(3)
-_EYE3.flags.writeable = False
 _TURN_RAD = np.radians(1.0)
 """A heading change below this over a rest step: steady (not turning)."""
 
@@ -119,11 +118,12 @@ class FineAlignmentFilter:
                                                        config.height_m)
         self._no_runs = np.zeros(runs, dtype=bool)
         self._no_runs.flags.writeable = False
-        self._nav_cache = None  # (T, C_nn of the Earth rate)
         self._turn_ref_rad = None  # heading when last steady at rest (heading unknown)
         self._last_heading_rad = None
         self._turn_var_added = None  # gyro variance added since, per axis
         self._radii = earth.radii_of_curvature(config.latitude_rad)
+        self._mechanization = mechanization.Mechanization(self.config, self._g_n,
+                                                          self._omega_ie_n, self._radii)
         self._steps = 0
         self.zupt = measurements.ZuptRows(runs, config.zupt_sigma_mps)
         """The ZUPT rows and their stacking with the heading row."""
@@ -172,21 +172,7 @@ class FineAlignmentFilter:
             rotvec_b = rotvec_b - self.gyro_bias_feedback_b * T
             dv_b = dv_b - self.accel_bias_feedback_b * T
             C_bb = None
-        omega_en_n = strapdown.transport_rate_n(self.v_n, cfg.latitude_rad, cfg.height_m,
-                                                self._radii)
-        self.v_n = strapdown.update_velocity(self.v_n, self.C_nb, dv_b, self._g_n,
-                                             self._omega_ie_n, omega_en_n, T)
-        nav_rotation = self._nav_rotation(omega_en_n, T)
-        if C_bb is None:  # once for both attitudes
-            C_bb = Rotation.from_rotvec(rotvec_b).as_matrix()
-        self.C_nb = strapdown.update_attitude(self.C_nb, rotvec_b,
-                                              self._omega_ie_n + omega_en_n, T, C_bb,
-                                              nav_rotation)
-        self._C_lin = strapdown.update_attitude(self._C_lin, rotvec_b,
-                                                self._omega_ie_n + omega_en_n, T, C_bb,
-                                                nav_rotation)
-        self.latitude_rad, self.longitude_rad, self.height_m = strapdown.update_position(
-            self.latitude_rad, self.longitude_rad, self.height_m, self.v_n, T, self._radii)
+        self._mechanization.step(self, rotvec_b, dv_b, C_bb, T)
 
         C_nb = self.C_nb
         Phi, Qd = self._discretizer.transition(self._C_lin, T, f_n, self.process_noise)
@@ -266,17 +252,6 @@ class FineAlignmentFilter:
         H, R, innovation = self.heading_reference.rows(self.x, C_nb, self.heading_rad)
         self.x, self.P, _ = kalman.update(self.x, self.P, innovation, H, R, runs)
 
-    def _nav_rotation(self, omega_en_n, T):
-        """
-        Return the DCM of ``-(omega_ie + omega_en) T``.
-
-        The Earth-rate part is cached per ``T``, the transport rate (|omega_en T| ~ 1e-9 rad at
-        rest) enters to first order.
-        """
-        if self._nav_cache is None or self._nav_cache[0] != T:
-            self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
-        return self._nav_cache[1] @ (_EYE3 - error_model.skew(omega_en_n * T))
-
     def _measurements(self, C_nb, velocity_n):
         """Stacked H, R and innovations of ZUPT (eq. 28, 31) and heading (eq. 29, 32)."""
         if self.heading_reference is None:
@@ -352,9 +327,9 @@ class FineAlignmentFilter:
         if not self.heading_known:
             return np.full(self.runs, np.inf)
         if self.runs == 1:
-            h = np.array([single_run.heading_jacobian(self.C_nb[0].tolist())])
-            P_phi = self.P[:, error_model.PHI, error_model.PHI]
-            return np.einsum('ri,rij,rj->r', h, P_phi, h)
+            return np.array([single_run.quadratic_form(
+                single_run.heading_jacobian(self.C_nb[0].tolist()),
+                self.P[0, error_model.PHI, error_model.PHI].tolist())])
         return heading_reference.heading_variance(self.C_nb, self.P)
 
     @property
