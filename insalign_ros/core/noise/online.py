@@ -16,10 +16,11 @@
 
 The filter needs the noise densities at the two time scales it works on:
 
-- the **IMU interval**: the white noise of each sample. It is measured from second differences
-  ``x[k+1] - 2 x[k] + x[k-1]`` (variance ``6 sigma^2`` for white noise), which cancel the
-  constant gravity and Earth rate and any slow motion (sway moves the second difference by
-  ``(2 pi f dt)^2`` of its amplitude, ~4e-5 at 0.1 Hz and 100 Hz);
+- the **IMU interval**: the sensor's own white noise, the floor of a robust Welch PSD
+  (:mod:`spectral_floor`: vibration lines at any frequency and the segments a motion edge
+  spoils are left out), at least the rounding noise of the output's LSB
+  (:mod:`quantization`); second differences ``x[k+1] - 2 x[k] + x[k-1]`` (variance
+  ``6 sigma^2``) stand in until the first 5 s segment is complete;
 - the **filter period** ``T``: the Allan variance of the period means (successive differences,
   ``2 q / T`` for a density ``q``). Vibration faster than the filter (engine, 25 Hz) is large per
   sample but averages out over a period; vibration that looks white to the filter is in both.
@@ -46,6 +47,8 @@ import numpy as np
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.nav import quantiles, units
 from insalign_ros.core.noise import bias_instability, classes as noise_classes
+from insalign_ros.core.noise import quantization
+from insalign_ros.core.noise.spectral_floor import SpectralFloor
 
 GYRO_RW_UNIT = units.DEG_PER_HOUR / 60.0
 """One deg/h/sqrt(h) in rad/s/sqrt(s)."""
@@ -200,7 +203,10 @@ class NoiseIdentifier:
 
     def __init__(self):
         self._accel_sample, self._gyro_sample = _Scale(2), _Scale(2)
+        self._accel_floor, self._gyro_floor = SpectralFloor(), SpectralFloor()
         self._accel_period, self._gyro_period = _Scale(1), _Scale(1)
+        self._lsb = None  # (accel [m/s^2], gyro [rad/s]) steps per axis, from the first data
+        self._dt = None
         self._accel_history = bias_instability.PeriodHistory()
         self._gyro_history = bias_instability.PeriodHistory()
         self._runs = 1
@@ -214,8 +220,13 @@ class NoiseIdentifier:
         the filter interval of each sample, they wait for :meth:`commit`.
         """
         self._runs = f_b.shape[0]
+        if self._lsb is None and f_b.shape[1] >= 100:
+            self._lsb = (quantization.lsb_step(f_b), quantization.lsb_step(omega_ib_b))
+            self._dt = float(np.mean(dt_s))
         self._accel_sample.add(f_b, dt_s, interval)
         self._gyro_sample.add(omega_ib_b, dt_s, interval)
+        self._accel_floor.add(f_b, dt_s, interval)
+        self._gyro_floor.add(omega_ib_b, dt_s, interval)
 
     def add_periods(self, dv_b, rotvec_b, duration_s, queued=False):
         """
@@ -235,15 +246,37 @@ class NoiseIdentifier:
 
     def commit(self, n=1, keep=None):
         """Take in the data of the next ``n`` queued filter intervals (``keep``: see _Scale)."""
-        for scale in (self._accel_sample, self._gyro_sample, self._accel_period,
-                      self._gyro_period, self._accel_history, self._gyro_history):
+        for scale in self._scales:
             scale.commit(n, keep)
 
     def restart(self):
         """After a gap in the data: the next sample does not follow the last one."""
-        for scale in (self._accel_sample, self._gyro_sample, self._accel_period,
-                      self._gyro_period, self._accel_history, self._gyro_history):
+        for scale in self._scales:
             scale.restart()
+
+    @property
+    def _scales(self):
+        return (self._accel_sample, self._gyro_sample, self._accel_floor, self._gyro_floor,
+                self._accel_period, self._gyro_period, self._accel_history,
+                self._gyro_history)
+
+    def _sample_density(self):
+        """Per-sample densities (accel, gyro): the spectral floor, at least the LSB's."""
+        out = []
+        for floor, fallback, k in ((self._accel_floor, self._accel_sample, 0),
+                                   (self._gyro_floor, self._gyro_sample, 1)):
+            q = floor.density()
+            if q is None:
+                q = fallback.density()
+            if q is not None and self._lsb is not None:
+                q = np.maximum(q, quantization.density(self._lsb[k], self._dt))
+            out.append(q)
+        return out
+
+    @property
+    def lsb(self):
+        """Return the recognised quantization steps (accel [m/s^2], gyro [rad/s]) or None."""
+        return self._lsb
 
     @property
     def samples(self) -> int:
@@ -252,7 +285,7 @@ class NoiseIdentifier:
 
     def estimate(self) -> NoiseEstimate | None:
         """Return the densities to use (None until at least three samples are in)."""
-        q_accel_s, q_gyro_s = self._accel_sample.density(), self._gyro_sample.density()
+        q_accel_s, q_gyro_s = self._sample_density()
         if q_accel_s is None:
             return None
         accel, accel_scale = _choose(q_accel_s, self._accel_period)
