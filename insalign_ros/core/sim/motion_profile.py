@@ -23,7 +23,9 @@ function of time and does not depend on the sample rate or on how a record is cu
 ``knock``  a push of peak ``accel_mps2`` along a vehicle axis, one sine period (velocity
            ``A T/(2 pi) (1 - cos)``, back to zero), and a yaw excursion of ``yaw_deg`` that
            returns (``Y (1 - cos) / 2``)
-``turn``   turn in place by ``angle_deg`` (raised-cosine rate: starts and ends at zero rate)
+``turn``   turn in place by ``angle_deg`` (raised-cosine rate: starts and ends at zero rate;
+           ``abrupt: 1``: a constant rate that starts and stops in one sample, as a real
+           turntable or a hand does)
 ``drive``  forward acceleration ``accel_mps2`` (constant; negative brakes) while the heading
            changes by ``turn_deg`` at a constant rate; the speed carries to the next segment
 ``shake``  a moving start: ``accel_mps2 cos(2 pi accel_hz t)`` along a vehicle axis (velocity
@@ -53,7 +55,7 @@ AXES = {'x': 0, 'y': 1, 'z': 2}
 _FIELDS = {
     'rest': {},
     'knock': {'accel_mps2': 1.5, 'yaw_deg': 0.0, 'axis': 'x'},
-    'turn': {'angle_deg': 90.0},
+    'turn': {'angle_deg': 90.0, 'abrupt': 0.0},
     'drive': {'accel_mps2': 0.0, 'turn_deg': 0.0},
     'shake': {'accel_mps2': 0.0, 'accel_hz': 2.0, 'axis': 'x', 'yaw_deg': 0.0, 'yaw_hz': 0.2},
     'index': {'angle_deg': 180.0, 'count': 1.0, 'turn_s': 10.0, 'rest_s': 0.0},
@@ -251,6 +253,8 @@ class MotionProfile:
                 2.0 * np.pi * tau / T))
         if segment.kind == 'turn':
             u = tau / T
+            if segment.param('abrupt'):
+                return math.radians(segment.param('angle_deg')) * u
             return math.radians(segment.param('angle_deg')) * (u - np.sin(2.0 * np.pi * u)
                                                                / (2.0 * np.pi))
         if segment.kind == 'drive':
