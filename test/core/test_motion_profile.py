@@ -135,3 +135,13 @@ def test_index_duration_is_derived_and_checked():
         mp.Segment.make('index', None, 0.0, count=1.5)
     with pytest.raises(ValueError, match='duration_s'):
         mp.Segment.make('index', 30.0, 0.0, rest_s=5.0)
+
+
+def test_abrupt_turn_has_a_constant_rate_that_steps():
+    """``abrupt: 1``: the rate jumps to angle/duration in one sample and back (issue 14)."""
+    profile = mp.MotionProfile([mp.Segment.make('turn', 3.0, 1.0, angle_deg=30.0, abrupt=1.0)])
+    t = np.arange(0.0, 6.0, 0.01)
+    rate = np.degrees(np.diff(profile.yaw_rad(t))) / 0.01
+    np.testing.assert_allclose(rate[(t[1:] > 1.005) & (t[1:] < 3.995)], 10.0, rtol=1e-9)
+    np.testing.assert_allclose(rate[(t[1:] < 0.995) | (t[1:] > 4.005)], 0.0, atol=1e-9)
+    assert math.degrees(profile.final_yaw_rad) == pytest.approx(30.0)

@@ -140,19 +140,20 @@ def _identify(disturbances, duration_s=120.0):
     return identifier.estimate()
 
 
-def test_sinusoidal_vibration_is_identified_at_the_filter_period():
+def test_sinusoidal_vibration_is_left_out_of_the_sensor_floor():
     """
-    Identify a sinusoidal vibration at the filter period.
+    Leave a sinusoidal vibration out of the white noise.
 
-    A 25 Hz engine vibration is large per sample but averages out over the 1 s period: the
-    filter-period estimate is used, close to the sensor's own noise (at its 84 % bound).
+    A 25 Hz engine vibration is large per sample; the spectral floor leaves its line out, so
+    the per-sample estimate is the sensor's own noise (before the floor, second differences
+    read it and the filter-period estimate, at its 84 % bound, stood in: 5-20 % high).
     """
     estimate = _identify(imu_sim.Disturbances(vibration_accel_amplitude_mps2=0.5,
                                               vibration_angular_amplitude_rad=math.radians(0.01)))
     paper = imu_errors.GRADES['paper']
-    assert estimate.accel_scale == 'filter' and estimate.gyro_scale == 'filter'
-    assert paper.gyro_arw * 0.8 < estimate.gyro_arw < paper.gyro_arw * 1.5
-    assert paper.accel_vrw * 0.8 < estimate.accel_vrw < paper.accel_vrw * 1.5
+    assert estimate.accel_scale == 'sample' and estimate.gyro_scale == 'sample'
+    assert estimate.gyro_arw == pytest.approx(paper.gyro_arw, rel=0.05)
+    assert estimate.accel_vrw == pytest.approx(paper.accel_vrw, rel=0.05)
 
 
 def test_sway_is_motion_not_noise():

@@ -31,8 +31,8 @@ def lsb_step(x) -> np.ndarray:
     Return the quantization step per axis [unit], 0 where the data are not on a grid.
 
     ``x`` (runs, n, 3) or (n, 3) samples. The step is the smallest non-zero change between
-    successive samples; it is a step only if every sample lies on ``x[0] + k * step`` and the
-    output changes by more than one step somewhere (a grid with at least three levels).
+    successive samples; it is a step only if every sample lies on ``x[0] + k * step`` (a
+    float output fails this at once). A constant output shows no step.
     """
     x = np.asarray(x, dtype=float)
     x = x.reshape(-1, x.shape[-2], x.shape[-1])[:, :_MAX_SAMPLES]
@@ -48,8 +48,7 @@ def lsb_step(x) -> np.ndarray:
             continue
         step = float(nonzero.min())
         levels = (x[..., axis] - x[:, :1, axis]) / step
-        if (np.max(np.abs(levels - np.round(levels))) < _GRID_TOLERANCE
-                and big > 1.5 * step):
+        if np.max(np.abs(levels - np.round(levels))) < _GRID_TOLERANCE:
             steps[axis] = step
     return steps
 
