@@ -290,8 +290,12 @@ class NoiseIdentifier:
             return None
         accel, accel_scale = _choose(q_accel_s, self._accel_period)
         gyro, gyro_scale = _choose(q_gyro_s, self._gyro_period)
-        motion = _slow_motion(q_accel_s, self._accel_period) or _slow_motion(
-            q_gyro_s, self._gyro_period)
+        # Period means that vary more than either per-sample estimate (second differences, as
+        # before the floor, or the floor: lines alias into the period means) are not read for
+        # bias instability.
+        q_accel_d, q_gyro_d = self._accel_sample.density(), self._gyro_sample.density()
+        motion = _slow_motion(np.minimum(q_accel_d, q_accel_s), self._accel_period) or \
+            _slow_motion(np.minimum(q_gyro_d, q_gyro_s), self._gyro_period)
         rw_accel = rw_gyro = np.zeros(3)
         if not motion:
             rw_accel = self._accel_history.random_walk(accel)
