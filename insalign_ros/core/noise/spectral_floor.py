@@ -33,7 +33,7 @@ one call and the live node's feed give the same segments and the same floor. Cos
 """
 
 import numpy as np
-from scipy import ndimage, signal
+from scipy import ndimage  # not scipy.signal: it imports scipy.stats (align's start-up time)
 
 SEGMENT_S = 5.0
 """Target segment length [s] (a power of two in samples, <= this)."""
@@ -45,6 +45,22 @@ EDGE_RATIO = 1.6
 """A segment whose band median exceeds this times the median of all is motion, not noise
 (a clean segment's band median scatters by ~1/sqrt(bins): ~8 % with 200 bins)."""
 _MAIN_LOBE_BINS = 4  # Blackman-Harris main lobe half-width [bins]
+_BLACKMAN_HARRIS = (0.35875, 0.48829, 0.14128, 0.01168)  # 4-term, 92 dB sidelobes
+
+
+def _window(length):
+    """Return the periodic 4-term Blackman-Harris window (scipy.signal's, DFT-even)."""
+    x = 2.0 * np.pi * np.arange(length) / length
+    a0, a1, a2, a3 = _BLACKMAN_HARRIS
+    return a0 - a1 * np.cos(x) + a2 * np.cos(2 * x) - a3 * np.cos(3 * x)
+
+
+def _detrend(segments):
+    """Remove each segment's least-squares line (axis 1 of (k, L, 3))."""
+    t = np.arange(segments.shape[1]) - 0.5 * (segments.shape[1] - 1)
+    centred = segments - segments.mean(axis=1, keepdims=True)
+    slope = np.einsum('t,kta->ka', t, centred) / np.dot(t, t)
+    return centred - slope[:, None, :] * t[None, :, None]
 
 
 def segment_length(dt_s, samples=None) -> int:
@@ -63,8 +79,8 @@ def floor_psd(segments, dt_s):
     kept (3,))`` (one-sided PSD: ``2 q``; NaN where no segment is kept).
     """
     k, length = segments.shape[:2]
-    window = signal.get_window('blackmanharris', length)
-    x = signal.detrend(segments, axis=1, type='linear') * window[None, :, None]
+    window = _window(length)
+    x = _detrend(segments) * window[None, :, None]
     freq = np.fft.rfftfreq(length, dt_s)
     band = (freq >= BAND_LOW_HZ) & (freq <= BAND_HIGH * 0.5 / dt_s)
     if np.count_nonzero(band) < 8:  # a low rate: all but DC, the first bins and Nyquist
