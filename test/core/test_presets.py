@@ -74,18 +74,15 @@ def test_time_tag_jitter_over_a_regular_clock():
 _PESSIMISTIC = pytest.mark.xfail(strict=True, reason=(
     'uncalibrated part: the tilt sigma assumes horizontal accelerometer errors as large as '
     "|f| - g (issue 14, item 3), larger than the preset's, so RMS(error/sigma) is below the "
-    'band (8 runs of 120 s: 0.2-0.4); docs/real_imus.md'))
+    'band (50 runs of 600 s: xsens-dot 0.40/0.33, adis16405 0.44/0.45); docs/real_imus.md'))
 
 
+# hg4930 is met since the window's heading carries its covariance with the gyro bias
+# (fine_start.correlate_window_heading): heading RMS(error/sigma) 1.37 -> 1.04.
 _NOT_MET = {  # issue 14, item 6: measured (50 runs of 600 s, seed 1), open
     'preset adis16470': ('0 restarts (offsets decided per run), tilt RMS(error/sigma) '
                          '0.39/0.38, max 0.95: pessimistic, the mems class assumes a 5-mg '
                          "accelerometer bias, the part's is 2 mg"),
-    # Not the noise identification (ARW 0.0399, VRW 0.030 identified; without the 17.3 Hz line
-    # the same 1.37): heading sigma 3.83 deg is below the 4.87 deg floor of the 1.04 deg/h
-    # prior, because the coarse heading prior is taken as independent of the gyro bias (a
-    # coarse heading prior widened 5x gives 1.05, sigma 4.88 deg); noise-floor branch.
-    'preset hg4930': 'heading RMS(error/sigma) 1.37 (overconfident): the coarse heading prior',
     # With the spectral floor: navigation class, ARW 0.0020 (before: paper, 0.0221); tilt 0.86,
     # 0.81, heading 0.74: the class's gyro bias prior 0.0054 deg/h against the preset's 0.0036.
     'preset rlg-nav': 'heading RMS(error/sigma) 0.74 (pessimistic): class prior 0.0054 deg/h',

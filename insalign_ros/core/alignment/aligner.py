@@ -316,6 +316,8 @@ class StaticAligner:
         rot_nb, filter_config, heading_known = fine_start.initial_attitude(
             cfg, window, self.runs, self._initial_rot_nb)
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
+        if heading_known and cfg.coarse_prior == 'window':
+            fine_start.correlate_window_heading(self._filter, cfg, window)
         # A heading the window could not resolve: the growing gyrocompass may later.
         # A removed rate offset is tracked at rest: it would absorb what a turn shows.
         self.heading_seed = None if heading_known else HeadingSeed(

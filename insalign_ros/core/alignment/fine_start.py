@@ -23,8 +23,9 @@ import dataclasses
 
 import numpy as np
 
+from insalign_ros.core.alignment.gyrocompass import joint_prior
 from insalign_ros.core.ekf import zero_rate
-from insalign_ros.core.nav import frames
+from insalign_ros.core.nav import error_model, frames
 
 
 def initial_attitude(cfg, window, runs, initial_rot_nb):
@@ -51,6 +52,28 @@ def initial_attitude(cfg, window, runs, initial_rot_nb):
         rot_nb = window.level(0.0)
         heading_known = False
     return rot_nb, dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd)), heading_known
+
+
+def correlate_window_heading(fine_filter, cfg, window):
+    """
+    Give a heading the window resolved its covariance with the biases it came through.
+
+    The window's heading error is mostly ``D_E / (Omega cos L)``: the east gyro bias the filter
+    also carries as a state. Taken as independent, the filter counts that bias twice and its
+    heading sigma ends below what the bias allows (HG4930-class preset, 50 runs: heading RMS
+    error/sigma 1.37). The heading rows of :func:`~.gyrocompass.joint_prior` of the window's
+    means are put in P (its variance at least the window's); the tilt rows stay the prior's.
+    """
+    if window is None or window.angular_motion or cfg.initial_rph_rad is not None:
+        return
+    jp = joint_prior(window.f_mean, window.omega_mean, window.duration_s, fine_filter.config)
+    P = fine_filter.P.copy()
+    d = error_model.PHI_D
+    biases = np.arange(error_model.BA.start, error_model.BG.stop)
+    P[:, d, d] = np.maximum(P[:, d, d], jp[:, d, d])
+    P[:, d, biases] = jp[:, d, biases]
+    P[:, biases, d] = jp[:, biases, d]
+    fine_filter.P = P
 
 
 def prime_zero_rate(fine_filter, cfg, window, rot_nb):
