@@ -130,10 +130,7 @@ def test_moving_at_startup_waits_and_then_aligns():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('name', ['startup', pytest.param('startup_drive', marks=pytest.mark.xfail(
-    strict=True, reason='the constant-rate middle of the 10-s turn at start-up is taken for a '
-    'rest with a gyro offset (core/motion/rate_offset.py): 3 motion events of 1-2 s instead of '
-    'one of >= 10 s; the attitude stays honest (8 runs: max |error/sigma| 3.68); issue 14'))])
+@pytest.mark.parametrize('name', ['startup', 'startup_drive'])
 def test_moving_at_startup_many_runs(name):
     check_startup(name, 25, 50.0, 17, 600.0)
 

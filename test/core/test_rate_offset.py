@@ -18,13 +18,13 @@ import math
 import numpy as np
 import pytest
 
-from helpers import stamps_ns
+from helpers import stamps_ns, T0_NS
 from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.alignment.rest_evidence import gravity_problem
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.motion.rate_offset import RateOffset
+from insalign_ros.core.motion.rate_offset import RateOffset, TURN_S
 from insalign_ros.core.nav import earth, frames, imu_errors
-from insalign_ros.core.sim import imu_sim
+from insalign_ros.core.sim import imu_sim, motion_profile
 
 DEG = math.pi / 180.0
 L = 32.8 * DEG
@@ -123,6 +123,79 @@ def test_probe_tells_an_offset_from_a_turn():
     probe.probe(f_still[None], w_still[None], dt)
     assert probe.active
     assert probe.offset_b[0, 0] == pytest.approx(2.0 * DEG, abs=0.05 * DEG)
+
+
+def knocked_record(turn_s, turn_deg, offset_dps=(0.0, 0.0, 0.0), seed=9, duration_s=80.0):
+    """MEMS knocked at t = 0 (2 s), then turning about the vertical at a constant rate."""
+    segments = [motion_profile.Segment.make('knock', 2.0, 0.0, accel_mps2=1.5, yaw_deg=10.0)]
+    if turn_s:  # a drive at zero speed: the rate steps on and off (abrupt), constant between
+        segments.append(motion_profile.Segment.make('drive', turn_s, None, turn_deg=turn_deg))
+    data = imu_sim.simulate_static_imu(imu_sim.Site(L), RPH, duration_s, RATE, MEMS, seed,
+                                       motion=motion_profile.MotionProfile(segments))
+    w_b = data.omega_ib_b + np.asarray(offset_dps) * DEG
+    return stamps_ns(data.t_s.size, RATE), data.f_b, w_b, data
+
+
+@pytest.mark.parametrize('turn_s, turn_deg', [(10.0, 90.0), (0.9 * TURN_S, 180.0)])
+def test_a_constant_yaw_turn_after_motion_is_motion_not_an_offset(turn_s, turn_deg):
+    # Its constant middle turns nothing the accelerometers see; it ends before TURN_S with a
+    # step back to the rest rate: one motion event, knock and turn, and no offset.
+    t_ns, f_b, w_b, _ = knocked_record(turn_s, turn_deg)
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    solutions = aligner.add_samples(t_ns, f_b, w_b)
+    assert solutions and aligner.resets == 0
+    assert not aligner.rate_offset.active
+    assert not any(w.startswith('uncalibrated gyro offset') for w in aligner.noise.warnings)
+    assert aligner.motion.events == 1
+    assert 2.0 + turn_s <= aligner.motion.durations_s[0] <= 2.0 + turn_s + 2.0
+    assert (solutions[0].t_ns - T0_NS) * 1e-9 >= 2.0 + turn_s + 10.0  # a rest window after
+    assert max(tilt_errors_over_sigma(solutions[-1])) < 3.0
+
+
+def test_an_offset_after_motion_is_found_once_it_outlasts_a_turn():
+    # The boundary: set down after the knock, the constant rate is the gyro's offset. Pending
+    # for TURN_S, its periods are then rest (the knock alone was motion), and it is removed.
+    offset_dps = (3.10, -1.05, 0.94)
+    t_ns, f_b, w_b, data = knocked_record(0.0, 0.0, offset_dps)
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    solutions = aligner.add_samples(t_ns, f_b, w_b)
+    assert solutions and aligner.resets == 0
+    # The knock's 2 s and the detector period that follows it (3.03 s, as before this hold).
+    assert aligner.motion.events == 1 and aligner.motion.durations_s[0] <= 4.0
+    assert (solutions[0].t_ns - T0_NS) * 1e-9 >= 2.0 + TURN_S
+    omega_ie_b = frames.rot_nb_from_rph(*RPH).inv().apply(earth.omega_ie_n(L))
+    up_b = -frames.rot_nb_from_rph(*RPH).inv().apply([0.0, 0.0, 1.0])
+    expected = (np.asarray(offset_dps) * DEG + data.gyro_bias_b[0]
+                + omega_ie_b - np.dot(omega_ie_b, up_b) * up_b)
+    assert aligner.rate_offset.active
+    np.testing.assert_allclose(aligner.rate_offset.offset_b[0], expected, atol=0.008 * DEG)
+    assert any(w.startswith('uncalibrated gyro offset') for w in aligner.noise.warnings)
+    assert max(tilt_errors_over_sigma(solutions[-1])) < 3.0
+
+
+def test_settle_holds_a_rate_found_after_motion_for_turn_s():
+    dt = np.full(100, 1.0 / RATE)
+    _, f_b, w_b, _ = mems_record(TURN_S + 2.0, 6, (0.0, 0.0, 4.0))
+    still = [(f_b[None, k:k + 100], w_b[None, k:k + 100]) for k in range(0, f_b.shape[0], 100)]
+    first = RateOffset(L, 1e-4)  # no motion before: an offset at once
+    first.probe(*still[0], dt)
+    assert first.pending and first.settle(False, 1.0) == 'offset' and first.active
+    held = RateOffset(L, 1e-4)
+    assert held.settle(True, 1.0) == ''  # motion seen
+    verdicts = []
+    for f, w in still[:int(TURN_S) + 1]:
+        held.probe(f, w, dt)
+        verdicts.append(held.settle(False, 1.0))
+    assert verdicts[:int(TURN_S) - 1] == [''] * (int(TURN_S) - 1)
+    assert verdicts[int(TURN_S) - 1] == 'offset' and held.active and not held.pending
+    # A step of the pending rate back to Earth rate (the turn ended): a turn, offset restored.
+    stepped = RateOffset(L, 1e-4)
+    stepped.settle(True, 1.0)
+    stepped.probe(*still[0], dt)
+    assert stepped.pending and stepped.settle(False, 1.0) == ''
+    stepped.probe(f_b[None, :100], w_b[None, :100] - 4.0 * DEG * np.array([0, 0, 1.0]), dt)
+    assert stepped.settle(False, 1.0) == 'turn'
+    assert not stepped.active and not stepped.pending
 
 
 def test_paper_grade_has_no_offset_to_remove():

@@ -56,6 +56,7 @@ class RestDecider:
         self.period_ns = int(period_ns)
         self.motion = motion
         self.rate_offset = rate_offset
+        self._undecided = None  # (start, end) stamps [ns] of the periods a pending rate holds
         self.detector = None
         self.rebuild(config if detector_config is None else detector_config, coarse=True)
 
@@ -114,6 +115,10 @@ class RestDecider:
                 w = self.rate_offset.probe(f_all[:, lo:hi], w, dt)
             decision = self.detector.window(f_all[:, lo:hi], w, dt)
             moving = not decision.at_rest.all()
+            moving = self._pending_rate(moving, float(dt.sum()), t_all[lo - 1],
+                                        t_all[hi - 1], buffer)
+            if moving is None:
+                continue
             self.motion.coarse_window(t_all[lo - 1], t_all[hi - 1], moving)
             if moving:
                 moved_until = end_ns
@@ -127,6 +132,27 @@ class RestDecider:
         buffer.drop_through(moved_until)
         return (f'moving (stationarity detector; rate up to {rate:.3g} rad/s): '
                 'coarse alignment waits for rest')
+
+    def _pending_rate(self, moving, duration_s, t_start_ns, t_end_ns, buffer):
+        """
+        Settle a pending constant rate (rate_offset) with one period's detector decision.
+
+        Returns whether the period moved, or None while the rate is undecided: the period
+        waits and the window grows to hold it. When it settles, the waiting periods are
+        recorded as what it was: motion (a turn, and a rate step is motion) or rest (an offset).
+        """
+        if self.rate_offset is None:
+            return moving
+        verdict = self.rate_offset.settle(moving, duration_s)
+        if self.rate_offset.pending:
+            start = t_start_ns if self._undecided is None else self._undecided[0]
+            self._undecided = (start, t_end_ns)
+            buffer.end_ns = max(buffer.end_ns, buffer.check_ns + self.period_ns)
+            return None
+        if self._undecided is not None:
+            self.motion.coarse_window(*self._undecided, verdict == 'turn')
+            self._undecided = None
+        return moving or verdict == 'turn'
 
     def intervals(self, f_all, w_all, dt_all, starts, ends, dv, C_bb):
         """

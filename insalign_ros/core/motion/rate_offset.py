@@ -23,9 +23,14 @@ Earth rate known without a heading), removed before the stationarity detector, m
 and rotation compensation, and reported. The horizontal Earth rate is removed with it: such a
 gyro cannot resolve it, and it is then the offset's uncertainty (heading unknown).
 
-A rate about the gravity direction itself turns nothing the accelerometers see: a constant
-yaw rate at rest is an offset by this definition (a turntable is indistinguishable); when it
-stops, the detector sees the opposite rate and calls it motion.
+A rate about the gravity direction itself turns nothing the accelerometers see: the constant
+middle of a yaw turn looks like rest with an offset (a turntable is indistinguishable). The
+context tells them apart: an offset is the gyro's, constant for the whole record, a turn ends.
+Before any motion (a record that starts at rest) a constant rate is taken for an offset at
+once. After motion it is *pending*: removed for the detector, but its periods undecided
+until it has held for :data:`TURN_S`, longer than a vehicle's turn lasts (then an offset: a
+consumer MEMS moved at start-up and set down); if motion or a step of the rate comes first, it
+was a turn, its periods were motion and the offset goes back to what it was.
 """
 
 import math
@@ -48,6 +53,10 @@ _TURN_Z = 5.0
 """... and by no more than this many sigmas of the accelerometer noise of the half means."""
 _STEADY_FRACTION = 0.05
 """The two halves' mean rates may differ by this fraction of the rate (warm-up drift)."""
+TURN_S = 30.0
+"""A constant rate found after motion is an offset once it has held this long at rest [s].
+A vehicle's turn ends sooner: a 90 deg corner at 9 deg/s takes 10 s, a full roundabout circle
+at 12 deg/s 30 s; a turn-on offset lasts the record."""
 
 
 class RateOffset:
@@ -85,6 +94,13 @@ class RateOffset:
         self.established = False
         """Whether a coarse window has decided (offset or none). It is the sensor's: after a
         motion restart it is kept, not re-estimated from what may be a constant-rate turn."""
+        self.motion_seen = False
+        """Whether the detector has seen motion before the offset was established."""
+        self.pending_s = None
+        """How long a constant rate found after motion has held at rest [s] (None: none)."""
+        self._before = None  # (offset_b, active, active_runs, window_s): restored after a turn
+        self._hold_s = 0.0  # how long the pending rate must hold: TURN_S after motion
+        self._stepped = False  # the pending rate changed by more than warm-up drift
 
     def excess_radps(self, f_mean_b, omega_mean_b) -> np.ndarray:
         """
@@ -109,19 +125,60 @@ class RateOffset:
 
         ``f_b``, ``omega_ib_b`` (runs, n, 3) FRD, ``dt_s`` (n,). If the offset removed so far
         does not explain the period's mean rate and the gravity direction stayed fixed, the
-        period's own offset replaces it (a turn-on offset, or a first estimate).
+        period's own offset replaces it (a turn-on offset, or a first estimate); after motion
+        it is pending until :meth:`settle` decides.
         """
         w = self.remove(omega_ib_b)
         if self.established:
             return w
         offset = self._offset_if_still(f_b, w, dt_s)
-        if offset is not None:
-            self.offset_b = self.offset_b + offset if self.active else offset
-            self.active_runs = self.active_runs | np.any(offset != 0.0, axis=-1)
-            self.active = True
-            self.window_s = float(np.sum(dt_s))
-            w = omega_ib_b - self.offset_b[:, None]
-        return w
+        if offset is None:
+            return w
+        if self.pending:
+            # Warm-up drift of the pending offset is followed; a larger step is not an offset.
+            drift = np.linalg.norm(offset, axis=-1) <= _STEADY_FRACTION * np.linalg.norm(
+                self.offset_b, axis=-1)
+            if not np.all(drift):
+                self._stepped = True
+                return w
+        else:
+            self._before = (self.offset_b, self.active, self.active_runs, self.window_s)
+            self.pending_s = 0.0
+            self._hold_s = TURN_S if self.motion_seen else 0.0
+        self.offset_b = self.offset_b + offset if self.active else offset
+        self.active_runs = self.active_runs | np.any(offset != 0.0, axis=-1)
+        self.active = True
+        self.window_s = float(np.sum(dt_s))
+        return omega_ib_b - self.offset_b[:, None]
+
+    @property
+    def pending(self) -> bool:
+        """Whether a constant rate found after motion is still undecided (offset or turn)."""
+        return self.pending_s is not None
+
+    def settle(self, moving, duration_s) -> str:
+        """
+        Take the detector's decision on the period just probed; return what it settled.
+
+        ``moving``: the detector's decision on the probed rates; ``duration_s`` [s]: the
+        period's length. Returns 'turn' when a pending rate ended in motion or a step (the
+        period and the pending ones were motion; the offset is restored), 'offset' when it
+        held at rest (one period before any motion, :data:`TURN_S` after), '' otherwise
+        (nothing pending, or still undecided).
+        """
+        if not self.pending:
+            self.motion_seen = self.motion_seen or bool(moving)
+            return ''
+        if moving or self._stepped:
+            self.offset_b, self.active, self.active_runs, self.window_s = self._before
+            self.pending_s, self._stepped = None, False
+            self.motion_seen = True
+            return 'turn'
+        self.pending_s += float(duration_s)
+        if self.pending_s < self._hold_s - 1e-9:
+            return ''
+        self.pending_s = None
+        return 'offset'
 
     def finish(self, f_b, omega_ib_b, dt_s):
         """
@@ -134,6 +191,7 @@ class RateOffset:
         if self.established:
             return self.remove(omega_ib_b)
         self.established = True
+        self.pending_s, self._stepped = None, False
         self.active = False
         self.active_runs = np.zeros(self.runs, dtype=bool)
         self.offset_b = np.zeros((self.runs, 3))
