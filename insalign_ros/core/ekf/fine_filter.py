@@ -41,7 +41,7 @@ from scipy.spatial.transform import Rotation
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf import discretization, heading_reference, process_noise
 from insalign_ros.core.ekf import feedback, interval_motion, measurements
-from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, zero_rate
+from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, tilt_bias, zero_rate
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
 from insalign_ros.core.nav import earth, error_model, frames, kalman, strapdown
@@ -111,6 +111,7 @@ class FineAlignmentFilter:
         self.heading_reference: HeadingReference | None = None
         """The heading reference in use (case 2), None without heading aiding (case 1)."""
         self._g_n = earth.gravity_n(config.latitude_rad, config.height_m)
+        self._g_norm = float(np.linalg.norm(self._g_n))
         self._omega_ie_n = earth.omega_ie_n(config.latitude_rad)
         self.process_noise = ProcessNoise(config.accel_vrw, config.gyro_arw,
                                           config.accel_bias_rw, config.gyro_bias_rw)
@@ -211,7 +212,10 @@ class FineAlignmentFilter:
                 H, R, innovation, augmented, C_start, C_nb, zr_variance, rest)
             if H_a is not None:
                 H, R, innovation, (x, P) = H_a, R_a, nu_a, augmented
-        new_x, new_P, nis = kalman.update(x, P, innovation, H, R)
+        # No heading: nothing learnt along the tilt/horizontal-bias null vectors (tilt_bias).
+        mapped = None if self.heading_known else tilt_bias.gain_map(
+            self._C_lin, self._g_norm, x.shape[-1])
+        new_x, new_P, nis = kalman.update(x, P, innovation, H, R, gain_map=mapped)
         accepted = np.ones(self.runs, dtype=bool)
         if cfg.zupt_gate_nis > 0.0:
             # The motion gate looks at the ZUPT part alone; without other aiding that is
@@ -220,7 +224,7 @@ class FineAlignmentFilter:
             accepted = zupt_nis <= cfg.zupt_gate_nis
         gain = accepted if rest is None else accepted & rest
         if not gain.all():
-            new_x, new_P, nis = kalman.update(x, P, innovation, H, R, gain)
+            new_x, new_P, nis = kalman.update(x, P, innovation, H, R, gain, mapped)
         if new_x.shape[-1] > N_STATES:  # the clone is dropped
             new_x = np.ascontiguousarray(new_x[:, :N_STATES])
             new_P = np.ascontiguousarray(new_P[:, :N_STATES, :N_STATES])

@@ -67,7 +67,7 @@ def _identity(n):
     return eye
 
 
-def update(x, P, innovation, H, R, accept=None):
+def update(x, P, innovation, H, R, accept=None, gain_map=None):
     """
     Measurement update in Joseph form.
 
@@ -84,6 +84,9 @@ def update(x, P, innovation, H, R, accept=None):
         Measurement matrix and measurement noise covariance.
     accept : ndarray of bool, shape (...), optional
         Runs whose update is applied; the others keep ``x`` and ``P`` (zero gain).
+    gain_map : ndarray, shape (..., n, n), optional
+        The gain used is ``gain_map K`` (a constrained, suboptimal gain; ``P`` is then the
+        covariance of the estimate it gives).
 
     Returns
     -------
@@ -97,6 +100,8 @@ def update(x, P, innovation, H, R, accept=None):
     S_inv = np.linalg.inv(H @ PHt + R)
     nis = np.einsum('...i,...ij,...j->...', innovation, S_inv, innovation)
     K = PHt @ S_inv
+    if gain_map is not None:
+        K = gain_map @ K
     if accept is not None:
         K = K * np.asarray(accept, dtype=float)[..., None, None]
     I_KH = _identity(P.shape[-1]) - K @ H
