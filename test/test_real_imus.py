@@ -114,10 +114,6 @@ def test_adis16405_four_minutes_align_honestly():
 
 @needs_real
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    'known failure (docs/real_imus.md, limits): over hours the tilt wanders along the '
-    'unobservable tilt/accelerometer-bias direction; first hour roll 1.96 against the 10-min '
-    'slice 0.69 +- 0.93 (whole record 3.20)'))
 def test_adis16405_ten_minute_slice_agrees_with_an_hour():
     """Align a 10-min slice and the first hour: they agree within the slice's sigmas."""
     short, f_short = align_slice(60_000)
