@@ -196,6 +196,11 @@ def test_settle_holds_a_rate_found_after_motion_for_turn_s():
     stepped.probe(f_b[None, :100], w_b[None, :100] - 4.0 * DEG * np.array([0, 0, 1.0]), dt)
     assert stepped.settle(False, 1.0) == 'turn'
     assert not stepped.active and not stepped.pending
+    # Its data dropped (time jumped back): the pending rate goes, what was before stays.
+    stepped.probe(*still[0], dt)
+    assert stepped.pending and stepped.active
+    stepped.drop_pending()
+    assert not stepped.pending and not stepped.active
 
 
 def test_paper_grade_has_no_offset_to_remove():

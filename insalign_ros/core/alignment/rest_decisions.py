@@ -191,6 +191,9 @@ class RestDecider:
             self.detector.restore(snapshot)
 
     def reset(self):
-        """Forget what the detector learnt (time jumped backwards)."""
+        """Forget what the detector learnt and a pending rate's periods (time jumped back)."""
         if self.detector is not None:
             self.detector.reset()
+        self._undecided = None
+        if self.rate_offset is not None:
+            self.rate_offset.drop_pending()

@@ -180,6 +180,12 @@ class RateOffset:
         self.pending_s = None
         return 'offset'
 
+    def drop_pending(self):
+        """Forget a pending rate (its data were dropped: time jumped back); restore before it."""
+        if self.pending:
+            self.offset_b, self.active, self.active_runs, self.window_s = self._before
+            self.pending_s, self._stepped = None, False
+
     def finish(self, f_b, omega_ib_b, dt_s):
         """
         Decide on a whole coarse window of raw samples; return its rates less the offset.
