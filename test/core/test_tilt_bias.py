@@ -32,7 +32,8 @@ RPH = np.radians([3.0, -2.0, 40.0])
 def test_the_mapped_gain_keeps_what_the_zupt_sees_and_moves_no_horizontal_bias():
     rng = np.random.default_rng(3)
     C = frames.rot_nb_from_rph(*RPH).as_matrix()[None]
-    M = tilt_bias.gain_map(C, G, 13)[0]
+    M = tilt_bias.gain_map(C, G, 13, [True])[0]
+    np.testing.assert_array_equal(tilt_bias.gain_map(C, G, 13, [False])[0], np.eye(13))
     dx = rng.normal(size=(13, 20))  # any corrections
     mapped = M @ dx
     bias_n = C[0] @ mapped[error_model.BA]  # NED projection of the bias corrections
@@ -55,6 +56,7 @@ def drifting_gyro_run(heading_known):
         imu_errors.GRADES['mems']), initial_attitude_sd_rad=(0.02, 0.02, 0.1))
     rot = frames.rot_nb_from_rph(*RPH)
     filt = FineAlignmentFilter(config, rot, heading_known)
+    filt.earth_rate_blind = np.array([True])  # an offset removed (the aligner sets it)
     f_b, w_b = perfect_measurements(rot, L)
     bias_n = []
     for k in range(600):

@@ -316,6 +316,8 @@ class StaticAligner:
         rot_nb, filter_config, heading_known = fine_start.initial_attitude(
             cfg, window, self.runs, self._initial_rot_nb)
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
+        if self.rate_offset.active:  # the tilt follows the accelerometers (ekf/tilt_bias)
+            self._filter.earth_rate_blind = self.rate_offset.active_runs.copy()
         # A heading the window could not resolve: the growing gyrocompass may later.
         self.heading_seed = None if heading_known else HeadingSeed(cfg, self.runs, window)
         self.noise.start_filter(self._filter)

@@ -108,6 +108,9 @@ class FineAlignmentFilter:
             idx = np.arange(9, 12)
             self.P[:, idx, idx] += extra
             heading_reference.freeze_heading(self.x, self.P)
+        self.earth_rate_blind = None
+        """Runs (bool (runs,)) whose gyros cannot resolve Earth rate (an offset removed); with
+        the heading unknown their tilt follows the accelerometers (tilt_bias). None: none."""
         self.heading_reference: HeadingReference | None = None
         """The heading reference in use (case 2), None without heading aiding (case 1)."""
         self._g_n = earth.gravity_n(config.latitude_rad, config.height_m)
@@ -212,9 +215,10 @@ class FineAlignmentFilter:
                 H, R, innovation, augmented, C_start, C_nb, zr_variance, rest)
             if H_a is not None:
                 H, R, innovation, (x, P) = H_a, R_a, nu_a, augmented
-        # No heading: nothing learnt along the tilt/horizontal-bias null vectors (tilt_bias).
-        mapped = None if self.heading_known else tilt_bias.gain_map(
-            self._C_lin, self._g_norm, x.shape[-1])
+        # Gyros that cannot resolve Earth rate, no heading: nothing learnt along the
+        # tilt/horizontal-bias null vectors (tilt_bias).
+        mapped = None if self.heading_known or self.earth_rate_blind is None else \
+            tilt_bias.gain_map(self._C_lin, self._g_norm, x.shape[-1], self.earth_rate_blind)
         new_x, new_P, nis = kalman.update(x, P, innovation, H, R, gain_map=mapped)
         accepted = np.ones(self.runs, dtype=bool)
         if cfg.zupt_gate_nis > 0.0:

@@ -16,14 +16,16 @@ Without a heading, no update splits the tilt from a horizontal accelerometer bia
 
 At rest the ZUPT sees ``g phi_E + (C_nb B)_N`` and ``-g phi_N + (C_nb B)_E`` (eq. 22-26); the
 other combinations, along the null vectors of :func:`null_vectors`, are separable only through
-the Earth-rate couplings and the body's turns. Those need the heading: a gyro that cannot resolve
-Earth rate (heading unknown, an offset removed) cannot give them, and whatever the filter reads
-there is its gyro drift (ADIS16405 over 2.78 h: the estimate walked along them to 3.2 deg of roll
-against the accelerometers' 0.13, with a 0.91-deg sigma). So while the heading is unknown, the
-gain of every update is mapped (:func:`gain_map`) so that it never moves the horizontal (NED)
-projection of the accelerometer bias estimate: what the ZUPT sees goes to the tilt, which then
-follows the accelerometers, and the Joseph form keeps the covariance that of this estimate (the
-tilt sigma carries the bias prior and its walk, nothing learnt along the null vectors).
+the Earth-rate couplings and the body's turns. Those need gyros that resolve Earth rate: with
+an offset removed they cannot (heading unknown for the record), and whatever the filter reads
+there is its gyro drift (ADIS16405 over 2.78 h: the estimate walked along them to 3.2 deg of
+roll against the accelerometers' 0.13, with a 0.91-deg sigma). So for those runs
+(``FineAlignmentFilter.earth_rate_blind``), while the heading is unknown, the gain of every
+update is mapped (:func:`gain_map`) so that it never moves the horizontal (NED) projection of
+the accelerometer bias estimate: what the ZUPT sees goes to the tilt, which then follows the
+accelerometers, and the Joseph form keeps the covariance that of this estimate (the tilt sigma
+carries the bias prior and its walk, nothing learnt along the null vectors). A heading that is
+only not resolved yet (a good gyro, the heading seed to come) keeps the optimal gain.
 """
 
 import numpy as np
@@ -52,7 +54,12 @@ def null_vectors(C_nb, g, n_states):
     return u, w
 
 
-def gain_map(C_nb, g, n_states):
-    """Return ``M`` (runs, n, n): the gain ``M K`` moves no horizontal bias projection."""
+def gain_map(C_nb, g, n_states, runs):
+    """
+    Return ``M`` (runs, n, n): the gain ``M K`` moves no horizontal bias projection.
+
+    Only in ``runs`` (bool (runs,)): the others keep their gain (identity).
+    """
     u, w = null_vectors(C_nb, g, n_states)
+    u = u * np.asarray(runs, dtype=float)[None, :, None]
     return np.eye(n_states) - np.einsum('kri,krj->rij', u, w)
