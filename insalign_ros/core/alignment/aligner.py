@@ -318,6 +318,8 @@ class StaticAligner:
         self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
         if heading_known and cfg.coarse_prior == 'window':
             fine_start.correlate_window_heading(self._filter, cfg, window)
+        if self.rate_offset.active:  # the tilt follows the accelerometers (ekf/tilt_bias)
+            self._filter.earth_rate_blind = self.rate_offset.active_runs.copy()
         # A heading the window could not resolve: the growing gyrocompass may later.
         # A removed rate offset is tracked at rest: it would absorb what a turn shows.
         self.heading_seed = None if heading_known else HeadingSeed(
