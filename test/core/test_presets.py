@@ -72,17 +72,19 @@ def test_time_tag_jitter_over_a_regular_clock():
 
 
 _PESSIMISTIC = pytest.mark.xfail(strict=True, reason=(
-    'uncalibrated part: the tilt sigma assumes horizontal accelerometer errors as large as '
-    "|f| - g (issue 14, item 3), larger than the preset's, so RMS(error/sigma) is below the "
-    'band (50 runs of 600 s: xsens-dot 0.40/0.33, adis16405 0.44/0.45); docs/real_imus.md'))
+    'uncalibrated part (its gyro offset removed): the tilt sigma assumes horizontal '
+    'accelerometer errors of at least 15 mg and as large as |f| - g (issue 14, item 3; '
+    "rest_evidence.UNCALIBRATED_ACCEL_SD), larger than the preset's, so RMS(error/sigma) is "
+    'below the band (50 single runs of 600 s: xsens-dot 0.72/0.61, adis16405 0.53/0.45); '
+    'without the floor xsens-dot was overconfident (1.95, max 4.8); docs/real_imus.md'))
 
 
 # hg4930 is met since the window's heading carries its covariance with the gyro bias
 # (fine_start.correlate_window_heading): heading RMS(error/sigma) 1.37 -> 1.04.
 _NOT_MET = {  # issue 14, item 6: measured (50 runs of 600 s, seed 1), open
-    'preset adis16470': ('0 restarts (offsets decided per run), tilt RMS(error/sigma) '
-                         '0.39/0.38, max 0.95: pessimistic, the mems class assumes a 5-mg '
-                         "accelerometer bias, the part's is 2 mg"),
+    'preset adis16470': ('tilt RMS(error/sigma) 0.15/0.18, max 1.0: pessimistic, its 0.1 deg/s '
+                         'gyro offset is removed, so the accelerometers are taken as '
+                         'uncalibrated (15 mg) where the part has 2 mg'),
     # With the spectral floor: navigation class, ARW 0.0020 (before: paper, 0.0221); tilt 0.86,
     # 0.81, heading 0.74: the class's gyro bias prior 0.0054 deg/h against the preset's 0.0036.
     'preset rlg-nav': 'heading RMS(error/sigma) 0.74 (pessimistic): class prior 0.0054 deg/h',

@@ -265,3 +265,15 @@ def test_each_run_has_its_own_offset():
     out, _ = offset.track(rotvec - offset.offset_b, dv, 1.0, None)
     np.testing.assert_array_equal(out[1], rotvec[1])
     assert np.all(offset.drift_b[1] == 0.0) and np.any(offset.drift_b[0] != 0.0)
+
+
+def test_uncalibrated_gyros_mean_uncalibrated_accelerometers():
+    """A removed offset and |f| = g by chance: the tilt sigma still covers 15 mg (0.86 deg)."""
+    t_ns, f_b, w_b, _ = mems_record(60.0, 8, (1.5, -0.8, 0.6))
+    f_b = f_b + np.array([8e-3, -6e-3, 0.0]) * 9.81  # horizontal offsets only: |f| ~ g
+    aligner = StaticAligner(AlignmentConfig(latitude_rad=L, noise_auto=True))
+    last = aligner.add_samples(t_ns, f_b, w_b)[-1]
+    tilt_sd = np.degrees(last.rph_sd[0, :2])
+    assert np.all(tilt_sd >= 0.85) and np.all(tilt_sd < 1.5)
+    assert any('horizontal bias 15 mg at least' in w for w in aligner.noise.warnings)
+    assert max(tilt_errors_over_sigma(last)) < 2.0

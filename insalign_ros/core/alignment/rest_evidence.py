@@ -40,6 +40,12 @@ _WARN_NORM_ERROR = 0.005
 (0.5 % = 5 mg, the noisiest class's turn-on bias)."""
 _NOISE_Z = 5.0
 """Mean rates beyond this many sigmas of their noise count as a bias the data show."""
+UNCALIBRATED_ACCEL_SD = 15.0 * units.MILLI_G
+"""Horizontal accelerometer bias [m/s^2] assumed, at least, for a unit whose gyro offset had to
+be removed: its accelerometers are not calibrated either. Consumer parts' zero-g offset
+tolerance is +-40-50 mg (Bosch BMI160 +-40 mg; InvenSense MPU-6050 +-50 mg on x/y), taken as
+3 sigma. ``|f| - g`` alone is no floor: it is one axis's error, small by chance as often as
+not (preset xsens-dot, 25 single runs: tilt RMS error/sigma 1.95, max 4.8, without this)."""
 ACCEL_WANDER_S = 3600.0
 """An uncalibrated MEMS accelerometer's bias walks through its turn-on spread within this
 time [s] (warm-up and temperature: the Xsens DOT and ADIS16405 records wander by 0.2-3 mg in
@@ -126,6 +132,16 @@ def data_priors(config, f_mean_b, omega_mean_b, rate_offset, duration_s, calibra
                                f'{100.0 * (worst / g - 1.0):+.2f} % off normal gravity '
                                f'({g:.3f}): within the accelerometer bias prior')
         if not calibrated:
+            if accel_sd < UNCALIBRATED_ACCEL_SD:
+                accel_sd = UNCALIBRATED_ACCEL_SD
+                tilt_sd = max(config.initial_attitude_sd_rad[0], 3.0 * accel_sd / g)
+                config = dataclasses.replace(config, initial_attitude_sd_rad=(
+                    tilt_sd, tilt_sd, config.initial_attitude_sd_rad[2]))
+                warnings.append(
+                    f'uncalibrated gyros: the accelerometers are taken as uncalibrated too, '
+                    f'horizontal bias {accel_sd / units.MILLI_G:.0f} mg at least: the tilt '
+                    f'sigma covers {math.degrees(accel_sd / g):.2f} deg (give calibrated '
+                    'accelerometer figures to narrow it)')
             accel_rw = max(accel_rw, max(accel_sd, norm_error) / math.sqrt(ACCEL_WANDER_S))
     if (accel_sd, gyro_sd, accel_rw) != (config.accel_bias_sd, config.gyro_bias_sd,
                                          config.accel_bias_rw):

@@ -142,31 +142,38 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
 def run_case(name, runs=50, duration_s=600.0, rate_hz=100.0, seed=1, config=None,
              zero_rate='off'):
     """
-    Align ``runs`` runs of one case with ``config``.
+    Align ``runs`` runs of one case with ``config``, each run on its own aligner.
 
     The default is ``insalign align`` with no grade given (noise auto, stationarity detector
     on) with the zero-rate aid pinned (``zero_rate``, off: the study is about the noise model;
-    ``auto`` is the aid's default).
+    ``auto`` is the aid's default). Each run is aligned alone, as a user's IMU is: a batch
+    shares one configuration, and the priors the data widen (a norm error, an offset) would
+    be the worst run's for all (preset xsens-dot: RMS error/sigma 0.4 in a batch where single
+    runs were 1.95, overconfident).
     """
     t_ns, f_b, omega, rph_true = simulate_runs(name, runs, duration_s, rate_hz, seed)
     if config is None:
         config = AlignmentConfig(latitude_rad=math.radians(LATITUDE_DEG), noise_auto=True,
                                  stationarity_detector=True, zero_rate=zero_rate)
-    aligner = StaticAligner(config, runs=runs)
-    solutions = aligner.add_samples(t_ns, f_b, omega)
-    last = solutions[-1]
-    i = int(np.searchsorted(t_ns, last.t_ns))
-    error = frames.wrap_to_pi(last.rph - rph_true[:, i])
-    sd = last.rph_sd
+    error, sd, known, resets, noise = [], [], [], 0, {}
+    for r in range(runs):
+        aligner = StaticAligner(config, runs=1)
+        last = aligner.add_samples(t_ns, f_b[r:r + 1], omega[r:r + 1])[-1]
+        i = int(np.searchsorted(t_ns, last.t_ns))
+        error.append(frames.wrap_to_pi(last.rph[0] - rph_true[r, i]))
+        sd.append(last.rph_sd[0])
+        known.append(bool(last.heading_known))
+        resets += aligner.resets
+        noise = noise or last.noise or {}
+    error, sd = np.array(error), np.array(sd)
     ratio = np.abs(error) / sd
-    known = bool(last.heading_known)
+    known = all(known)
     if not known:
         ratio[:, 2] = np.nan
     rms = np.sqrt(np.mean(ratio ** 2, axis=0))
-    noise = last.noise or {}
     return CaseResult(
         name=name, runs=runs, rms_ratio=rms, max_ratio=np.max(ratio, axis=0),
-        band=ratio_band(runs), heading_known=known, resets=aligner.resets,
+        band=ratio_band(runs), heading_known=known, resets=resets,
         noise_text=noise.get('noise_text', ''),
         rms_error_deg=np.degrees(np.sqrt(np.mean(error ** 2, axis=0))),
         mean_sigma_deg=np.degrees(np.mean(sd, axis=0)))
