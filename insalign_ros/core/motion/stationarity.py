@@ -238,12 +238,7 @@ class StationarityDetector:
                 # motion the ZUPT allows: independent velocities of sigma_zupt at the window
                 # ends give a second difference of variance
                 # (1/T^2 + (1/T + 1/T_prev)^2 + 1/T_prev^2) s^2.
-                Tj = T[j]
-                zupt = self._zupt2 * (1.0 / Tj ** 2 + (1.0 / Tj + 1.0 / T_prev) ** 2
-                                      + 1.0 / T_prev ** 2)
-                var = (self._vrw2 * (1.0 / Tj + 1.0 / T_prev) + zupt
-                       + self._g ** 2 * (self._rate_budget2 * T_prev ** 2
-                                         + self._arw2 * T_prev))
+                var = self._change_variance(T[j], T_prev)
                 change[:, j] = np.sum((f_mean[:, j] - f_prev) ** 2, axis=-1) / var
             magnitude[:, j] = (norm[:, j] - self._g_ref) ** 2 / (rest_var[j] + self._g_ref_var)
             at_rest[:, j] = (quiet[:, j] & (change[:, j] <= self.change_threshold)
@@ -252,6 +247,13 @@ class StationarityDetector:
             self._learn(norm[:, j], float(T[j]), at_rest[:, j])
         return WindowDecision(at_rest=at_rest, change=change, magnitude=magnitude,
                               rate_radps=rate, velocity=velocity)
+
+    def _change_variance(self, Tj, T_prev):
+        """Variance [m^2/s^4] of a window's mean force change against the previous window."""
+        zupt = self._zupt2 * (1.0 / Tj ** 2 + (1.0 / Tj + 1.0 / T_prev) ** 2
+                              + 1.0 / T_prev ** 2)
+        return (self._vrw2 * (1.0 / Tj + 1.0 / T_prev) + zupt
+                + self._g ** 2 * (self._rate_budget2 * T_prev ** 2 + self._arw2 * T_prev))
 
     def _sequence_one(self, f_mean, f_end, norm, quiet, T, rest_var):
         """
@@ -269,12 +271,7 @@ class StationarityDetector:
         T_prev = None if self._prev is None else self._prev[1]
         for j in range(k):
             if f_prev is not None:
-                Tj = T[j]
-                zupt = self._zupt2 * (1.0 / Tj ** 2 + (1.0 / Tj + 1.0 / T_prev) ** 2
-                                      + 1.0 / T_prev ** 2)
-                var = (self._vrw2 * (1.0 / Tj + 1.0 / T_prev) + zupt
-                       + self._g ** 2 * (self._rate_budget2 * T_prev ** 2
-                                         + self._arw2 * T_prev))
+                var = self._change_variance(T[j], T_prev)
                 d = [a - b for a, b in zip(f_means[j], f_prev)]
                 change[j] = float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / var)
             e = norms[j] - g_ref
