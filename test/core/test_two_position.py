@@ -40,8 +40,8 @@ MID = dataclasses.replace(imu_errors.grade('tactical'), gyro_bias_sd=3.5 * units
 
 
 def yaw(angle_rad):
-    c, s = math.cos(angle_rad), math.sin(angle_rad)
-    return np.array([[[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]])
+    """Level attitude at heading ``angle_rad``, (1, 3, 3)."""
+    return frames.rot_nb_from_rph(0.0, 0.0, angle_rad).as_matrix().reshape(1, 3, 3)
 
 
 def rests(alpha, bias_b, psi1, T=(200.0, 100.0), noise=(0.0, 0.0), config=None):

@@ -32,7 +32,7 @@ from insalign_ros.core.alignment.gyrocompass import GrowingGyrocompass
 from insalign_ros.core.alignment.two_position import SEED_SD_RAD, TwoPosition
 from insalign_ros.core.ekf import N_STATES
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
-from insalign_ros.core.nav import error_model
+from insalign_ros.core.nav import error_model, frames
 
 
 class HeadingSeed:
@@ -90,14 +90,9 @@ class HeadingSeed:
         if not np.all(sd_alpha <= min(self.config.heading_resolvable_sd_rad, SEED_SD_RAD)):
             return None
         # The INS frame is NED turned by alpha about the vertical: turn the attitude back.
-        c, s = np.cos(-alpha), np.sin(-alpha)
-        R = np.zeros((old.runs, 3, 3))
-        R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
-        sd = list(self.config.initial_attitude_sd_rad)
-        sd[2] = float(np.max(sd_alpha))
-        fresh = FineAlignmentFilter(dataclasses.replace(
-            self.config, initial_attitude_sd_rad=tuple(sd), zero_rate='off'),
-            Rotation.from_matrix(R @ old.C_nb), True)
+        zero = np.zeros_like(alpha)
+        R = frames.rot_nb_from_rph(zero, zero, -alpha).as_matrix()
+        fresh = self._fresh(Rotation.from_matrix(R @ old.C_nb), sd_alpha)
         # Velocity, tilt and accelerometer bias go on as the old filter had them; heading and
         # gyro bias are the two-position solution's (phi_D = alpha_hat - alpha: the error of
         # the estimate of alpha, against the bias state's true-minus-estimate: minus).
@@ -112,9 +107,7 @@ class HeadingSeed:
         P[:, d, d] = var_alpha
         P[:, bg[:, None], bg] = P_b
         P[:, d, bg] = P[:, bg, d] = -cov_alpha_b
-        P[:, N_STATES - 1:, :] = P[:, :, N_STATES - 1:] = 0.0
-        P[:, N_STATES - 1:, N_STATES - 1:] = fresh.P[:, N_STATES - 1:, N_STATES - 1:]
-        fresh.P = P
+        self._set_prior(fresh, P)
         fresh.x[:, error_model.BA] = old.x[:, error_model.BA]
         fresh.x[:, error_model.BG] = b - old.gyro_bias_feedback_b
         fresh.accel_bias_feedback_b = old.accel_bias_feedback_b.copy()
@@ -126,17 +119,26 @@ class HeadingSeed:
 
     def _restart(self, old, heading_sd):
         g = self.gyrocompass
+        fresh = self._fresh(g.attitude(), heading_sd)
+        self._set_prior(fresh, g.prior())
+        self.seeded_at_s = float(g.duration_s.min())
+        return fresh
+
+    def _fresh(self, rot_nb, heading_sd):
+        """Return a filter with the heading, at ``rot_nb``, its heading prior the worst run's."""
         sd = list(self.config.initial_attitude_sd_rad)
         sd[2] = float(np.max(heading_sd))
         # The zero-rate aid stays off here: it buys a bias-limited IMU nothing at one position
         # (tactical 600 s: 5.09 deg with it, 5.08 without) and after turns it made the heading
         # overconfident (four positions, 10 runs: RMS error/sigma 2.5 with it, 1.08 without).
-        fresh = FineAlignmentFilter(dataclasses.replace(
-            self.config, initial_attitude_sd_rad=tuple(sd), zero_rate='off'), g.attitude(),
-            True)
+        return FineAlignmentFilter(dataclasses.replace(
+            self.config, initial_attitude_sd_rad=tuple(sd), zero_rate='off'), rot_nb, True)
+
+    @staticmethod
+    def _set_prior(fresh, P_paper):
+        """Give ``fresh`` the prior of the 12 paper states; its extra states keep their own."""
         P = np.zeros_like(fresh.P)
-        P[:, :error_model.N_STATES, :error_model.N_STATES] = g.prior()
+        P[:, :error_model.N_STATES, :error_model.N_STATES] = \
+            P_paper[:, :error_model.N_STATES, :error_model.N_STATES]
         P[:, N_STATES - 1:, N_STATES - 1:] = fresh.P[:, N_STATES - 1:, N_STATES - 1:]
         fresh.P = P
-        self.seeded_at_s = float(g.duration_s.min())
-        return fresh

@@ -111,11 +111,7 @@ def data_priors(config, f_mean_b, omega_mean_b, rate_offset, duration_s, calibra
                      'sigma does not cover a horizontal error of that size)')
         else:
             accel_sd = max(accel_sd, norm_error)
-            # The coarse tilt came from these accelerometers: not independent of their bias.
-            # A wide tilt prior leaves the tilt to the ZUPT, which then carries the bias sigma.
-            tilt_sd = max(config.initial_attitude_sd_rad[0], 3.0 * accel_sd / g)
-            config = dataclasses.replace(config, initial_attitude_sd_rad=(
-                tilt_sd, tilt_sd, config.initial_attitude_sd_rad[2]))
+            config = _tilt_prior_for(config, accel_sd, g)
             text += (f'assumed as large on the horizontal axes: the tilt sigma covers '
                      f'{math.degrees(norm_error / g):.2f} deg (give calibrated accelerometer '
                      'figures to narrow it)')
@@ -134,9 +130,7 @@ def data_priors(config, f_mean_b, omega_mean_b, rate_offset, duration_s, calibra
         if not calibrated:
             if accel_sd < UNCALIBRATED_ACCEL_SD:
                 accel_sd = UNCALIBRATED_ACCEL_SD
-                tilt_sd = max(config.initial_attitude_sd_rad[0], 3.0 * accel_sd / g)
-                config = dataclasses.replace(config, initial_attitude_sd_rad=(
-                    tilt_sd, tilt_sd, config.initial_attitude_sd_rad[2]))
+                config = _tilt_prior_for(config, accel_sd, g)
                 warnings.append(
                     f'uncalibrated gyros: the accelerometers are taken as uncalibrated too, '
                     f'horizontal bias {accel_sd / units.MILLI_G:.0f} mg at least: the tilt '
@@ -148,3 +142,15 @@ def data_priors(config, f_mean_b, omega_mean_b, rate_offset, duration_s, calibra
         config = dataclasses.replace(config, accel_bias_sd=accel_sd, gyro_bias_sd=gyro_sd,
                                      accel_bias_rw=accel_rw)
     return config, warnings
+
+
+def _tilt_prior_for(config, accel_sd, g):
+    """
+    Return ``config`` with a tilt prior wide enough for an accelerometer bias of ``accel_sd``.
+
+    The coarse tilt came from these accelerometers: not independent of their bias. A wide tilt
+    prior (3 ``accel_sd / g``) leaves the tilt to the ZUPT, which then carries the bias sigma.
+    """
+    tilt_sd = max(config.initial_attitude_sd_rad[0], 3.0 * accel_sd / g)
+    return dataclasses.replace(config, initial_attitude_sd_rad=(
+        tilt_sd, tilt_sd, config.initial_attitude_sd_rad[2]))

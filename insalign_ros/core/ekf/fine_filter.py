@@ -241,7 +241,7 @@ class FineAlignmentFilter:
             self._turn_ref_rad, self._last_heading_rad = heading, heading
             self._turn_var_added = np.zeros(self.runs)
             return
-        turned = np.angle(np.exp(1j * (heading - self._turn_ref_rad)))
+        turned = frames.wrap_to_pi(heading - self._turn_ref_rad)
         target = np.where(np.abs(turned) > _TURN_RAD, process_noise.turn_variance(
             turned, self.config.latitude_rad), 0.0)
         extra = np.maximum(target - self._turn_var_added, 0.0)
@@ -249,7 +249,7 @@ class FineAlignmentFilter:
             self.P = process_noise.add_horizontal_gyro_variance(self.P, self.C_nb, extra)
             self._turn_var_added = self._turn_var_added + extra
         rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
-        steady = rest & (np.abs(np.angle(np.exp(1j * (heading - self._last_heading_rad))))
+        steady = rest & (np.abs(frames.wrap_to_pi(heading - self._last_heading_rad))
                          < _TURN_RAD)
         self._turn_ref_rad = np.where(steady, heading, self._turn_ref_rad)
         self._turn_var_added = np.where(steady, 0.0, self._turn_var_added)
