@@ -243,8 +243,14 @@ class FineAlignmentNode(Node):
             self.stop_requested = True
             return
         self._monitor.callback_errors += 1
-        self.get_logger().error(f'{what} callback failed, message dropped: '
-                                f'{type(err).__name__}: {err}', throttle_duration_sec=THROTTLE_S)
+        try:
+            self.get_logger().error(f'{what} callback failed, message dropped: '
+                                    f'{type(err).__name__}: {err}',
+                                    throttle_duration_sec=THROTTLE_S)
+        except Exception:  # noqa: B902 - the context went down between the check and the log
+            if self.context.ok():
+                raise
+            self.stop_requested = True
 
     # ------------------------------------------------------------------ outputs
     def _log_time(self, fallback_ns: int = 0) -> int:
