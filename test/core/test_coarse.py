@@ -139,3 +139,64 @@ def test_coarse_heading_sd_predicts_the_scatter():
     predicted = coarse.coarse_heading_sd(bias, arw, T, L)
     assert np.std(err) == pytest.approx(predicted, rel=0.05)
     assert abs(np.mean(err)) < 4 * predicted / math.sqrt(runs)
+
+
+def test_tapered_weights_and_their_white_noise_cost():
+    w = coarse.tapered_weights(1001, 0.1)
+    assert w.sum() == pytest.approx(1.0, abs=1e-15)
+    assert np.all(w > 0.0) and np.all(np.diff(w[:51]) > 0.0)
+    np.testing.assert_allclose(w, w[::-1], rtol=0, atol=1e-18)
+    assert np.ptp(w[60:-60]) < 1e-18  # flat between the ramps
+    # A Tukey window of taper fraction a: mean(w^2) / mean(w)^2 = (1 - 5a/8) / (1 - a/2)^2.
+    assert coarse.white_gain(w) == pytest.approx((1 - 0.0625) / 0.95 ** 2, rel=2e-3)
+    np.testing.assert_array_equal(coarse.tapered_weights(2, 0.1), [0.5, 0.5])
+    assert coarse.white_gain(coarse.tapered_weights(50, 0.0)) == pytest.approx(1.0, rel=1e-14)
+
+
+@pytest.mark.parametrize('line_hz', [17.3, 41.9, 10.05])
+def test_tapered_mean_does_not_leak_a_vibration_line(line_hz):
+    """A plain 10-s mean leaks up to ~2 theta / T of a line; the tapered one < 1/50 of it."""
+    theta, T = math.radians(0.002), 10.0
+    t = np.arange(1001) / 100.0
+    w = coarse.tapered_weights(t.size, coarse.CoarseWindow.TAPER_FRACTION)
+    phases = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+    rate = 2.0 * np.pi * line_hz * theta * np.cos(2.0 * np.pi * line_hz * t[:, None] + phases)
+    plain, tapered = np.abs(rate.mean(axis=0)).max(), np.abs(w @ rate).max()
+    # Sampled: the Dirichlet kernel's pi f dt / sin(pi f dt) over the continuous 2 theta / T.
+    x = math.pi * line_hz / 100.0
+    assert 0.3 * 2.0 * theta / T < plain <= 2.0 * theta / T * x / math.sin(x) * 1.01
+    assert tapered < plain / 50.0
+
+
+@pytest.mark.parametrize('line_hz', [25.0, 17.3, 41.9])
+def test_coarse_heading_under_a_vibration_line(line_hz):
+    """
+    Paper IMU, angular vibration: the window's heading stays within its sigma.
+
+    The 10-s window holds 1001 samples (its end included, as the aligner's): a non-integer
+    number of cycles even at 25 Hz.
+    """
+    from insalign_ros.core.config import AlignmentConfig
+    from insalign_ros.core.nav import imu_errors
+    from insalign_ros.core.sim import imu_sim
+    L, runs = math.radians(45.0), 24
+    spec = imu_errors.GRADES['paper']
+    vibration = imu_sim.Disturbances(vibration_frequency_hz=line_hz,
+                                     vibration_angular_amplitude_rad=math.radians(0.002))
+    rng = np.random.default_rng(5)
+    f_b, omega_ib_b, heading_true = [], [], []
+    for heading_deg in np.linspace(0.0, 360.0, runs, endpoint=False):  # the leak is fixed in b
+        data = imu_sim.simulate_static_imu(imu_sim.Site(L), np.radians([1.0, -2.0, heading_deg]),
+                                           10.01, 100.0, spec, rng, vibration)
+        f_b.append(data.f_b)
+        omega_ib_b.append(data.omega_ib_b)
+        heading_true.append(data.rph_true[-1, 2])
+    t_ns = np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
+    cfg = AlignmentConfig(latitude_rad=L, gyro_arw=spec.gyro_arw, gyro_bias_sd=spec.gyro_bias_sd)
+    window = coarse.CoarseWindow(t_ns, np.stack(f_b), np.stack(omega_ib_b), cfg)
+    assert not window.angular_motion
+    heading = frames.heading_from_rot_nb(window.attitude())
+    err = frames.wrap_to_pi(heading - np.array(heading_true))
+    ratio = math.sqrt(np.mean(err ** 2)) / window.heading_sd
+    # 24 runs: chi-square 99 % band of the RMS ratio; a plain mean gives about 4.5 here.
+    assert 0.6 < ratio < 1.35, ratio

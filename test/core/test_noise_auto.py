@@ -182,20 +182,14 @@ def _check_study(result, level=0.95):
 # own figures given, 1.42).
 # The random-vibration case is slow (issue 16: 80 s, the longest of them); the default suite
 # keeps its identification (test_issue_table_reproduced_with_table1_then_honest_with_auto).
-# The 25 Hz case at 300 s: heading 1.59 (50 runs: 1.50; at 600 s, 50 runs: 1.09, in the band).
-# Before the spectral floor, 1.40 (inside 1.46 by the 84 % bound's 4 % on the ARW). The error is
-# the coarse window's heading under angular vibration, not the noise: widening the coarse
-# heading prior 5x gives 1.10 (noise-floor branch, docs/noise.md).
-_COARSE_UNDER_VIBRATION = pytest.mark.xfail(strict=True, reason=(
-    'heading RMS(error/sigma) 1.59 at 300 s: the coarse heading under 25 Hz angular vibration '
-    'is trusted beyond its sigma (docs/noise.md)'))
+# The 25 Hz case at 300 s was heading 1.59 (strict xfail) until the coarse window's means were
+# tapered: its 1001 samples hold 250.25 cycles, and the plain mean leaked 5e-6 rad/s of the
+# line's rate, coarse heading RMS(error/sigma) 4.5 (coarse.tapered_weights; now 1.09).
 
 
 def _small_marks(case):
     if case == 'paper + random vibration':
         return [pytest.mark.slow]
-    if case == 'paper + sinusoidal vibration':
-        return [_COARSE_UNDER_VIBRATION]
     return []
 
 

@@ -309,7 +309,7 @@ def test_heading_per_second_of_data(default_runs):
     at60 = int(np.argmin(np.abs(t_data - 60.0)))
     at35 = int(np.argmin(np.abs(t_data - 35.0)))
     assert abs(t_data[at60] - 60.0) < 1e-6 and abs(t_data[at35] - 35.0) < 1e-6
-    # Measured over these 25 runs: mean sigma 0.378 deg at 60 s, 0.495 at 35 s (ZUPT only
+    # Measured over these 25 runs: mean sigma 0.382 deg at 60 s, 0.498 at 35 s (ZUPT only
     # with eq. 35's prior: 0.889 and 0.994).
     assert sd[at60].mean() <= 0.40
     assert sd[at35].mean() <= 0.50

@@ -329,7 +329,7 @@ class StaticAligner:
             self.rest.rebuild(cfg)  # with the identified noise and priors
             if window is not None and self._norm_warned:  # the |f| the window measured
                 self.detector.expect_magnitude(np.linalg.norm(window.f_mean, axis=-1),
-                                               cfg.accel_vrw ** 2 / window.duration_s)
+                                               cfg.accel_vrw ** 2 / window.averaging_s)
         fine_start.prime_zero_rate(self._filter, cfg, window, rot_nb)
         self._phase = PHASE_FINE
         self._intervals.start(t_ns)

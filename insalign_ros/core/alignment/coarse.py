@@ -177,6 +177,31 @@ def _inertial_frame_noise_gain(accel_vrw, latitude_rad) -> float:
     return 4.0 * accel_vrw / (9.8 * earth.OMEGA_IE * abs(math.cos(latitude_rad)))
 
 
+def tapered_weights(n: int, taper_fraction: float) -> np.ndarray:
+    """
+    Weights (n,) summing to 1: flat, with raised-cosine ends (a Tukey window).
+
+    ``taper_fraction`` of the samples (half at each end) ramp up and down. A rectangular mean
+    leaks a vibration line by up to ``2 theta / T`` (angle amplitude theta, window T) when the
+    window holds a non-integer number of its cycles: 0.002 deg at 17.3 Hz over 10 s is 7e-6
+    rad/s, a tenth of Earth rate, 8 deg of heading. Smooth ends cut that leak by about
+    ``(2 f tau)^2`` (taper length tau) at a small cost for white noise (:func:`white_gain`).
+    """
+    if n < 3 or taper_fraction <= 0.0:
+        return np.full(max(n, 1), 1.0 / max(n, 1))
+    ramp = max(1, int(round(0.5 * taper_fraction * n)))
+    w = np.ones(n)
+    edge = 0.5 * (1.0 - np.cos(np.pi * (np.arange(ramp) + 0.5) / ramp))
+    w[:ramp] = edge
+    w[n - ramp:] = edge[::-1]
+    return w / w.sum()
+
+
+def white_gain(weights) -> float:
+    """Variance of the weighted mean of white noise over that of the plain mean (>= 1)."""
+    return float(weights.size * np.dot(weights, weights))
+
+
 class CoarseWindow:
     """
     The samples of a coarse-alignment window and the attitude they give.
@@ -186,11 +211,14 @@ class CoarseWindow:
     useless for heading (a 0.1 deg heading sway leaves a net rotation ten times the Earth's
     over 10 s), so such a window is aligned in inertial frames, which needs longer windows.
     Motion is declared when the rates' 1 s block means scatter more than ``MOTION_RATIO``
-    times what the configured angle random walk explains.
+    times what the configured angle random walk explains. The means are tapered
+    (:func:`tapered_weights`): engine lines at any frequency do not leak into them.
     """
 
     BLOCK_S = 1.0
     MOTION_RATIO = 4.0
+    TAPER_FRACTION = 0.1
+    """10 %: white-noise variance x1.04 (:func:`white_gain`); a 10 Hz line's leak /100."""
 
     def __init__(self, t_ns, f_b, omega_ib_b, config):
         """``f_b`` [m/s^2], ``omega_ib_b`` [rad/s] FRD, shape (runs, N, 3); ``t_ns`` (N,)."""
@@ -199,8 +227,13 @@ class CoarseWindow:
         self.omega_ib_b = np.asarray(omega_ib_b, dtype=float)
         self.config = config
         self.duration_s = float(self.t_ns[-1] - self.t_ns[0]) * 1e-9
-        self.f_mean = self.f_b.mean(axis=1)
-        self.omega_mean = self.omega_ib_b.mean(axis=1)
+        weights = tapered_weights(self.t_ns.size, self.TAPER_FRACTION)
+        self.f_mean = np.einsum('rnk,n->rk', self.f_b, weights)
+        """Tapered mean specific force [m/s^2] FRD, (runs, 3)."""
+        self.omega_mean = np.einsum('rnk,n->rk', self.omega_ib_b, weights)
+        """Tapered mean rate [rad/s] FRD, (runs, 3)."""
+        self.averaging_s = self.duration_s / white_gain(weights)
+        """The plain-mean window length with the same white-noise variance of the means [s]."""
         self.motion_ratio = self._motion_ratio()
         self.angular_motion = self.motion_ratio > self.MOTION_RATIO
 
@@ -213,9 +246,12 @@ class CoarseWindow:
         blocks = n // block
         if blocks < 3:
             return 0.0
-        means = self.omega_ib_b[:, :blocks * block].reshape(
-            self.omega_ib_b.shape[0], blocks, block, 3).mean(axis=2)
-        expected = self.config.gyro_arw ** 2 / (block * dt) + 1e-20
+        # Hann-weighted block means: a vibration line at a non-integer number of cycles per
+        # block would leak into plain 1-s means and read as sway.
+        weights = tapered_weights(block, 1.0)
+        means = np.einsum('rbnk,n->rbk', self.omega_ib_b[:, :blocks * block].reshape(
+            self.omega_ib_b.shape[0], blocks, block, 3), weights)
+        expected = self.config.gyro_arw ** 2 * white_gain(weights) / (block * dt) + 1e-20
         return float(np.max(means.var(axis=1, ddof=1)) / expected)
 
     @property
@@ -225,7 +261,7 @@ class CoarseWindow:
         if self.angular_motion:
             return inertial_frame_heading_sd(cfg.accel_vrw, cfg.gyro_bias_sd, self.duration_s,
                                              cfg.latitude_rad)
-        return coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw, self.duration_s,
+        return coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw, self.averaging_s,
                                  cfg.latitude_rad)
 
     def duration_needed_s(self, heading_sd_rad) -> float:

@@ -66,7 +66,7 @@ def correlate_window_heading(fine_filter, cfg, window):
     """
     if window is None or window.angular_motion or cfg.initial_rph_rad is not None:
         return
-    jp = joint_prior(window.f_mean, window.omega_mean, window.duration_s, fine_filter.config)
+    jp = joint_prior(window.f_mean, window.omega_mean, window.averaging_s, fine_filter.config)
     P = fine_filter.P.copy()
     d = error_model.PHI_D
     biases = np.arange(error_model.BA.start, error_model.BG.stop)
