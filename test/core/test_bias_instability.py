@@ -14,6 +14,7 @@
 """The bias-instability check keeps cluster sums: bounded for any length, the same variance."""
 
 import numpy as np
+import pytest
 
 from insalign_ros.core.noise import bias_instability
 
@@ -27,12 +28,22 @@ def direct_random_walk(y, period_s, q_white):
     clusters = k // m
     means = y[:, :clusters * m].reshape(y.shape[0], clusters, m, 3).mean(axis=2)
     d = np.diff(means, axis=1)
-    dof = d.shape[0] * d.shape[1]
-    avar = 0.5 * np.einsum('rni,rni->i', d, d) / dof
+    avar = 0.5 * np.einsum('rni,rni->i', d, d) / (d.shape[0] * d.shape[1])
+    dof = d.shape[0] * 2.0 * d.shape[1] ** 2 / (3.0 * d.shape[1] - 1.0)
     tau = m * period_s
     white = q_white / tau
     significant = avar > white * bias_instability._upper_ratio(dof)
     return np.sqrt(np.where(significant, 3.0 * (avar - white) / tau, 0.0))
+
+
+@pytest.mark.parametrize('differences', [7, 14, 30])
+def test_allan_edf_of_white_noise(differences):
+    """Successive differences share a mean: 2 M^2 / (3 M - 1) dof, 9.56 for 14, not 14."""
+    rng = np.random.default_rng(differences)
+    sums = np.sum(np.diff(rng.standard_normal((40000, differences + 1)), axis=1) ** 2, axis=1)
+    edf = 2.0 * sums.mean() ** 2 / sums.var()
+    assert bias_instability.allan_edf(differences) == pytest.approx(edf, rel=0.03)
+    assert bias_instability.allan_edf(differences) < 0.72 * differences
 
 
 def test_cluster_sums_give_the_allan_variance_of_the_whole_record_to_the_bit():

@@ -43,9 +43,22 @@ LEVEL = 1.0 - 1e-5
 
 
 @functools.lru_cache(maxsize=256)
-def _upper_ratio(dof: int) -> float:
+def _upper_ratio(dof: float) -> float:
     """``chi2.ppf(LEVEL, dof) / dof`` (cached: one costs ~14 us)."""
     return float(quantiles.chi2_ppf(LEVEL, dof)) / dof
+
+
+def allan_edf(differences: int) -> float:
+    """
+    Equivalent degrees of freedom of a non-overlapping Allan variance of white noise.
+
+    ``M`` successive differences of cluster means are not independent (neighbours share a
+    mean: correlation -1/2), so their sum of squares has ``2 M^2 / (3 M - 1)`` degrees of
+    freedom, not ``M`` (2 mean^2 / variance). Counting ``M`` (14 differences: 14 against
+    9.6) put the test's false alarms near 1e-4 instead of its 1e-5 (a white paper-grade gyro
+    read as a 6e-6 rad/s/sqrt(s) random walk: heading sigma 102 deg after 600 s).
+    """
+    return 2.0 * differences ** 2 / (3.0 * differences - 1.0)
 
 
 class _ClusterSums:
@@ -182,8 +195,9 @@ class PeriodHistory:
             m *= 2
         means = self._kept.means(m)
         d = np.diff(means, axis=1)
-        dof = d.shape[0] * d.shape[1]
-        avar = 0.5 * np.einsum('rni,rni->i', d, d) / dof
+        terms = d.shape[0] * d.shape[1]
+        avar = 0.5 * np.einsum('rni,rni->i', d, d) / terms
+        dof = d.shape[0] * allan_edf(d.shape[1])  # runs are independent
         tau = m * self._period_s
         white = q_white / tau
         significant = avar > white * _upper_ratio(dof)
