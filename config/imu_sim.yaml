@@ -27,6 +27,10 @@ imu_sim:
     height_m: 0.0
     # sensor grade: mems, navigation, paper, tactical (read-only)
     grade: paper
+    # a real part instead of the grade: adis16405, adis16470, hg4930, rlg-nav, stim300,
+    # xsens-dot (offsets, scale errors, warm-up, engine lines, LSB steps, time-tag jitter)
+    # (read-only); empty = the grade
+    preset: ''
     # seed of the random errors (same seed, same data) (read-only)
     seed: 0
     # accelerometer turn-on bias, 1-sigma per axis [ug] (read-only); unset = the grade's figure

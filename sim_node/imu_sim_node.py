@@ -124,7 +124,7 @@ class ImuSimNode(Node):
         c = self._config
         self.get_logger().info(
             f'publishing {self.resolve_topic_name(IMU_TOPIC)} at {c.rate_hz:g} Hz x time_scale '
-            f'{c.time_scale:g} (grade {c.grade}, seed {c.seed}); truth roll {c.roll_deg:g}, '
+            f'{c.time_scale:g} ({c.sensor_name}, seed {c.seed}); truth roll {c.roll_deg:g}, '
             f'pitch {c.pitch_deg:g}, heading {c.heading_deg:g} deg at latitude '
             f'{c.latitude_deg:g} deg; duration '
             f'{"unlimited" if c.duration_s == 0 else f"{c.duration_s:g} s"}'
@@ -221,6 +221,8 @@ class ImuSimNode(Node):
     def _publish_block(self, block):
         c = self._config
         stamps = [self._stamp_ns(t) for t in block.t_s.tolist()]
+        if block.stamp_offset_s is not None:  # a preset's time-tag jitter
+            stamps = [s + int(round(j * 1e9)) for s, j in zip(stamps, block.stamp_offset_s)]
         for msg in messages.imu_msgs(stamps, c.frame_id, block.f_b, block.omega_ib_b,
                                      block.accel_noise_sd, block.gyro_noise_sd):
             self._imu_pub.publish(msg)

@@ -73,7 +73,7 @@ def run(args) -> int:
     stats = write_sim_bag(config, args.output, overwrite=args.overwrite)
     elapsed = time.perf_counter() - started
     print(f'wrote {args.output}: {stats["imu_messages"]} Imu messages on {config.topic} '
-          f'({config.duration_s:g} s at {config.rate_hz:g} Hz, grade {config.grade}, seed '
+          f'({config.duration_s:g} s at {config.rate_hz:g} Hz, {config.sensor_name}, seed '
           f'{config.seed}) + truth on {stats["truth_topics"]["orientation"].rsplit("/", 1)[0]}'
           f'/*, {os.path.getsize(args.output) / 1e6:.2f} MB in {elapsed:.2f} s')
     return 0
@@ -109,6 +109,8 @@ def write_sim_bag(config: sim_config.SimConfig, path, overwrite: bool = False) -
         while simulator.samples_done < n_total:
             block = simulator.next_block(min(BLOCK_SAMPLES, n_total - simulator.samples_done))
             stamps = config.stamps_ns(block.first_index, len(block.t_s))
+            if block.stamp_offset_s is not None:  # a preset's time-tag jitter
+                stamps = stamps + np.round(block.stamp_offset_s * 1e9).astype(np.int64)
             fields = messages.rep145_imu_arrays(block.f_b, block.omega_ib_b,
                                                 block.accel_noise_sd, block.gyro_noise_sd)
             rows = imu_cdr.encode_imu_array(stamps, config.frame_id, **fields)

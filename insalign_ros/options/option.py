@@ -52,7 +52,7 @@ class Option:
     """Extra CLI spellings, e.g. ('--rate',)."""
     node_default: object = _INHERIT
     """Default of the ROS parameter when it differs from ``default``."""
-    unset_means: str = 'from --grade / grade'
+    unset_means: str = 'from --grade / grade (or --preset / preset)'
     """What a ``None`` default stands for, in ``describe()`` ('' = say nothing)."""
     flag_unset_is_none: bool = False
     """What a CLI flag left out gives: ``default`` (False), or None for 'not given', so that

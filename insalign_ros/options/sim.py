@@ -29,8 +29,9 @@ import re
 import numpy as np
 
 from insalign_ros.core.nav import frames, imu_errors, units
-from insalign_ros.core.sim import motion_profile
+from insalign_ros.core.sim import motion_profile, presets
 from insalign_ros.core.sim.imu_sim import Disturbances, Site, StaticImuSimulator
+from insalign_ros.core.sim.real_imu import RealImuSimulator
 from insalign_ros.options import ConfigError, Option  # noqa: F401 (re-exported)
 
 DEFAULT_START_TIME_S = 1_700_000_000.0
@@ -63,6 +64,10 @@ OPTIONS = (
            exclusive_minimum=True, exclusive_maximum=True, live=True),
     # Sensor.
     Option('grade', str, 'paper', '', 'sensor grade: ' + ', '.join(sorted(imu_errors.GRADES))),
+    Option('preset', str, '', '', 'a real part instead of a grade: ' + ', '.join(sorted(
+        presets.PRESETS)) + ' (its datasheet figures and real errors: gyro offsets, scale '
+        'errors, warm-up, engine lines, LSB steps, time-tag jitter; the figure options '
+        'override its figures); empty = the grade', unset_means=''),
     Option('seed', int, 0, '', 'seed of the random errors (same seed, same data)', 0, 2 ** 32 - 1),
     Option('accel_bias_ug', float, None, 'ug', 'accelerometer turn-on bias, 1-sigma per axis',
            0.0, _BIG),
@@ -170,6 +175,7 @@ class SimConfig:
     longitude_deg: float = OPTION_DEFAULT
     height_m: float = OPTION_DEFAULT
     grade: str = OPTION_DEFAULT
+    preset: str = OPTION_DEFAULT
     seed: int = OPTION_DEFAULT
     accel_bias_ug: float | None = OPTION_DEFAULT
     accel_vrw_mps_sqrth: float | None = OPTION_DEFAULT
@@ -222,6 +228,9 @@ class SimConfig:
         if self.grade not in imu_errors.GRADES:
             raise ConfigError(OPTIONS_BY_NAME['grade'], f'must be one of '
                               f'{sorted(imu_errors.GRADES)}, got {self.grade!r}')
+        if self.preset and self.preset not in presets.PRESETS:
+            raise ConfigError(OPTIONS_BY_NAME['preset'], f'must be empty or one of '
+                              f'{sorted(presets.PRESETS)}, got {self.preset!r}')
         frame_id = self.frame_id
         if not frame_id or any(c.isspace() for c in frame_id):
             raise ConfigError(OPTIONS_BY_NAME['frame_id'],
@@ -265,7 +274,8 @@ class SimConfig:
         overrides = {field: getattr(self, name) * scale
                      for name, (field, scale) in FIGURE_OVERRIDES.items()
                      if getattr(self, name) is not None}
-        return dataclasses.replace(imu_errors.grade(self.grade), **overrides).validate()
+        base = presets.preset(self.preset)[0] if self.preset else imu_errors.grade(self.grade)
+        return dataclasses.replace(base, **overrides).validate()
 
     def error_figures(self) -> dict:
         """Return the resolved error figures in the options' units, keyed by option name."""
@@ -304,12 +314,23 @@ class SimConfig:
         except ValueError as err:
             raise ConfigError(OPTIONS_BY_NAME['motion'], str(err)) from None
 
-    def simulator(self, runs: int | None = None) -> StaticImuSimulator:
-        """Return a streaming simulator seeded with ``seed``."""
+    @property
+    def sensor_name(self) -> str:
+        """Return what is simulated, for people: 'grade paper' or 'preset xsens-dot'."""
+        return f'preset {self.preset}' if self.preset else f'grade {self.grade}'
+
+    def simulator(self, runs: int | None = None) -> StaticImuSimulator | RealImuSimulator:
+        """Return a streaming simulator seeded with ``seed`` (a preset's: one run)."""
         self.validate()
-        return StaticImuSimulator(self.site(), self.rph_rad(), self.rate_hz, self.spec(),
-                                  np.random.default_rng(self.seed), self.disturbances(), runs,
-                                  self.motion_profile())
+        simulator = StaticImuSimulator(self.site(), self.rph_rad(), self.rate_hz, self.spec(),
+                                       np.random.default_rng(self.seed), self.disturbances(),
+                                       runs, self.motion_profile())
+        if not self.preset:
+            return simulator
+        # The real errors draw from a stream of their own: the grade's draws are the same
+        # with and without them.
+        return RealImuSimulator(simulator, presets.preset(self.preset)[1],
+                                np.random.SeedSequence([self.seed, 1]))
 
     @property
     def start_time_ns(self) -> int:
@@ -364,10 +385,16 @@ class SimConfig:
             truth['motion_intervals_s'] = self.motion_profile().motion_intervals()
         else:  # the static truth record stays as it was before motion existed
             del truth['options']['motion']
+        if self.preset:
+            truth['preset'] = self.preset
+        else:  # ... and before presets existed
+            truth['options'].pop('preset', None)
         if simulator is not None:
             truth['turn_on_bias_flu'] = {
                 'accel_mps2': frames.flu_from_frd(simulator.accel_turn_on_bias_b).tolist(),
                 'gyro_radps': frames.flu_from_frd(simulator.gyro_turn_on_bias_b).tolist()}
+            if isinstance(simulator, RealImuSimulator):
+                truth['real_errors'] = simulator.model.drawn()
         return truth
 
     def truth_json(self, simulator: StaticImuSimulator | None = None) -> str:

@@ -71,6 +71,41 @@ def test_time_tag_jitter_over_a_regular_clock():
     assert np.std(jitter) == pytest.approx(real.stamp_jitter_s, rel=0.1)
 
 
+@pytest.mark.parametrize('name', ['xsens-dot', 'adis16405', 'hg4930'])
+def test_a_stream_of_blocks_is_the_record_at_once(name):
+    """Stream block by block: RealErrorModel gives what apply() gives at once, bit for bit."""
+    data, real, (jitter, f_b, w_b) = record(name, 6, 12.0)
+    model = sensor_errors.RealErrorModel(real, np.random.default_rng(6))
+    parts = [model.apply(data.t_s[lo:hi], data.f_b[lo:hi], data.omega_ib_b[lo:hi])
+             for lo, hi in ((0, 317), (317, 318), (318, 1200))]
+    for k, whole in enumerate((jitter, f_b, w_b)):
+        assert np.concatenate([p[k] for p in parts]).tobytes() == whole.tobytes()
+
+
+def test_real_imu_simulator_adds_the_part_to_the_grade():
+    from insalign_ros.core.sim.real_imu import RealImuSimulator
+    spec, real = presets.preset('xsens-dot')
+    site, rph = imu_sim.Site(0.6), np.radians([1.0, -2.0, 30.0])
+    plain = imu_sim.StaticImuSimulator(site, rph, 120.0, spec, 3).next_block(600)
+    sim = RealImuSimulator(imu_sim.StaticImuSimulator(site, rph, 120.0, spec, 3), real, 9)
+    first, second = sim.next_block(250), sim.next_block(350)
+    model = sensor_errors.RealErrorModel(real, np.random.default_rng(9))
+    jitter, f_b, w_b = model.apply(plain.t_s, plain.f_b, plain.omega_ib_b)
+    np.testing.assert_array_equal(np.concatenate([first.f_b, second.f_b]), f_b)
+    np.testing.assert_array_equal(np.concatenate([first.omega_ib_b, second.omega_ib_b]), w_b)
+    np.testing.assert_array_equal(
+        np.concatenate([first.stamp_offset_s, second.stamp_offset_s]), jitter)
+    # Truth: the grade's biases plus the part's offsets and warm-up (decaying from t = 0).
+    expected = plain.gyro_bias_b + model.gyro_offset_b + model.warmup_b(plain.t_s)
+    np.testing.assert_allclose(np.concatenate([first.gyro_bias_b, second.gyro_bias_b]),
+                               expected, rtol=0, atol=1e-18)
+    np.testing.assert_allclose(sim.gyro_turn_on_bias_b,
+                               sim._simulator.gyro_turn_on_bias_b + model.gyro_offset_b)
+    assert sim.samples_done == 600 and sim.rate_hz == 120.0  # the wrapped simulator's
+    with pytest.raises(ValueError, match='one run'):
+        RealImuSimulator(imu_sim.StaticImuSimulator(site, rph, 120.0, spec, 3, runs=2), real, 9)
+
+
 _PESSIMISTIC = pytest.mark.xfail(strict=True, reason=(
     'uncalibrated part (its gyro offset removed): the tilt sigma assumes horizontal '
     'accelerometer errors of at least 15 mg and as large as |f| - g (issue 14, item 3; '

@@ -32,6 +32,7 @@ from sensor_msgs.msg import Imu  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from insalign_ros.core.nav import earth, units  # noqa: E402
+from insalign_ros.core.sim import presets  # noqa: E402
 
 MODULE = 'sim_node.imu_sim_node'
 # Sensor-data QoS (best effort, volatile) with a deeper queue, so that the test never drops.
@@ -110,7 +111,8 @@ def test_signal_stops_cleanly(graph, start_node, sig):
                                             ('latitude_deg:=95.0', 'latitude_deg'),
                                             ('roll_deg:=.nan', 'roll_deg'),
                                             ('rate_hz:=0.0', 'rate_hz'),
-                                            ('grade:=consumer', 'grade')])
+                                            ('grade:=consumer', 'grade'),
+                                            ('preset:=bmi088', 'preset')])
 def test_bad_startup_parameter_exits_nonzero(start_node, parameter, name):
     sim = start_node(MODULE, parameter)
     assert sim.wait(30.0) != 0
@@ -185,6 +187,24 @@ def test_time_scale_clock_and_truth(graph, start_node):
     q = orientation[-1][1].quaternion
     assert (q.x, q.y, q.z, q.w) == pytest.approx((0.0, 0.0, 0.0, 1.0), abs=1e-12)
     assert sim.stop() == 0
+
+
+def test_preset_publishes_a_real_part(graph, start_node):
+    """``preset:=adis16405``: its LSB steps in the data, the part named in the truth."""
+    imu = collect(graph, Imu, '/imu/data_raw')
+    config = collect(graph, String, '/imu/truth/config', LATCHED)
+    sim = start_node(MODULE, 'preset:=adis16405', 'time_scale:=5.0', 'seed:=3')
+    wait_first(graph, imu, sim)
+    graph.spin_for(1.0)
+    assert sim.stop() == 0
+    assert 'preset adis16405' in sim.stderr
+    rates = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
+                      for _, m in imu])
+    lsb = presets.PRESETS['adis16405'][1].gyro_lsb_radps
+    assert len(rates) > 50
+    np.testing.assert_allclose(rates / lsb, np.round(rates / lsb), rtol=0, atol=1e-6)
+    truth = json.loads(config[-1][1].data)
+    assert truth['preset'] == 'adis16405' and 'gyro_offset_frd_radps' in truth['real_errors']
 
 
 def test_duration_elapses_and_exits_zero(start_node):

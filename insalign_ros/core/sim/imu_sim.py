@@ -100,6 +100,8 @@ class StaticImuData:
     """Index of the first sample since the start of the simulation."""
     velocity_n: np.ndarray | None = None
     """True velocity w.r.t. the Earth, NED [m/s], shape (n, 3); None at rest (no motion)."""
+    stamp_offset_s: np.ndarray | None = None
+    """Time-tag jitter to add to the sample stamps [s], shape (n,); None: regular stamps."""
 
     @property
     def rph_mean(self) -> np.ndarray:

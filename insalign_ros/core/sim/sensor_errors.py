@@ -51,31 +51,87 @@ class RealErrors:
     """Time-tag jitter, 1 sigma [s], over the fixed sample clock (the samples stay regular)."""
 
 
+class RealErrorModel:
+    """
+    One part's drawn real errors (:class:`RealErrors`), applied block after block.
+
+    The per-axis scale factors, offsets, warm-up amplitude and line phases are drawn once from
+    ``rng`` at construction; :meth:`apply` adds them to each block of samples in time order
+    and draws that block's time-tag jitter. One block gives what :func:`apply` gives.
+    """
+
+    def __init__(self, errors: RealErrors, rng):
+        self.errors = errors
+        draws = rng.standard_normal((5, 3))
+        self.accel_scale = 1.0 + errors.accel_scale_sd * draws[0]
+        """Per-axis accelerometer scale factor, FRD (3,)."""
+        self.accel_offset_b = errors.accel_offset_sd_mps2 * draws[1]
+        """Accelerometer turn-on offset, FRD [m/s^2] (3,)."""
+        self.gyro_offset_b = errors.gyro_offset_sd_radps * draws[2]
+        """Gyro turn-on offset, FRD [rad/s] (3,)."""
+        self.warmup_gyro_b = errors.warmup_gyro_radps * draws[3]
+        """Amplitude of the gyro warm-up transient at the first sample, FRD [rad/s] (3,)."""
+        self.line_phases = [rng.uniform(0.0, 2.0 * np.pi, (2, 3)) for _ in errors.vibration_lines]
+        """Per line: phases [rad] of its specific-force and rate sinusoids per axis, (2, 3)."""
+        self._rng = rng
+        self._t0_s = None
+
+    def warmup_b(self, t_s) -> np.ndarray:
+        """Gyro warm-up transient at ``t_s`` (n,) [s], FRD [rad/s], shape (n, 3)."""
+        t = np.asarray(t_s, dtype=float)
+        if not self.errors.warmup_gyro_radps:
+            return np.zeros((t.size, 3))
+        t0 = t[0] if self._t0_s is None else self._t0_s
+        return self.warmup_gyro_b * np.exp(-(t - t0) / self.errors.warmup_tau_s)[:, None]
+
+    def apply(self, t_s, f_b, omega_ib_b):
+        """
+        Return ``(stamp_offsets_s, f_b, omega_ib_b)`` of the next block with the errors added.
+
+        ``t_s`` (n,) sample times [s], continuing the previous block; ``f_b``, ``omega_ib_b``
+        (n, 3) FRD [m/s^2], [rad/s]. ``stamp_offsets_s`` (n,) is the jitter to add to the
+        stamps (the data are sampled on the regular clock).
+        """
+        e = self.errors
+        t = np.asarray(t_s, dtype=float)
+        f = f_b * self.accel_scale + self.accel_offset_b
+        w = omega_ib_b + self.gyro_offset_b
+        if e.warmup_gyro_radps:
+            w = w + self.warmup_b(t)
+        if self._t0_s is None and t.size:
+            self._t0_s = float(t[0])
+        for (frequency_hz, accel_amplitude, gyro_amplitude), phases in zip(e.vibration_lines,
+                                                                           self.line_phases):
+            arg = 2.0 * np.pi * frequency_hz * t[:, None]
+            f = f + accel_amplitude * np.sin(arg + phases[0])
+            w = w + gyro_amplitude * np.sin(arg + phases[1])
+        if e.gyro_lsb_radps:
+            w = np.round(w / e.gyro_lsb_radps) * e.gyro_lsb_radps
+        if e.accel_lsb_mps2:
+            f = np.round(f / e.accel_lsb_mps2) * e.accel_lsb_mps2
+        jitter = (e.stamp_jitter_s * self._rng.standard_normal(t.size) if e.stamp_jitter_s
+                  else np.zeros(t.size))
+        return jitter, f, w
+
+    def drawn(self) -> dict:
+        """Return the drawn errors, JSON-ready (FRD, SI), for a truth record."""
+        return {'accel_scale_frd': self.accel_scale.tolist(),
+                'accel_offset_frd_mps2': self.accel_offset_b.tolist(),
+                'gyro_offset_frd_radps': self.gyro_offset_b.tolist(),
+                'warmup_gyro_frd_radps': self.warmup_gyro_b.tolist(),
+                'vibration_lines': [list(line) for line in self.errors.vibration_lines],
+                'gyro_lsb_radps': self.errors.gyro_lsb_radps,
+                'accel_lsb_mps2': self.errors.accel_lsb_mps2,
+                'stamp_jitter_s': self.errors.stamp_jitter_s}
+
+
 def apply(errors: RealErrors, t_s, f_b, omega_ib_b, rng):
     """
     Return ``(stamp_offsets_s, f_b, omega_ib_b)`` with the real part's errors added.
 
     ``t_s`` (n,) sample times [s]; ``f_b``, ``omega_ib_b`` (n, 3) FRD [m/s^2], [rad/s] of one
     run; ``rng`` a numpy Generator. ``stamp_offsets_s`` (n,) is the jitter to add to the
-    stamps (the data are sampled on the regular clock).
+    stamps (the data are sampled on the regular clock). One record, one draw of the errors
+    (:class:`RealErrorModel` for a stream).
     """
-    e = errors
-    t = np.asarray(t_s, dtype=float)
-    draws = rng.standard_normal((5, 3))
-    scale = 1.0 + e.accel_scale_sd * draws[0]
-    f = f_b * scale + e.accel_offset_sd_mps2 * draws[1]
-    w = omega_ib_b + e.gyro_offset_sd_radps * draws[2]
-    if e.warmup_gyro_radps:
-        w = w + e.warmup_gyro_radps * draws[3] * np.exp(-(t - t[0]) / e.warmup_tau_s)[:, None]
-    for frequency_hz, accel_amplitude, gyro_amplitude in e.vibration_lines:
-        phases = rng.uniform(0.0, 2.0 * np.pi, (2, 3))
-        arg = 2.0 * np.pi * frequency_hz * t[:, None]
-        f = f + accel_amplitude * np.sin(arg + phases[0])
-        w = w + gyro_amplitude * np.sin(arg + phases[1])
-    if e.gyro_lsb_radps:
-        w = np.round(w / e.gyro_lsb_radps) * e.gyro_lsb_radps
-    if e.accel_lsb_mps2:
-        f = np.round(f / e.accel_lsb_mps2) * e.accel_lsb_mps2
-    jitter = (e.stamp_jitter_s * rng.standard_normal(t.size) if e.stamp_jitter_s
-              else np.zeros(t.size))
-    return jitter, f, w
+    return RealErrorModel(errors, rng).apply(t_s, f_b, omega_ib_b)
