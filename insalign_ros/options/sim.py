@@ -285,7 +285,12 @@ class SimConfig:
                 for name, (field, scale) in FIGURE_OVERRIDES.items()}
 
     def disturbances(self) -> Disturbances:
-        """Return the core Disturbances (SI), validated."""
+        """Return the core Disturbances (SI), validated (a preset's rocking included)."""
+        rocking = {}
+        if self.preset:  # a parked vehicle's rocking, seeded with the seed
+            environment = presets.disturbances(self.preset, self.seed)
+            rocking = {name: getattr(environment, name)
+                       for name in ('rocking_sd_rad', 'rocking_band_hz', 'rocking_seed')}
         return Disturbances(
             sway_amplitude_rad=tuple(units.DEG * np.array(
                 [self.sway_roll_deg, self.sway_pitch_deg, self.sway_heading_deg])),
@@ -295,7 +300,7 @@ class SimConfig:
             vibration_angular_amplitude_rad=self.vibration_angular_deg * units.DEG,
             vibration_accel_random_sd_mps2=self.vibration_accel_random_mps2,
             vibration_gyro_random_sd_radps=self.vibration_gyro_random_dps * units.DEG,
-        ).validate()
+            **rocking).validate()
 
     def motion_profile(self) -> motion_profile.MotionProfile | None:
         """Return the motion scenario of ``motion`` (None when empty)."""

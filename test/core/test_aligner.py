@@ -447,3 +447,29 @@ def test_initial_attitude_per_run_and_config_errors():
         StaticAligner(AlignmentConfig(latitude_rad=math.radians(91.0)))
     with pytest.raises(ValueError, match='`heading_model`'):
         StaticAligner(dataclasses.replace(cfg, heading_model='pink', initial_rph_rad=(0, 0, 0)))
+
+
+def test_attitude_is_the_bodys_at_the_stamp_while_it_rocks():
+    """
+    Report the attitude at the stamp of the interval's last sample, not half a sample later.
+
+    A ROS Imu sample is the rate at its stamp; the strapdown sums hold it over the sample
+    before. Error-free IMU rocking 0.1 deg at 1.3 Hz (0.8 deg/s), started from the truth: the
+    tilt follows the truth at the stamps to 1e-6 rad; half a sample off it is 7e-5 rad.
+    """
+    L = math.radians(45.0)
+    rock = imu_sim.Disturbances(sway_amplitude_rad=(0.1 * DEG, 0.1 * DEG, 0.03 * DEG),
+                                sway_frequency_hz=1.3)
+    data = imu_sim.simulate_static_imu(imu_sim.Site(L), np.radians([1.0, -2.0, 70.0]), 30.0,
+                                       100.0, imu_errors.ImuErrorSpec(0.0, 0.0, 0.0, 0.0), 1,
+                                       rock)
+    t_ns = stamps_ns(data.t_s.size, 100.0)
+    cfg = AlignmentConfig(latitude_rad=L, initial_rph_rad=tuple(data.rph_true[0]),
+                          coarse_duration_s=0.0)
+    solutions = StaticAligner(cfg).add_samples(t_ns, data.f_b, data.omega_ib_b)
+    assert len(solutions) >= 25
+    for s in solutions[-10:]:
+        i = int(np.searchsorted(t_ns, s.t_ns))
+        assert t_ns[i] == s.t_ns
+        tilt_error = frames.wrap_to_pi(s.rph[0, :2] - data.rph_true[i, :2])
+        assert np.all(np.abs(tilt_error) < 2e-6), tilt_error

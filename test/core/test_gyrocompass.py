@@ -13,6 +13,7 @@
 # limitations under the License.
 """The growing gyrocompass: its attitude, its joint prior, and why the prior must be joint."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -108,10 +109,43 @@ def test_motion_restarts_the_sums_and_sway_is_not_a_heading():
     np.testing.assert_allclose(g.duration_s, [31.0, 0.0])
     assert g.heading_sd()[1] == math.inf
     np.testing.assert_allclose(g.attitude()[0].as_matrix(), rot.as_matrix(), atol=1e-9)
-    # A 0.2 deg/s sway about down (detector: rest) scatters the interval rates: no heading.
+    # A 0.2 deg/s sway about down (detector: rest) scatters the interval rates: its leak into
+    # the mean rate (0.3 deg of excursion over 30 s) leaves no heading worth the name.
     sway = gc.GrowingGyrocompass(cfg, 1)
     for k in range(30):
         rate = w + np.array([0.0, 0.0, math.radians(0.2) * math.cos(0.7 * k)])
         sway.add(f[None], rate[None], 1.0)
-    assert sway.swaying[0] and sway.heading_sd()[0] == math.inf
-    assert not g.swaying[0]
+    assert sway.swaying[0] and not g.swaying[0]
+    assert sway.heading_sd()[0] > 10.0 * max(g.heading_sd()[0], math.radians(5.0))
+
+
+def test_a_rocking_body_widens_the_heading_by_its_leak():
+    """
+    A parked vehicle rocking: the mean rate is off by (theta_end - theta_start) / T.
+
+    Error-free means plus a rocking of 0.01 deg about the horizontal axes, a navigation-grade
+    ARW (the leak, 4e-6 rad/s at 60 s, is 40 times its noise): the leak-aware sigma covers
+    the heading error at every length, and shrinks as 1/T.
+    """
+    cfg = AlignmentConfig(latitude_rad=L).with_sensor(imu_errors.grade('navigation'))
+    rot = frames.rot_nb_from_rph(0.0, 0.0, 1.0)
+    f, w = perfect_measurements(rot, L)
+    rng = np.random.default_rng(2)
+    t = np.arange(601.0)[:, None, None]  # the intervals' ends [s]
+    hz, phase = rng.uniform(0.8, 3.0, (1, 16, 2)), rng.uniform(0.0, 2.0 * np.pi, (1, 16, 2))
+    theta = np.sin(2.0 * np.pi * hz * t + phase).sum(axis=1)
+    theta = np.radians(0.01) * theta / theta.std(axis=0)
+    g = gc.GrowingGyrocompass(dataclasses.replace(cfg, gyro_bias_sd=0.0), 1)
+    sds, errors = [], []
+    for k in range(600):  # 1-s intervals: the rotation over each is theta's step
+        rotvec = w.copy()
+        rotvec[:2] += theta[k + 1] - theta[k]
+        g.add(f[None], rotvec[None], 1.0)
+        if k + 1 in (60, 200, 600):
+            sds.append(g.heading_sd()[0])
+            heading = frames.heading_from_rot_nb(g.attitude())[0]
+            errors.append(abs(frames.wrap_to_pi(heading - 1.0)))
+    assert g.swaying[0]
+    assert np.all(np.array(errors) < 3.0 * np.array(sds)), (errors, sds)
+    assert sds[0] > sds[1] > sds[2] and np.isfinite(sds[2])
+    assert max(errors) > 0.1 * sds[0]  # the leak is there: the sigma is not idle

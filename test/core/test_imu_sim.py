@@ -225,6 +225,35 @@ def test_sway_amplitude_and_rates_consistent_with_attitude():
     np.testing.assert_allclose(np.linalg.norm(data.f_b, axis=1), G, rtol=1e-12)
 
 
+def test_random_rocking_rms_band_and_streaming():
+    """A parked vehicle's rocking: the RMS asked for, in its band, the same in any blocks."""
+    from scipy import signal
+    sd = np.radians([0.01, 0.02, 0.003])
+    dist = Disturbances(rocking_sd_rad=tuple(sd), rocking_band_hz=(0.8, 3.0), rocking_seed=4)
+    assert dist.moves_attitude
+    rate = 100.0
+    data = simulate_static_imu(SITE, [0.0, 0.0, D(40.0)], 600.0, rate, PERFECT, 0, dist)
+    excursion = data.rph_true - np.array([0.0, 0.0, D(40.0)])
+    # 16 components of random frequency: the RMS over 600 s within 15 % of the figure.
+    np.testing.assert_allclose(excursion.std(axis=0), sd, rtol=0.15)
+    freq, psd = signal.welch(excursion[:, 1], fs=rate, nperseg=4096)
+    in_band = (freq >= 0.75) & (freq <= 3.05)
+    assert psd[in_band].sum() > 0.99 * psd.sum()
+    sim = StaticImuSimulator(SITE, [0.0, 0.0, D(40.0)], rate, PERFECT, 0, dist)
+    blocks = [sim.next_block(n) for n in (333, 1, 666)]
+    whole = StaticImuSimulator(SITE, [0.0, 0.0, D(40.0)], rate, PERFECT, 0, dist).next_block(1000)
+    np.testing.assert_allclose(np.concatenate([b.rph_true for b in blocks]), whole.rph_true,
+                               rtol=0, atol=1e-15)
+    other = Disturbances(rocking_sd_rad=tuple(sd), rocking_seed=5)
+    assert not np.allclose(
+        simulate_static_imu(SITE, [0.0, 0.0, D(40.0)], 5.0, rate, PERFECT, 0, other).rph_true,
+        data.rph_true[:500])
+    with pytest.raises(ValueError, match='rocking_band_hz'):
+        Disturbances(rocking_sd_rad=tuple(sd), rocking_band_hz=(3.0, 1.0)).validate()
+    with pytest.raises(ValueError, match='rocking_sd_rad'):
+        Disturbances(rocking_sd_rad=(-1e-3, 0.0, 0.0)).validate()
+
+
 def test_vibration_amplitudes():
     rate = 200.0
     dist = Disturbances(vibration_frequency_hz=25.0, vibration_accel_amplitude_mps2=0.2,

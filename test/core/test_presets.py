@@ -146,3 +146,18 @@ def test_preset_mismatch_monte_carlo(case):
     assert result.resets == 0, result
     assert np.all((result.rms_ratio[:tested] >= low) & (result.rms_ratio[:tested] <= high))
     assert np.all(result.max_ratio[:tested] <= 4.0), result
+
+
+def test_vehicle_presets_rock_and_bench_presets_do_not():
+    from insalign_ros.options.sim import SimConfig
+    for name in presets.PRESETS:
+        environment = presets.disturbances(name, seed=3)
+        assert environment.rocking_seed == 3
+        assert environment.moves_attitude == (name in ('stim300', 'rlg-nav')), name
+    config = SimConfig('cli', preset='rlg-nav', seed=8)
+    rocking = config.disturbances()
+    assert rocking.rocking_seed == 8 and np.allclose(rocking.rocking_sd_rad,
+                                                     np.radians([0.01, 0.01, 0.003]))
+    assert not SimConfig('cli', preset='xsens-dot').disturbances().moves_attitude
+    with pytest.raises(ValueError, match='preset'):
+        presets.disturbances('bmi088')

@@ -35,7 +35,7 @@ from insalign_ros.core.alignment import coarse, fine_start, rest_evidence
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.earth_monitor import EarthMonitor
 from insalign_ros.core.alignment.fine_intervals import FineIntervals
-from insalign_ros.core.alignment.fine_solution import SolutionBuilder
+from insalign_ros.core.alignment.fine_solution import at_stamp, SolutionBuilder
 from insalign_ros.core.alignment.heading_requests import HeadingRequests
 from insalign_ros.core.alignment.heading_seed import HeadingSeed
 from insalign_ros.core.alignment.input_gate import InputGate
@@ -359,8 +359,9 @@ class StaticAligner:
                        if at_rest_all is None else at_rest_all[:, k])
             rotvec_k, C_bb_k = self._rate_checks.track(rotvec[:, k], C_bb[:, k], dv[:, k],
                                                        duration[k], at_rest)
-            solutions.append(self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]],
-                                        C_bb_k, at_rest))
+            solutions.append(at_stamp(
+                self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]], C_bb_k, at_rest),
+                w_all[:, ends[k]], dt_all[ends[k]], self.config.latitude_rad))
             if self._filter is None:
                 # A motion reset inside the batch: what follows starts coarse alignment again,
                 # exactly as if it had arrived in later calls. The detector decided the whole
@@ -433,4 +434,5 @@ class StaticAligner:
         self.noise.unqueued_step()
         rotvec_b, C_bb = self._rate_checks.track(rotvec[:, 0], None, dv[:, 0], duration[0],
                                                  at_rest)
-        self._step(rotvec_b, dv[:, 0], duration[0], t_all[-1], C_bb, at_rest)
+        at_stamp(self._step(rotvec_b, dv[:, 0], duration[0], t_all[-1], C_bb, at_rest),
+                 w_all[:, -1], dt_all[-1], self.config.latitude_rad)

@@ -24,6 +24,8 @@ import numpy as np
 
 from insalign_ros.core.alignment.solution import PHASE_ALIGNED, PHASE_FINE, Solution
 from insalign_ros.core.alignment.turn_advice import TurnAdvisor
+from insalign_ros.core.nav import earth
+from insalign_ros.core.nav.rotvec import rotvec_to_dcm
 
 
 class SolutionBuilder:
@@ -88,3 +90,26 @@ class SolutionBuilder:
         heading_sd = np.sqrt(fine_filter.heading_variance())
         return bool(np.all(tilt_sd < cfg.aligned_tilt_sd_rad)
                     and np.all(heading_sd < cfg.aligned_heading_sd_rad))
+
+
+def at_stamp(solution, omega_ib_b, dt_s, latitude_rad):
+    """
+    Move a solution's attitude back half a sample, to the instant of its stamp.
+
+    A ROS ``Imu`` sample is the rate at its stamp, but the strapdown sums take sample k as
+    constant over ``(t[k-1], t[k]]`` (a rectangle): the attitude they give at ``t[k]`` is the
+    body's at ``t[k] + dt/2``. A body rocking at 0.8 deg/s (a parked vehicle: 0.1 deg at 1.3
+    Hz) put a navigation-grade tilt 15 arcsec off against a 6.4 arcsec sigma. ``C_nb
+    Exp(-omega_nb_b dt / 2)`` is the attitude at the stamp (``omega_nb_b`` from the last
+    sample's rate ``omega_ib_b`` (runs, 3) FRD [rad/s], offset removed, less Earth rate; its
+    noise moves it by ``ARW sqrt(dt) / 2``, below a microradian at every grade).
+    """
+    omega_ie_n = earth.omega_ie_n(latitude_rad)
+    C_nb = solution.C_nb
+    out = np.empty_like(C_nb)
+    for r in range(C_nb.shape[0]):  # runs: a 3 x 3 product each (one in the CLI and node)
+        C = C_nb[r]
+        w = (np.asarray(omega_ib_b[r]) - C.T.dot(omega_ie_n)) * (-0.5 * float(dt_s))
+        out[r] = C.dot(np.array(rotvec_to_dcm(*w.tolist())))
+    solution.C_nb = out
+    return solution

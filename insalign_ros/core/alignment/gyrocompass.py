@@ -25,6 +25,7 @@ the accelerometer-bias state. A filter started with the two independent would co
 bias twice (tactical: 4.2 deg reported where the error is 4.7 deg).
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -34,8 +35,9 @@ from insalign_ros.core.alignment import coarse
 from insalign_ros.core.nav import earth, error_model, units
 
 MOTION_RATIO = 4.0
-"""Interval rates scattering more than this times the ARW's variance are angular motion (sway),
-as :class:`~.coarse.CoarseWindow` decides: the mean rate then holds no heading."""
+"""Interval rates scattering more than this times the ARW's variance are angular motion (sway,
+rocking), as :class:`~.coarse.CoarseWindow` decides: the mean rate then carries the motion's
+leak, ``(theta_end - theta_start) / T`` (:meth:`GrowingGyrocompass.motion_arw`)."""
 _MIN_INTERVALS = 5  # before this many intervals the scatter is not judged
 
 
@@ -125,8 +127,12 @@ class GrowingGyrocompass:
             self.duration_s = np.zeros(self.runs)
             self._rate_sq = np.zeros((self.runs, 3))  # sum of T * rate^2 (scatter check)
             self._intervals = np.zeros(self.runs, dtype=int)
+            # Least-squares line through the running rotation (t_i, Theta_i) at the intervals'
+            # ends: sums of t, t^2, Theta, t Theta, Theta^2 (its residual is the motion).
+            self._fit_t = np.zeros((self.runs, 2))
+            self._fit_y = np.zeros((self.runs, 3, 3))
         for array in (self.dv_b, self.rotvec_b, self.duration_s, self._rate_sq,
-                      self._intervals):
+                      self._intervals, self._fit_t, self._fit_y):
             array[sel] = 0
 
     def seed(self, f_b_mean, omega_ib_b_mean, duration_s):
@@ -146,6 +152,7 @@ class GrowingGyrocompass:
             self.duration_s += T
             self._rate_sq += rotvec_b ** 2 / T
             self._intervals += 1
+            self._add_fit_point(slice(None))
             return
         self.restart(moving)
         keep = ~moving
@@ -154,6 +161,38 @@ class GrowingGyrocompass:
         self.duration_s[keep] += T
         self._rate_sq[keep] += rotvec_b[keep] ** 2 / T
         self._intervals[keep] += 1
+        self._add_fit_point(keep)
+
+    def _add_fit_point(self, sel):
+        t, y = self.duration_s[sel], self.rotvec_b[sel]
+        self._fit_t[sel] += np.stack([t, t * t], axis=-1)
+        self._fit_y[sel] += np.stack([y, t[:, None] * y, y * y], axis=-2)
+
+    def motion_arw(self) -> np.ndarray:
+        """
+        ARW [rad/sqrt(s)] per run that also covers a rocking body's leak into the mean rate.
+
+        At rest with angular motion about a fixed mean (a parked vehicle rocking, sway) the
+        running rotation is Earth rate and bias along a line plus the motion ``theta(t)``;
+        the mean rate is off by ``(theta(T) - theta(0)) / T``, of variance ``2 theta_rms^2 /
+        T^2`` (ends uncorrelated), with ``theta_rms`` the residual of the line through the
+        running rotation. Counted as white noise over the rest: ``ARW^2 + 2 theta_rms^2 / T``
+        (the largest axis). Runs without motion (:attr:`swaying` False) keep the ARW.
+        """
+        arw = np.full(self.runs, float(self.config.gyro_arw))
+        moving = self.swaying & (self._intervals >= 3)
+        if not moving.any():
+            return arw
+        n = self._intervals[moving].astype(float)[:, None]
+        st, stt = self._fit_t[moving, 0][:, None], self._fit_t[moving, 1][:, None]
+        sy, sty, syy = (self._fit_y[moving, k] for k in range(3))
+        ctt = stt - st * st / n
+        cty = sty - st * sy / n
+        residual = np.maximum(syy - sy * sy / n - cty * cty / np.maximum(ctt, 1e-300), 0.0)
+        theta_var = (residual / np.maximum(n - 2.0, 1.0)).max(axis=-1)
+        T = np.maximum(self.duration_s[moving], 1e-9)
+        arw[moving] = np.sqrt(arw[moving] ** 2 + 2.0 * theta_var / T)
+        return arw
 
     @property
     def swaying(self) -> np.ndarray:
@@ -181,20 +220,35 @@ class GrowingGyrocompass:
         return coarse.coarse_align(f, w, self.config.latitude_rad)
 
     def prior(self) -> np.ndarray:
-        """Return :func:`joint_prior` over each run's rest, shape (runs, 12, 12)."""
+        """
+        Return :func:`joint_prior` over each run's rest, shape (runs, 12, 12).
+
+        A rocking run's rate noise covers its motion's leak (:meth:`motion_arw`).
+        """
+        return self._prior(np.ones(self.runs, dtype=bool))
+
+    def _prior(self, runs):
+        """:meth:`prior` of the selected runs (bool (runs,)), shape (k, 12, 12)."""
         f, w = self.means()
-        return joint_prior(f, w, self.duration_s, self.config)
+        arw = self.motion_arw()[runs]
+        f, w, T = f[runs], w[runs], self.duration_s[runs]
+        if np.all(arw == self.config.gyro_arw):
+            return joint_prior(f, w, T, self.config)
+        return np.concatenate([
+            joint_prior(f[r:r + 1], w[r:r + 1], T[r:r + 1],
+                        dataclasses.replace(self.config, gyro_arw=float(arw[r])))
+            for r in range(arw.size)])
 
     def heading_sd(self) -> np.ndarray:
         """1-sigma heading error of :meth:`attitude` [rad], shape (runs,); inf if unusable."""
         sd = np.full(self.runs, math.inf)
-        ok = (self.duration_s > 0.0) & ~self.swaying
+        ok = self.duration_s > 0.0
         if not ok.any():
             return sd
         f, w = self.means()
-        f, w = f[ok], w[ok]
-        P = joint_prior(f, w, self.duration_s[ok], self.config)
-        C_nb = coarse.coarse_align(f, w, self.config.latitude_rad).as_matrix().reshape(-1, 3, 3)
+        P = self._prior(ok)
+        C_nb = coarse.coarse_align(f[ok], w[ok], self.config.latitude_rad).as_matrix().reshape(
+            -1, 3, 3)
         h = error_model.heading_jacobian(C_nb)
         sd[ok] = np.sqrt(np.einsum('ri,rij,rj->r', h, P[:, error_model.PHI, error_model.PHI], h))
         return sd

@@ -22,8 +22,11 @@ quoting them elsewhere); uncalibrated turn-on offsets and norm errors of the con
 industrial parts are what the recordings in ``../shared/real/`` show.
 """
 
+import dataclasses
+
 from insalign_ros.core.nav import units
 from insalign_ros.core.nav.imu_errors import ImuErrorSpec
+from insalign_ros.core.sim.disturbances import Disturbances
 from insalign_ros.core.sim.sensor_errors import RealErrors
 
 PRESETS = {
@@ -94,6 +97,21 @@ PRESETS = {
                          (43.7, 0.2, 0.05 * units.DEG)))),
 }
 """Preset name -> (grade, real errors)."""
+
+
+_PARKED_VEHICLE = Disturbances(rocking_sd_rad=(0.01 * units.DEG, 0.01 * units.DEG,
+                                               0.003 * units.DEG))
+"""A parked vehicle, engine running: random rocking of 0.01 deg RMS in roll and pitch (0.1-
+0.15 deg/s) in its 0.8-3 Hz suspension modes."""
+
+PRESET_DISTURBANCES = {'stim300': _PARKED_VEHICLE, 'rlg-nav': _PARKED_VEHICLE}
+"""Preset name -> the environment it is simulated in (presets not named: a bench)."""
+
+
+def disturbances(name: str, seed: int = 0) -> Disturbances:
+    """Return the environment of a preset (no disturbance on a bench), its rocking seeded."""
+    preset(name)  # the name check
+    return dataclasses.replace(PRESET_DISTURBANCES.get(name, Disturbances()), rocking_seed=seed)
 
 
 def preset(name: str):

@@ -123,8 +123,9 @@ def simulate_runs(name, runs, duration_s, rate_hz, seed):
     jitter = np.zeros(n)
     for k in range(runs):
         run_rng = np.random.default_rng(seeds[k + 1])
+        environment = disturbances if real is None else presets.disturbances(grade, seed + k)
         data = imu_sim.simulate_static_imu(site, np.radians(rph[k]), n / rate_hz, rate_hz, spec,
-                                           run_rng, disturbances)
+                                           run_rng, environment)
         f_run, w_run = data.f_b, data.omega_ib_b
         if real is not None:
             jitter_s, f_run, w_run = sensor_errors.apply(real, data.t_s, f_run, w_run, run_rng)
