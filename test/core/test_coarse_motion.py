@@ -119,5 +119,8 @@ def test_duration_needed_inverts_the_sigma():
     target = math.radians(5.0)
     t_needed = w.duration_needed_s(target)
     assert coarse.inertial_frame_heading_sd(cfg.accel_vrw, cfg.gyro_bias_sd, t_needed,
-                                            L) == pytest.approx(target, rel=1e-9)
+                                            L, cfg.gyro_arw) == pytest.approx(target, rel=1e-9)
+    # The gyros' ARW counts: without it the window would end sooner than the sigma allows.
+    assert coarse.inertial_frame_heading_sd(cfg.accel_vrw, cfg.gyro_bias_sd, t_needed,
+                                            L) < target
     assert w.duration_needed_s(coarse.heading_floor(cfg.gyro_bias_sd, L) * 0.5) == math.inf

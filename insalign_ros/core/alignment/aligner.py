@@ -31,7 +31,7 @@ and solutions by ``fine_start``, ``heading_requests``, ``rate_checks``, ``fine_s
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.alignment import coarse, fine_start, rest_evidence
+from insalign_ros.core.alignment import coarse, fine_start, rest_evidence, sample_gaps
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.earth_monitor import EarthMonitor
 from insalign_ros.core.alignment.fine_intervals import FineIntervals
@@ -343,8 +343,12 @@ class StaticAligner:
             return None
         t_all, f_all, w_all, dt_all, starts, n_done = batch
         w_raw, w_all = w_all, self.rate_offset.remove(w_all)
-        rotvec, dv, duration = strapdown.segment_increments(
-            w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts)
+        w_mech, f_mech, gap_var = sample_gaps.bridge(
+            w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], np.median(dt_all[:n_done]))
+        rotvec, dv, duration = strapdown.segment_increments(w_mech, f_mech, dt_all[:n_done],
+                                                            starts)
+        if gap_var is not None:  # per interval: what the lost samples leave untold
+            gap_var = np.add.reduceat(gap_var, starts, axis=1)
         ends = batch.ends
         self.noise.add_interval_data(f_all[:, :n_done], w_all[:, :n_done], dt_all[:n_done],
                                      dv, rotvec, duration, starts)
@@ -359,9 +363,12 @@ class StaticAligner:
                        if at_rest_all is None else at_rest_all[:, k])
             rotvec_k, C_bb_k = self._rate_checks.track(rotvec[:, k], C_bb[:, k], dv[:, k],
                                                        duration[k], at_rest)
+            if gap_var is not None and gap_var[:, k].any():
+                self._filter.add_attitude_variance(gap_var[:, k])
             solutions.append(at_stamp(
                 self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]], C_bb_k, at_rest),
-                w_all[:, ends[k]], dt_all[ends[k]], self.config.latitude_rad))
+                w_all[:, ends[k]], dt_all[ends[k]], self.config.latitude_rad,
+                duration[k] / max(ends[k] + 1 - starts[k], 1)))
             if self._filter is None:
                 # A motion reset inside the batch: what follows starts coarse alignment again,
                 # exactly as if it had arrived in later calls. The detector decided the whole
@@ -435,4 +442,5 @@ class StaticAligner:
         rotvec_b, C_bb = self._rate_checks.track(rotvec[:, 0], None, dv[:, 0], duration[0],
                                                  at_rest)
         at_stamp(self._step(rotvec_b, dv[:, 0], duration[0], t_all[-1], C_bb, at_rest),
-                 w_all[:, -1], dt_all[-1], self.config.latitude_rad)
+                 w_all[:, -1], dt_all[-1], self.config.latitude_rad,
+                 duration[0] / max(t_all.size, 1))

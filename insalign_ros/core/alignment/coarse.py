@@ -154,17 +154,21 @@ def _gravity_integral_n0(latitude_rad, t_s):
             + u * np.dot(u, f) * (np.asarray(t_s)[:, None] - np.sin(wt) / rate))
 
 
-def inertial_frame_heading_sd(accel_vrw, gyro_bias_sd, duration_s, latitude_rad) -> float:
+def inertial_frame_heading_sd(accel_vrw, gyro_bias_sd, duration_s, latitude_rad,
+                              gyro_arw=0.0) -> float:
     """
     Predicted 1-sigma heading error of :func:`inertial_frame_align` [rad] (first order).
 
     Earth rate turns gravity in inertial space, so the specific-force integral bends sideways
     by ``g cos(L) Omega T^2 / 4`` between the middle and the end of the window, against a
-    velocity-random-walk error of ``VRW sqrt(T)``; the east gyro drift floor adds as usual.
-    Checked by simulation (test_coarse): within about 25 % at 10-60 s.
+    velocity-random-walk error of ``VRW sqrt(T)``; the east gyro drift floor adds as usual,
+    and so does the gyros' angle random walk, as in :func:`coarse_heading_sd` (the frame the
+    gyros carry walks by ``ARW sqrt(T)``: a tactical gyro over 120 s, 3.9 deg). Checked by
+    simulation (test_coarse): within about 25 % at 10-60 s.
     """
     noise = _inertial_frame_noise_gain(accel_vrw, latitude_rad) / max(duration_s, 1e-9) ** 1.5
-    return math.hypot(noise, heading_floor(gyro_bias_sd, latitude_rad))
+    return math.hypot(noise, coarse_heading_sd(gyro_bias_sd, gyro_arw, duration_s,
+                                               latitude_rad))
 
 
 def _inertial_frame_noise_gain(accel_vrw, latitude_rad) -> float:
@@ -260,7 +264,7 @@ class CoarseWindow:
         cfg = self.config
         if self.angular_motion:
             return inertial_frame_heading_sd(cfg.accel_vrw, cfg.gyro_bias_sd, self.duration_s,
-                                             cfg.latitude_rad)
+                                             cfg.latitude_rad, cfg.gyro_arw)
         return coarse_heading_sd(cfg.gyro_bias_sd, cfg.gyro_arw, self.averaging_s,
                                  cfg.latitude_rad)
 
@@ -274,8 +278,19 @@ class CoarseWindow:
         floor = heading_floor(cfg.gyro_bias_sd, cfg.latitude_rad)
         if heading_sd_rad <= floor:
             return math.inf
-        noise = math.sqrt(heading_sd_rad ** 2 - floor ** 2)
-        return (_inertial_frame_noise_gain(cfg.accel_vrw, cfg.latitude_rad) / noise) ** (2.0 / 3.0)
+
+        def excess(duration_s):
+            return inertial_frame_heading_sd(cfg.accel_vrw, cfg.gyro_bias_sd, duration_s,
+                                             cfg.latitude_rad, cfg.gyro_arw) - heading_sd_rad
+
+        # The sigma falls monotonically with the window: bisect in log time.
+        low, high = 1e-3, 1e9
+        if excess(high) > 0.0:
+            return math.inf
+        for _ in range(60):
+            middle = math.sqrt(low * high)
+            low, high = (middle, high) if excess(middle) > 0.0 else (low, middle)
+        return high
 
     def attitude(self) -> Rotation:
         """Attitude FRD -> NED at the last sample of the window, one per run."""

@@ -92,7 +92,7 @@ class SolutionBuilder:
                     and np.all(heading_sd < cfg.aligned_heading_sd_rad))
 
 
-def at_stamp(solution, omega_ib_b, dt_s, latitude_rad):
+def at_stamp(solution, omega_ib_b, dt_s, latitude_rad, nominal_dt_s=None):
     """
     Move a solution's attitude back half a sample, to the instant of its stamp.
 
@@ -103,7 +103,11 @@ def at_stamp(solution, omega_ib_b, dt_s, latitude_rad):
     Exp(-omega_nb_b dt / 2)`` is the attitude at the stamp (``omega_nb_b`` from the last
     sample's rate ``omega_ib_b`` (runs, 3) FRD [rad/s], offset removed, less Earth rate; its
     noise moves it by ``ARW sqrt(dt) / 2``, below a microradian at every grade).
+    ``nominal_dt_s``: the regular sample period, the most ``dt_s`` counts for.
     """
+    # After dropped samples the last one held its rate over the gap: the half sample the
+    # rectangle added is still that of a regular period.
+    dt_s = min(float(dt_s), float(nominal_dt_s)) if nominal_dt_s else float(dt_s)
     omega_ie_n = earth.omega_ie_n(latitude_rad)
     C_nb = solution.C_nb
     out = np.empty_like(C_nb)

@@ -64,8 +64,11 @@ def correlate_window_heading(fine_filter, cfg, window):
     error/sigma 1.37). The heading rows of :func:`~.gyrocompass.joint_prior` of the window's
     means are put in P (its variance at least the window's); the tilt rows stay the prior's.
     """
-    if window is None or window.angular_motion or cfg.initial_rph_rad is not None:
+    if window is None or cfg.initial_rph_rad is not None:
         return
+    # A swaying window is aligned in inertial frames, but its heading error is the same east
+    # gyro bias over Earth rate (preset stim300 rocking in a parked vehicle, counted twice:
+    # heading RMS(error/sigma) 1.58, 4 sigma); its variance stays at least the window's.
     jp = joint_prior(window.f_mean, window.omega_mean, window.averaging_s, fine_filter.config)
     P = fine_filter.P.copy()
     d = error_model.PHI_D

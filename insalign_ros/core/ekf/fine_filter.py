@@ -369,6 +369,17 @@ class FineAlignmentFilter:
         """Use new bias random walks [m/s^2/sqrt(s), rad/s/sqrt(s)] from the next step on."""
         self.process_noise.set_bias_noise(accel_bias_rw, gyro_bias_rw)
 
+    def add_attitude_variance(self, variance):
+        """
+        Widen the attitude error by ``variance`` (runs,) [rad^2] about every axis.
+
+        The rotation samples lost in transport leave untold (:mod:`~insalign_ros.core.
+        alignment.sample_gaps`).
+        """
+        phi = error_model.PHI
+        self.P = self.P.copy()
+        self.P[:, phi, phi] += np.asarray(variance, dtype=float)[:, None, None] * np.eye(3)
+
     def add_bias_variance(self, accel_var, gyro_var):
         """
         Widen the bias priors (bias instability found late).

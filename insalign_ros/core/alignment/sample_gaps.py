@@ -1,0 +1,53 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+Samples lost in transport: bridge the gap between the samples either side, and say how much.
+
+A subscriber that falls behind loses Imu messages in bursts (a starved node: 34 % of them,
+gaps of up to 0.5 s, during a drive). The strapdown sums hold the sample after a gap over all
+of it (a rectangle); during a turn that misses ``(omega_k - omega_{k-1}) dt / 2`` of rotation
+per gap, and the same sign gap after gap: 3.5 deg of heading after a 90 deg turn, at a 0.63
+deg sigma. :func:`bridge` holds the mean of the two ends instead (a linear interpolation: the
+first-order error is gone) and returns, per sample, the attitude variance of what the ends
+cannot tell, ``(|omega_k - omega_{k-1}| dt / 2)^2``: nothing at rest, where the two ends
+differ by the noise, and the size of a turn's missing rotation while it moves.
+"""
+
+import numpy as np
+
+GAP_FACTOR = 1.5
+"""A sample more than this times the regular period after the one before follows a gap."""
+
+
+def bridge(omega_ib_b, f_b, dt_s, nominal_dt_s):
+    """
+    Return ``(omega_ib_b, f_b, variance)`` with the samples after gaps bridged.
+
+    ``omega_ib_b`` [rad/s], ``f_b`` [m/s^2] FRD (runs, n, 3); ``dt_s`` (n,) the time each
+    sample covers [s] (sample k: ``(t[k-1], t[k]]``); ``nominal_dt_s`` the regular period.
+    ``variance`` (runs, n) [rad^2] is the attitude variance each sample adds (zero but after
+    gaps), or None when there is no gap (the arrays are then the inputs, unchanged). The
+    first sample has no neighbour before it here and is left as it is.
+    """
+    dt = np.asarray(dt_s, dtype=float)
+    gap = np.flatnonzero(dt[1:] > GAP_FACTOR * nominal_dt_s) + 1
+    if gap.size == 0:
+        return omega_ib_b, f_b, None
+    omega, force = omega_ib_b.copy(), f_b.copy()
+    omega[:, gap] = 0.5 * (omega_ib_b[:, gap - 1] + omega_ib_b[:, gap])
+    force[:, gap] = 0.5 * (f_b[:, gap - 1] + f_b[:, gap])
+    variance = np.zeros(omega.shape[:2])
+    step = np.linalg.norm(omega_ib_b[:, gap] - omega_ib_b[:, gap - 1], axis=-1)
+    variance[:, gap] = (0.5 * step * dt[gap]) ** 2
+    return omega, force, variance
