@@ -122,7 +122,8 @@ _NOT_MET = {  # issue 14, item 6: measured (50 runs of 600 s, seed 1), open
                          'uncalibrated (15 mg) where the part has 2 mg'),
     # With the spectral floor: navigation class, ARW 0.0020 (before: paper, 0.0221); tilt 0.86,
     # 0.81, heading 0.74: the class's gyro bias prior 0.0054 deg/h against the preset's 0.0036.
-    'preset rlg-nav': 'heading RMS(error/sigma) 0.74 (pessimistic): class prior 0.0054 deg/h',
+    # Rocking 0.01 deg RMS since: 0.86, 0.82, 0.73.
+    'preset rlg-nav': 'heading RMS(error/sigma) 0.73 (pessimistic): class prior 0.0054 deg/h',
 }
 
 

@@ -30,13 +30,23 @@ def test_bridge_interpolates_the_gap_and_prices_it():
     w = np.array([[[0.0, 0.0, 0.1], [0.0, 0.0, 0.2], [0.0, 0.0, 0.6], [0.0, 0.0, 0.7],
                    [0.0, 0.0, 0.7]]])
     f = np.ones((1, 5, 3))
-    w2, f2, var = sample_gaps.bridge(w, f, dt, 0.01)
+    w2, f2, var = sample_gaps.bridge(w, f, dt, [0])
     np.testing.assert_allclose(w2[0, 2], [0.0, 0.0, 0.4])  # the mean of the gap's ends
     np.testing.assert_array_equal(np.delete(w2, 2, axis=1), np.delete(w, 2, axis=1))
     np.testing.assert_allclose(var[0], [0.0, 0.0, (0.5 * 0.4 * 0.05) ** 2, 0.0, 0.0])
     np.testing.assert_array_equal(f2, f)
-    same = sample_gaps.bridge(w, f, np.full(5, 0.01), 0.01)
+    same = sample_gaps.bridge(w, f, np.full(5, 0.01), [0])
     assert same[0] is w and same[1] is f and same[2] is None
+
+
+def test_the_gap_before_a_batch_is_bridged_with_the_sample_before_it():
+    w = np.arange(12.0).reshape(1, 4, 3)
+    dt = np.array([0.03, 0.01, 0.01, 0.01])
+    previous = (np.zeros((1, 3)), np.zeros((1, 3)))
+    w2, _, var = sample_gaps.bridge(w, w, dt, [0], previous)
+    np.testing.assert_allclose(w2[0, 0], 0.5 * w[0, 0])
+    assert var[0, 0] > 0.0 and not var[0, 1:].any()
+    assert sample_gaps.bridge(w, w, dt, [0])[2] is None  # no neighbour: left alone
 
 
 def test_a_starved_subscriber_loses_samples_in_a_turn_and_says_so():
@@ -77,4 +87,6 @@ def test_a_starved_subscriber_loses_samples_in_a_turn_and_says_so():
 @pytest.mark.parametrize('dt_s', [0.01, 0.02])
 def test_no_gap_no_change(dt_s):
     w = np.random.default_rng(1).normal(size=(2, 50, 3))
-    assert sample_gaps.bridge(w, w, np.full(50, dt_s), dt_s)[2] is None
+    assert sample_gaps.bridge(w, w, np.full(50, dt_s), [0, 20])[2] is None
+    jittered = dt_s * (1.0 + 0.02 * np.random.default_rng(2).standard_normal(50))
+    assert sample_gaps.bridge(w, w, jittered, [0, 20])[2] is None

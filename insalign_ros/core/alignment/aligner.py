@@ -107,6 +107,7 @@ class StaticAligner:
         self._solutions = SolutionBuilder(self.config, self.runs, self.rate_offset, self.motion,
                                           self.gate, self.noise)
         self._intervals = FineIntervals(self._period_ns)
+        self._last_sample = None  # (omega_ib_b, f_b) before the next batch (sample_gaps)
         self._restart()
 
     # -- public API -----------------------------------------------------------------------
@@ -333,6 +334,7 @@ class StaticAligner:
         fine_start.prime_zero_rate(self._filter, cfg, window, rot_nb)
         self._phase = PHASE_FINE
         self._intervals.start(t_ns)
+        self._last_sample = None
         self._solutions.start(filter_config, t_ns)
         self._headings.apply(self._filter)
 
@@ -344,7 +346,8 @@ class StaticAligner:
         t_all, f_all, w_all, dt_all, starts, n_done = batch
         w_raw, w_all = w_all, self.rate_offset.remove(w_all)
         w_mech, f_mech, gap_var = sample_gaps.bridge(
-            w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], np.median(dt_all[:n_done]))
+            w_all[:, :n_done], f_all[:, :n_done], dt_all[:n_done], starts, self._last_sample)
+        self._last_sample = (w_all[:, n_done - 1], f_all[:, n_done - 1])
         rotvec, dv, duration = strapdown.segment_increments(w_mech, f_mech, dt_all[:n_done],
                                                             starts)
         if gap_var is not None:  # per interval: what the lost samples leave untold
@@ -425,6 +428,7 @@ class StaticAligner:
             self._phase = PHASE_WAITING_FOR_DATA
             return
         self._flush_pending()
+        self._last_sample = None  # a long gap: nothing to bridge across
         self.noise.restart_intervals()
         if self._filter is not None:  # the partial interval may have restarted the alignment
             self._filter.propagate_covariance(gap_ns * 1e-9)

@@ -30,24 +30,37 @@ GAP_FACTOR = 1.5
 """A sample more than this times the regular period after the one before follows a gap."""
 
 
-def bridge(omega_ib_b, f_b, dt_s, nominal_dt_s):
+def bridge(omega_ib_b, f_b, dt_s, starts, previous=None):
     """
     Return ``(omega_ib_b, f_b, variance)`` with the samples after gaps bridged.
 
     ``omega_ib_b`` [rad/s], ``f_b`` [m/s^2] FRD (runs, n, 3); ``dt_s`` (n,) the time each
-    sample covers [s] (sample k: ``(t[k-1], t[k]]``); ``nominal_dt_s`` the regular period.
-    ``variance`` (runs, n) [rad^2] is the attitude variance each sample adds (zero but after
-    gaps), or None when there is no gap (the arrays are then the inputs, unchanged). The
-    first sample has no neighbour before it here and is left as it is.
+    sample covers [s] (sample k: ``(t[k-1], t[k]]``); ``starts`` the first sample of each
+    filter interval (its regular period is the median of its samples' ``dt``: the same
+    however the input is chunked); ``previous`` the ``(omega_ib_b, f_b)`` (runs, 3) of the
+    sample before the first (None: the first is left as it is). ``variance`` (runs, n)
+    [rad^2] is the attitude variance each sample adds (zero but after gaps), or None when
+    there is no gap (the arrays are then the inputs, unchanged).
     """
     dt = np.asarray(dt_s, dtype=float)
-    gap = np.flatnonzero(dt[1:] > GAP_FACTOR * nominal_dt_s) + 1
+    if dt.size < 2 or not np.any(dt > GAP_FACTOR * dt.min()):  # the cheap test first
+        return omega_ib_b, f_b, None
+    bounds = np.append(np.asarray(starts), dt.size)
+    nominal = np.empty(dt.size)
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        nominal[lo:hi] = np.median(dt[lo:hi])
+    gap = np.flatnonzero(dt > GAP_FACTOR * nominal)
+    if previous is None:
+        gap = gap[gap > 0]
     if gap.size == 0:
         return omega_ib_b, f_b, None
+    w_first, f_first = previous if previous is not None else (omega_ib_b[:, 0], f_b[:, 0])
+    w_before = np.concatenate([w_first[:, None], omega_ib_b[:, :-1]], axis=1)
+    f_before = np.concatenate([f_first[:, None], f_b[:, :-1]], axis=1)
     omega, force = omega_ib_b.copy(), f_b.copy()
-    omega[:, gap] = 0.5 * (omega_ib_b[:, gap - 1] + omega_ib_b[:, gap])
-    force[:, gap] = 0.5 * (f_b[:, gap - 1] + f_b[:, gap])
+    omega[:, gap] = 0.5 * (w_before[:, gap] + omega_ib_b[:, gap])
+    force[:, gap] = 0.5 * (f_before[:, gap] + f_b[:, gap])
     variance = np.zeros(omega.shape[:2])
-    step = np.linalg.norm(omega_ib_b[:, gap] - omega_ib_b[:, gap - 1], axis=-1)
+    step = np.linalg.norm(omega_ib_b[:, gap] - w_before[:, gap], axis=-1)
     variance[:, gap] = (0.5 * step * dt[gap]) ** 2
     return omega, force, variance
