@@ -217,9 +217,12 @@ def _view_group(u8, offsets, dtype, size):
         base = np.frombuffer(u8, dtype=dtype, count=1, offset=int(offsets[0]))
         return np.lib.stride_tricks.as_strided(base, shape=(m,), strides=(stride,),
                                                writeable=False)
-    mv = memoryview(u8)
-    joined = b''.join([mv[o:o + size] for o in offsets.tolist()])
-    return np.frombuffer(joined, dtype=dtype)
+    # Records at any byte offsets: a view with a 1-byte stride, gathered by one fancy index
+    # (a copy of m records in C; joining m byte slices in Python cost ~0.7 us per message).
+    every = np.lib.stride_tricks.as_strided(np.frombuffer(u8, dtype=dtype, count=1),
+                                            shape=(u8.shape[0] - size + 1,), strides=(1,),
+                                            writeable=False)
+    return every[offsets]
 
 
 def _check_segment(u8, offsets, lengths):

@@ -20,7 +20,8 @@ Shapes: ``x`` (..., n), ``P`` (..., n, n), ``H`` (..., m, n), ``R`` (..., m, m).
 import functools
 
 import numpy as np
-from scipy import linalg
+
+from insalign_ros.core.nav.matrix_exp import expm
 
 
 def van_loan(F, Qc, T):
@@ -44,10 +45,9 @@ def van_loan(F, Qc, T):
     M[..., :n, :n] = -F * T
     M[..., :n, n:] = np.asarray(Qc) * T
     M[..., n:, n:] = np.swapaxes(F, -1, -2) * T
-    # scipy's batched expm is ~80x slower than its 2-D path here: loop over leading axes.
     E = np.empty_like(M)
     for index in np.ndindex(M.shape[:-2]):
-        E[index] = linalg.expm(M[index])
+        E[index] = expm(M[index])
     Phi = np.swapaxes(E[..., n:, n:], -1, -2)
     Qd = Phi @ E[..., :n, n:]
     return Phi, 0.5 * (Qd + np.swapaxes(Qd, -1, -2))

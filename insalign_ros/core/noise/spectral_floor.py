@@ -33,7 +33,6 @@ one call and the live node's feed give the same segments and the same floor. Cos
 """
 
 import numpy as np
-from scipy import ndimage  # not scipy.signal: it imports scipy.stats (align's start-up time)
 
 SEGMENT_S = 5.0
 """Target segment length [s] (a power of two in samples, <= this)."""
@@ -53,6 +52,18 @@ def _window(length):
     x = 2.0 * np.pi * np.arange(length) / length
     a0, a1, a2, a3 = _BLACKMAN_HARRIS
     return a0 - a1 * np.cos(x) + a2 * np.cos(2 * x) - a3 * np.cos(3 * x)
+
+
+def _dilate(mask, half_width):
+    """
+    Return ``mask`` (bins, 3) widened by ``half_width`` bins each side along axis 0.
+
+    ``scipy.ndimage.binary_dilation`` with a (2 half_width + 1, 1) block of ones (outside the
+    array counts as False), without importing scipy (about 0.3 s of ``insalign align``'s
+    start-up with its array-API layer).
+    """
+    padded = np.pad(mask, ((half_width, half_width), (0, 0)))
+    return np.lib.stride_tricks.sliding_window_view(padded, 2 * half_width + 1, axis=0).any(-1)
 
 
 def _detrend(segments):
@@ -95,8 +106,7 @@ def floor_psd(segments, dt_s):
     kept = keep.sum(axis=0)
     mean = np.einsum('kfa,ka->fa', pxx, keep) / np.maximum(kept, 1)  # (bins, 3)
     threshold = (1.0 + 6.0 / np.sqrt(np.maximum(kept, 1))) * np.median(mean, axis=0)
-    lines = ndimage.binary_dilation(mean > threshold, structure=np.ones((
-        2 * _MAIN_LOBE_BINS + 1, 1), dtype=bool))
+    lines = _dilate(mean > threshold, _MAIN_LOBE_BINS)
     clean = ~lines
     psd = np.where(kept > 0, np.sum(mean * clean, axis=0) / np.maximum(clean.sum(axis=0), 1),
                    np.nan)
