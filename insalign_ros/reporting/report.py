@@ -26,12 +26,11 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment import coarse, solution as solution_mod
 from insalign_ros.core.alignment.solution import Phase
 from insalign_ros.core.config import AlignmentConfig
-from insalign_ros.core.nav import frames, units
+from insalign_ros.core.nav import dcm, frames, units
 from insalign_ros.reporting.summary import AlignmentSummary
 
 
@@ -70,7 +69,7 @@ def summary_of(solution, config: AlignmentConfig, run=0) -> AlignmentSummary:
     """Return the :class:`AlignmentSummary` of one run's solution."""
     rph = np.degrees(solution.rph[run])
     rph_sd = np.degrees(solution.rph_sd[run])
-    q = frames.rot_enu_flu_from_rot_nb(solution.rot_nb[run]).as_quat()
+    q = frames.quat_enu_flu_from_C_nb(solution.C_nb[run])
     if q[3] < 0.0:
         q = -q  # the same rotation; w >= 0 reads better
     noise = noise_fields(solution.noise)
@@ -195,18 +194,17 @@ def output_arrays(solutions, world_frame='enu') -> dict:
     if world_frame not in ('enu', 'ned'):
         raise ValueError(f"`world_frame` must be 'enu' or 'ned', got {world_frame!r}")
     C_nb = np.stack([s.C_nb[0] for s in solutions])
-    rot_nb = Rotation.from_matrix(C_nb)
     P_ned = np.stack([_reported_phi_cov(s) for s in solutions])
     accel = np.stack([s.accel_bias_b[0] for s in solutions])
     gyro = np.stack([s.gyro_bias_b[0] for s in solutions])
     accel_var = np.stack([s.accel_bias_sd_b[0] for s in solutions]) ** 2
     gyro_var = np.stack([s.gyro_bias_sd_b[0] for s in solutions]) ** 2
     if world_frame == 'enu':
-        q = frames.rot_enu_flu_from_rot_nb(rot_nb).as_quat()
+        q = frames.quat_enu_flu_from_C_nb(C_nb)
         cov = frames.cov_enu_from_ned(P_ned)
         accel, gyro = frames.flu_from_frd(accel), frames.flu_from_frd(gyro)
     else:
-        q = rot_nb.as_quat()
+        q = dcm.quat_from_dcm(C_nb)
         cov = P_ned
     q = np.where(q[:, 3:] < 0.0, -q, q)
     return {'orientation_xyzw': q, 'orientation_covariance': cov.reshape(-1, 9),

@@ -29,7 +29,6 @@ and solutions by ``fine_start``, ``heading_requests``, ``rate_checks``, ``fine_s
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment import coarse, fine_start, rest_evidence, sample_gaps
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
@@ -48,7 +47,7 @@ from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
 from insalign_ros.core.motion.motion_monitor import MotionMonitor
 from insalign_ros.core.motion.rate_offset import RateOffset
-from insalign_ros.core.nav import strapdown
+from insalign_ros.core.nav import dcm, strapdown
 from insalign_ros.core.noise.classes import NOISE_CLASSES
 from insalign_ros.core.noise.plausibility import REST_RATE_LIMIT
 from insalign_ros.core.noise.supervisor import NoiseSupervisor
@@ -314,9 +313,9 @@ class StaticAligner:
 
     def _start_fine(self, t_ns, window):
         cfg = self._run_config
-        rot_nb, filter_config, heading_known = fine_start.initial_attitude(
+        C_nb, filter_config, heading_known = fine_start.initial_attitude(
             cfg, window, self.runs, self._initial_rot_nb)
-        self._filter = FineAlignmentFilter(filter_config, rot_nb, heading_known)
+        self._filter = FineAlignmentFilter(filter_config, C_nb, heading_known)
         if heading_known and cfg.coarse_prior == 'window':
             fine_start.correlate_window_heading(self._filter, cfg, window)
         if self.rate_offset.active:  # the tilt follows the accelerometers (ekf/tilt_bias)
@@ -331,7 +330,7 @@ class StaticAligner:
             if window is not None and self._norm_warned:  # the |f| the window measured
                 self.detector.expect_magnitude(np.linalg.norm(window.f_mean, axis=-1),
                                                cfg.accel_vrw ** 2 / window.averaging_s)
-        fine_start.prime_zero_rate(self._filter, cfg, window, rot_nb)
+        fine_start.prime_zero_rate(self._filter, cfg, window, C_nb)
         self._phase = PHASE_FINE
         self._intervals.start(t_ns)
         self._last_sample = None
@@ -355,8 +354,8 @@ class StaticAligner:
         ends = batch.ends
         self.noise.add_interval_data(f_all[:, :n_done], w_all[:, :n_done], dt_all[:n_done],
                                      dv, rotvec, duration, starts)
-        # Every interval's body rotation in one Rotation call (they cost ~20 us each).
-        C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
+        # Every interval's body rotation in one call (a Rotation costs ~20 us each).
+        C_bb = dcm.from_rotvec(rotvec.reshape(-1, 3)).reshape(
             rotvec.shape + (3,))
         snapshot = self.rest.snapshot()
         at_rest_all = self.rest.intervals(f_all, w_all, dt_all, starts, ends, dv, C_bb)

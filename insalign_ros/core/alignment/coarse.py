@@ -14,11 +14,20 @@
 """Analytic coarse alignment at rest, and the physical accuracy floors of static alignment."""
 
 import math
+import typing
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.nav import earth, frames, strapdown
+from insalign_ros.core.nav import dcm, earth, frames, strapdown
+
+if typing.TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
+
+
+def _rotation(C):
+    """``Rotation.from_matrix(C)``, scipy.spatial imported only here (0.2 s of start-up)."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_matrix(C)
 
 
 def _triad(primary, secondary):
@@ -29,26 +38,42 @@ def _triad(primary, secondary):
     return np.stack([t1, t2, np.cross(t1, t2)], axis=-1)
 
 
-def coarse_align(f_b_mean, omega_ib_b_mean, latitude_rad) -> Rotation:
+def _coarse_matrix(f_b_mean, omega_ib_b_mean, latitude_rad):
+    up_b = -np.asarray(f_b_mean, dtype=float)
+    up_n = np.array([0.0, 0.0, 1.0])  # -f_n / |f_n|: gravity reaction points up, NED z down
+    M_b = _triad(up_b, np.asarray(omega_ib_b_mean, dtype=float))
+    M_n = _triad(up_n, earth.omega_ie_n(latitude_rad))
+    return M_n @ np.swapaxes(M_b, -1, -2)
+
+
+def coarse_align(f_b_mean, omega_ib_b_mean, latitude_rad) -> 'Rotation':
     """
     Gyrocompass-and-level attitude FRD -> NED from mean specific force and rate at rest.
 
     TRIAD with gravity as the primary vector (exact levelling) and Earth rate for heading.
     ``f_b_mean`` [m/s^2] and ``omega_ib_b_mean`` [rad/s] are FRD, shape ([runs,] 3).
     """
-    up_b = -np.asarray(f_b_mean, dtype=float)
-    up_n = np.array([0.0, 0.0, 1.0])  # -f_n / |f_n|: gravity reaction points up, NED z down
-    M_b = _triad(up_b, np.asarray(omega_ib_b_mean, dtype=float))
-    M_n = _triad(up_n, earth.omega_ie_n(latitude_rad))
-    return Rotation.from_matrix(M_n @ np.swapaxes(M_b, -1, -2))
+    return _rotation(_coarse_matrix(f_b_mean, omega_ib_b_mean, latitude_rad))
 
 
-def level(f_b_mean, heading_rad) -> Rotation:
-    """Attitude from the gravity direction alone, with a given heading [rad] (FRD -> NED)."""
+def coarse_dcm(f_b_mean, omega_ib_b_mean, latitude_rad):
+    """DCM(s) ([runs,] 3, 3) of :func:`coarse_align` (without scipy)."""
+    return dcm.orthonormalize(_coarse_matrix(f_b_mean, omega_ib_b_mean, latitude_rad))
+
+
+def _level_angles(f_b_mean):
     f = -np.asarray(f_b_mean, dtype=float)
-    roll = np.arctan2(f[..., 1], f[..., 2])
-    pitch = np.arctan2(-f[..., 0], np.hypot(f[..., 1], f[..., 2]))
-    return frames.rot_nb_from_rph(roll, pitch, heading_rad)
+    return np.arctan2(f[..., 1], f[..., 2]), np.arctan2(-f[..., 0], np.hypot(f[..., 1], f[..., 2]))
+
+
+def level(f_b_mean, heading_rad) -> 'Rotation':
+    """Attitude from the gravity direction alone, with a given heading [rad] (FRD -> NED)."""
+    return frames.rot_nb_from_rph(*_level_angles(f_b_mean), heading_rad)
+
+
+def level_dcm(f_b_mean, heading_rad):
+    """DCM(s) ([runs,] 3, 3) of :func:`level` (without scipy)."""
+    return frames.C_nb_from_rph(*_level_angles(f_b_mean), heading_rad)
 
 
 def coarse_heading_sd(gyro_bias_sd, gyro_arw, duration_s, latitude_rad) -> float:
@@ -82,7 +107,7 @@ def tilt_floor(accel_bias_sd, latitude_rad, height_m=0.0) -> float:
     return accel_bias_sd / earth.normal_gravity(latitude_rad, height_m)
 
 
-def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotation:
+def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> 'Rotation':
     """
     Coarse alignment in inertial frames (PSINS ``aligni0``), robust to sway and vibration.
 
@@ -117,8 +142,7 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotat
     force = np.asarray(f_b, dtype=float).reshape(omega.shape)
     starts = np.arange(0, omega.shape[-2], block)
     rotvec, dv, duration = strapdown.segment_increments(omega, force, dt_s, starts)
-    C_b0b_all = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
-        rotvec.shape + (3,))
+    C_b0b_all = dcm.from_rotvec(rotvec.reshape(-1, 3)).reshape(rotvec.shape + (3,))
     runs, K = rotvec.shape[0], rotvec.shape[1]
     C_b0b = np.broadcast_to(np.eye(3), (runs, 3, 3)).copy()
     V_b0 = np.zeros((runs, K, 3))
@@ -133,9 +157,9 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> Rotat
     M_b = _triad(V_b0[:, -1], V_b0[:, mid])
     M_n = _triad(V_n0[1], V_n0[0])
     C_n0b0 = M_n @ np.swapaxes(M_b, -1, -2)
-    C_nn0 = Rotation.from_rotvec(earth.omega_ie_n(latitude_rad) * t[-1]).inv().as_matrix()
+    C_nn0 = dcm.from_rotvec(earth.omega_ie_n(latitude_rad) * t[-1]).T
     C_nb = C_nn0 @ C_n0b0 @ C_b0b
-    return Rotation.from_matrix(C_nb.reshape(lead + (3, 3)) if lead else C_nb[0])
+    return _rotation(C_nb.reshape(lead + (3, 3)) if lead else C_nb[0])
 
 
 def _gravity_integral_n0(latitude_rad, t_s):
@@ -292,7 +316,7 @@ class CoarseWindow:
             low, high = (middle, high) if excess(middle) > 0.0 else (low, middle)
         return high
 
-    def attitude(self) -> Rotation:
+    def attitude(self) -> 'Rotation':
         """Attitude FRD -> NED at the last sample of the window, one per run."""
         if not self.angular_motion:
             return coarse_align(self.f_mean, self.omega_mean, self.config.latitude_rad)
@@ -300,6 +324,16 @@ class CoarseWindow:
         dt[0] = self.duration_s / max(self.t_ns.size - 1, 1)
         return inertial_frame_align(self.omega_ib_b, self.f_b, dt, self.config.latitude_rad)
 
-    def level(self, heading_rad) -> Rotation:
+    def attitude_dcm(self):
+        """DCMs (runs, 3, 3) of :meth:`attitude` (scipy only with angular motion)."""
+        if not self.angular_motion:
+            return coarse_dcm(self.f_mean, self.omega_mean, self.config.latitude_rad)
+        return self.attitude().as_matrix()
+
+    def level(self, heading_rad) -> 'Rotation':
         """Roll and pitch from the mean gravity direction, with a given heading [rad]."""
         return level(self.f_mean, heading_rad)
+
+    def level_dcm(self, heading_rad):
+        """DCMs (runs, 3, 3) of :meth:`level`."""
+        return level_dcm(self.f_mean, heading_rad)

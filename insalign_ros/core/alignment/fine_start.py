@@ -30,7 +30,7 @@ from insalign_ros.core.nav import error_model, frames
 
 def initial_attitude(cfg, window, runs, initial_rot_nb):
     """
-    Return (rot_nb, filter configuration, heading_known) for a fine filter starting now.
+    Return (C_nb (runs, 3, 3), filter configuration, heading_known) for a fine filter now.
 
     ``window``: the coarse window (None when coarse alignment is off); ``initial_rot_nb``:
     an initial attitude stack overriding ``cfg.initial_rph_rad`` without a window (or None).
@@ -38,20 +38,20 @@ def initial_attitude(cfg, window, runs, initial_rot_nb):
     sd = list(cfg.initial_attitude_sd_rad)
     heading_known = True
     if window is None:
-        rot_nb = (_rot_from_rph(cfg.initial_rph_rad, runs)
-                  if initial_rot_nb is None else initial_rot_nb)
+        C_nb = (_C_from_rph(cfg.initial_rph_rad, runs) if initial_rot_nb is None
+                else initial_rot_nb.as_matrix().reshape(-1, 3, 3))
     elif cfg.initial_rph_rad is not None:
-        rot_nb = window.level(cfg.initial_rph_rad[2])
+        C_nb = window.level_dcm(cfg.initial_rph_rad[2])
     elif window.heading_sd <= cfg.heading_resolvable_sd_rad:
-        rot_nb = window.attitude()
+        C_nb = window.attitude_dcm()
         # The window's own honest sigma (its data are not filtered again); ``paper``
         # keeps at least eq. 35's prior, as before the zero-rate work.
         sd[2] = (window.heading_sd if cfg.coarse_prior == 'window'
                  else max(sd[2], window.heading_sd))
     else:
-        rot_nb = window.level(0.0)
+        C_nb = window.level_dcm(0.0)
         heading_known = False
-    return rot_nb, dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd)), heading_known
+    return C_nb, dataclasses.replace(cfg, initial_attitude_sd_rad=tuple(sd)), heading_known
 
 
 def correlate_window_heading(fine_filter, cfg, window):
@@ -79,16 +79,16 @@ def correlate_window_heading(fine_filter, cfg, window):
     fine_filter.P = P
 
 
-def prime_zero_rate(fine_filter, cfg, window, rot_nb):
+def prime_zero_rate(fine_filter, cfg, window, C_nb):
     """Prime the filter's zero-rate estimator with a still coarse window's gyro scatter."""
     if window is not None and cfg.zero_rate == 'auto' and not window.angular_motion:
         # The coarse window's gyro scatter is the first evidence of the body's stillness.
         dt_s = window.duration_s / max(window.t_ns.size - 1, 1)
         fine_filter.zero_rate_estimator.prime(zero_rate.window_increments_n(
-            rot_nb.as_matrix().reshape(-1, 3, 3), window.omega_ib_b[:, 1:], dt_s,
+            np.reshape(C_nb, (-1, 3, 3)), window.omega_ib_b[:, 1:], dt_s,
             cfg.filter_period_s))
 
 
-def _rot_from_rph(rph_rad, runs):
+def _C_from_rph(rph_rad, runs):
     rph = np.broadcast_to(np.asarray(rph_rad, dtype=float), (runs, 3))
-    return frames.rot_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])
+    return frames.C_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])

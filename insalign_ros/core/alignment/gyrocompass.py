@@ -27,12 +27,15 @@ bias twice (tactical: 4.2 deg reported where the error is 4.7 deg).
 
 import dataclasses
 import math
+import typing
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment import coarse
-from insalign_ros.core.nav import earth, error_model, units
+from insalign_ros.core.nav import dcm, earth, error_model, units
+
+if typing.TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
 
 MOTION_RATIO = 4.0
 """Interval rates scattering more than this times the ARW's variance are angular motion (sway,
@@ -85,7 +88,7 @@ def joint_prior(f_b_mean, omega_ib_b_mean, duration_s, config) -> np.ndarray:
 
 def _coarse_jacobian(f, w, latitude_rad):
     """Return ``d phi / d (e_f, e_w)`` of coarse_align at the means, shape (runs, 3, 6)."""
-    C_est = coarse.coarse_align(f, w, latitude_rad).as_matrix().reshape(-1, 3, 3)
+    C_est = coarse.coarse_dcm(f, w, latitude_rad).reshape(-1, 3, 3)
     steps = (1e-4 * np.linalg.norm(f, axis=-1).mean() / units.G0,
              1e-3 * earth.OMEGA_IE * abs(math.cos(latitude_rad)))
     J = np.zeros((f.shape[0], 3, 6))
@@ -96,9 +99,9 @@ def _coarse_jacobian(f, w, latitude_rad):
             e = np.zeros((f.shape[0], 6))
             e[:, i] = sign * h
             # The truth is the alignment of the error-free means: measured minus error.
-            C_true = coarse.coarse_align(f - e[:, :3], w - e[:, 3:],
-                                         latitude_rad).as_matrix().reshape(-1, 3, 3)
-            phi.append(Rotation.from_matrix(C_true @ np.swapaxes(C_est, -1, -2)).as_rotvec())
+            C_true = coarse.coarse_dcm(f - e[:, :3], w - e[:, 3:],
+                                       latitude_rad).reshape(-1, 3, 3)
+            phi.append(dcm.rotvec_from_dcm(C_true @ np.swapaxes(C_est, -1, -2)))
         J[:, :, i] = (phi[0] - phi[1]) / (2.0 * h)
     return J
 
@@ -211,13 +214,20 @@ class GrowingGyrocompass:
         T = np.maximum(self.duration_s, 1e-9)[:, None]
         return self.dv_b / T, self.rotvec_b / T
 
-    def attitude(self) -> Rotation:
+    def attitude(self) -> 'Rotation':
         """Gyrocompass attitude FRD -> NED of every run (level north for runs without rest)."""
+        return coarse.coarse_align(*self._means_or_level_north(), self.config.latitude_rad)
+
+    def attitude_dcm(self):
+        """DCMs (runs, 3, 3) of :meth:`attitude`."""
+        return coarse.coarse_dcm(*self._means_or_level_north(), self.config.latitude_rad)
+
+    def _means_or_level_north(self):
         f, w = self.means()
         empty = self.duration_s <= 0.0
         f[empty] = (0.0, 0.0, -units.G0)
         w[empty] = earth.omega_ie_n(self.config.latitude_rad)
-        return coarse.coarse_align(f, w, self.config.latitude_rad)
+        return f, w
 
     def prior(self) -> np.ndarray:
         """
@@ -247,8 +257,7 @@ class GrowingGyrocompass:
             return sd
         f, w = self.means()
         P = self._prior(ok)
-        C_nb = coarse.coarse_align(f[ok], w[ok], self.config.latitude_rad).as_matrix().reshape(
-            -1, 3, 3)
+        C_nb = coarse.coarse_dcm(f[ok], w[ok], self.config.latitude_rad).reshape(-1, 3, 3)
         h = error_model.heading_jacobian(C_nb)
         sd[ok] = np.sqrt(np.einsum('ri,rij,rj->r', h, P[:, error_model.PHI, error_model.PHI], h))
         return sd

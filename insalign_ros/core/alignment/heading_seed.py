@@ -25,14 +25,13 @@ new filter sees only later data, so nothing is counted twice: the past is all in
 import dataclasses
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment import coarse
 from insalign_ros.core.alignment.gyrocompass import GrowingGyrocompass
 from insalign_ros.core.alignment.two_position import SEED_SD_RAD, TwoPosition
 from insalign_ros.core.ekf import N_STATES
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
-from insalign_ros.core.nav import error_model, frames
+from insalign_ros.core.nav import dcm, error_model, frames
 
 
 class HeadingSeed:
@@ -91,8 +90,8 @@ class HeadingSeed:
             return None
         # The INS frame is NED turned by alpha about the vertical: turn the attitude back.
         zero = np.zeros_like(alpha)
-        R = frames.rot_nb_from_rph(zero, zero, -alpha).as_matrix()
-        fresh = self._fresh(Rotation.from_matrix(R @ old.C_nb), sd_alpha)
+        R = frames.C_nb_from_rph(zero, zero, -alpha)
+        fresh = self._fresh(dcm.orthonormalize(R @ old.C_nb), sd_alpha)
         # Velocity, tilt and accelerometer bias go on as the old filter had them; heading and
         # gyro bias are the two-position solution's (phi_D = alpha_hat - alpha: the error of
         # the estimate of alpha, against the bias state's true-minus-estimate: minus).
@@ -119,20 +118,20 @@ class HeadingSeed:
 
     def _restart(self, old, heading_sd):
         g = self.gyrocompass
-        fresh = self._fresh(g.attitude(), heading_sd)
+        fresh = self._fresh(g.attitude_dcm(), heading_sd)
         self._set_prior(fresh, g.prior())
         self.seeded_at_s = float(g.duration_s.min())
         return fresh
 
-    def _fresh(self, rot_nb, heading_sd):
-        """Return a filter with the heading, at ``rot_nb``, its heading prior the worst run's."""
+    def _fresh(self, C_nb, heading_sd):
+        """Return a filter at ``C_nb`` (runs, 3, 3), its heading prior the worst run's."""
         sd = list(self.config.initial_attitude_sd_rad)
         sd[2] = float(np.max(heading_sd))
         # The zero-rate aid stays off here: it buys a bias-limited IMU nothing at one position
         # (tactical 600 s: 5.09 deg with it, 5.08 without) and after turns it made the heading
         # overconfident (four positions, 10 runs: RMS error/sigma 2.5 with it, 1.08 without).
         return FineAlignmentFilter(dataclasses.replace(
-            self.config, initial_attitude_sd_rad=tuple(sd), zero_rate='off'), rot_nb, True)
+            self.config, initial_attitude_sd_rad=tuple(sd), zero_rate='off'), C_nb, True)
 
     @staticmethod
     def _set_prior(fresh, P_paper):

@@ -21,7 +21,6 @@ offline alignment of long records pays for them only where they are used.
 import functools
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment.phase import Phase
 from insalign_ros.core.nav import error_model, frames
@@ -104,14 +103,15 @@ class Solution:
         self._turn_advice = value
 
     @functools.cached_property
-    def rot_nb(self) -> Rotation:
-        """Attitude FRD -> NED (a Rotation stack over runs)."""
+    def rot_nb(self):
+        """Attitude FRD -> NED (a ``Rotation`` stack over runs)."""
+        from scipy.spatial.transform import Rotation  # lazily: 0.2 s of start-up
         return Rotation.from_matrix(self.C_nb)
 
     @functools.cached_property
     def rph(self):
         """Roll, pitch, heading [rad], heading in [0, 2 pi), shape (runs, 3)."""
-        return np.stack(frames.rph_from_rot_nb(self.rot_nb), axis=-1)
+        return np.stack(frames.rph_from_C_nb(self.C_nb), axis=-1)
 
     @functools.cached_property
     def phi_cov_n(self):

@@ -21,9 +21,8 @@ orthonormal against round-off.
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.nav import rotvec
+from insalign_ros.core.nav import dcm, rotvec
 
 ORTHONORMALIZE_STEPS = 100
 """Feedbacks between two re-orthonormalizations of the DCMs."""
@@ -45,11 +44,11 @@ def correct_attitudes(phi, C_nb, C_lin):
     else:
         tilt = phi.copy()
         tilt[:, 2] = 0.0
-        both = Rotation.from_rotvec(np.concatenate([phi, tilt])).as_matrix()
+        both = dcm.from_rotvec(np.concatenate([phi, tilt]))
         C_phi, C_tilt = both[:runs], both[runs:]
     return C_phi @ C_nb, C_tilt @ C_lin
 
 
 def orthonormalize(C):
     """Return the nearest rotation matrices of a DCM stack (runs, 3, 3)."""
-    return Rotation.from_matrix(C).as_matrix()
+    return dcm.orthonormalize(C)

@@ -37,7 +37,6 @@ measurement row); its own public methods delegate to them. The strapdown update 
 import dataclasses
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf import discretization, heading_reference, process_noise
@@ -74,11 +73,13 @@ class StepResult:
 class FineAlignmentFilter:
     """Error-state EKF with ZUPT and optional known heading for ``runs`` alignments."""
 
-    def __init__(self, config: AlignmentConfig, rot_nb: Rotation, heading_known=True):
+    def __init__(self, config: AlignmentConfig, rot_nb, heading_known=True):
+        """Start at ``rot_nb``: a ``Rotation`` stack or a DCM stack (runs, 3, 3), FRD -> NED."""
         self.config = config.validate()
         # The attitude lives as a DCM stack in the hot loop (scipy Rotation objects cost
-        # ~20 us per operation); every exponential map still comes from Rotation.
-        self.C_nb = rot_nb.as_matrix().reshape(-1, 3, 3)
+        # ~20 us per operation, and importing scipy.spatial 0.2 s of start-up).
+        C_nb = rot_nb if isinstance(rot_nb, np.ndarray) else rot_nb.as_matrix()
+        self.C_nb = np.array(C_nb, dtype=float).reshape(-1, 3, 3)
         # F is linearized about the estimate without its heading corrections: a poorly known
         # heading (tactical: 5 deg) moves several mrad per update, and F taken at every new
         # estimate reads that wander as turns of the body and makes the horizontal biases
@@ -420,8 +421,9 @@ class FineAlignmentFilter:
 
     # -- outputs ------------------------------------------------------------------------
     @property
-    def rot_nb(self) -> Rotation:
-        """Attitude FRD -> NED of every run."""
+    def rot_nb(self):
+        """Attitude FRD -> NED of every run (a ``Rotation`` stack)."""
+        from scipy.spatial.transform import Rotation  # lazily: see __init__
         return Rotation.from_matrix(self.C_nb)
 
     @property

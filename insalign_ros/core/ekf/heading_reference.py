@@ -25,11 +25,10 @@ The state is the fine filter's (:mod:`insalign_ros.core.ekf`): ``x`` (runs, N_ST
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.config import HEADING_MODELS
 from insalign_ros.core.ekf import HEADING_REF, N_STATES
-from insalign_ros.core.nav import error_model, frames
+from insalign_ros.core.nav import dcm, error_model, frames
 
 _PHI_D = error_model.PHI_D
 _LINEAR_RANGE_RAD = np.radians(5.0)
@@ -134,7 +133,7 @@ def reset_heading(C_nb, v_n, x, P, runs, innovation_rad, sigma_rad, model):
     n_runs = C_nb.shape[0]
     rotvec = np.zeros((n_runs, 3))
     rotvec[runs, 2] = -innovation_rad[runs]
-    C_turn = Rotation.from_rotvec(rotvec).as_matrix()
+    C_turn = dcm.from_rotvec(rotvec)
     C_nb = C_turn @ C_nb
     T = np.broadcast_to(np.eye(N_STATES), P.shape).copy()
     T[:, error_model.DV, error_model.DV] = C_turn

@@ -21,10 +21,9 @@ the 3-vector maths is done on Python floats (:mod:`~insalign_ros.core.ekf.single
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.ekf import single_run
-from insalign_ros.core.nav import error_model, rotvec, strapdown
+from insalign_ros.core.nav import dcm, error_model, rotvec, strapdown
 
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
@@ -66,7 +65,7 @@ class Mechanization:
                                           omega_en_n, T)
         nav_rotation = self._nav_rotation(omega_en_n, T)
         if C_bb is None:  # once for both attitudes
-            C_bb = Rotation.from_rotvec(rotvec_b).as_matrix()
+            C_bb = dcm.from_rotvec(rotvec_b)
         omega_in_n = self._omega_ie_n + omega_en_n
         f.C_nb = strapdown.update_attitude(f.C_nb, rotvec_b, omega_in_n, T, C_bb,
                                            nav_rotation)
@@ -92,7 +91,7 @@ class Mechanization:
     def _earth_turn(self, T):
         """Return the DCM of ``-omega_ie T`` (cached per ``T``)."""
         if self._nav_cache is None or self._nav_cache[0] != T:
-            self._nav_cache = (T, Rotation.from_rotvec(-self._omega_ie_n * T).as_matrix())
+            self._nav_cache = (T, dcm.from_rotvec(-self._omega_ie_n * T))
         return self._nav_cache[1]
 
     def _nav_rotation(self, omega_en_n, T):

@@ -36,9 +36,8 @@ was a turn, its periods were motion and the offset goes back to what it was.
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.nav import earth, units
+from insalign_ros.core.nav import dcm, earth, units
 from insalign_ros.core.nav.frames import flu_from_frd
 from insalign_ros.core.nav.rotvec import rotvec_to_dcm
 
@@ -235,7 +234,7 @@ class RateOffset:
             self.drift_b = self.drift_b + np.where(rest[:, None], gain * residual, 0.0)
         if self.runs == 1:  # scipy's bits on floats, without its per-call cost
             return rotvec, np.array([rotvec_to_dcm(*rotvec[0].tolist())])
-        return rotvec, Rotation.from_rotvec(rotvec).as_matrix()
+        return rotvec, dcm.from_rotvec(rotvec)
 
     @property
     def total_b(self) -> np.ndarray:

@@ -53,9 +53,8 @@ the magnitude test).
 import dataclasses
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.nav import earth, quantiles, strapdown
+from insalign_ros.core.nav import dcm, earth, quantiles, strapdown
 
 SUB_WINDOWS = 10
 """Sub-windows per window for the rotation test (0.1 s at a 1 s filter period)."""
@@ -209,7 +208,7 @@ class StationarityDetector:
                 omega_ib_b.reshape(shape[0], -1, 3), f_b.reshape(shape[0], -1, 3),
                 dt.reshape(-1), starts)
             dv_b = dv
-            C_bb = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(
+            C_bb = dcm.from_rotvec(rotvec.reshape(-1, 3)).reshape(
                 rotvec.shape + (3,))
         else:
             dv_b, C_bb = increments

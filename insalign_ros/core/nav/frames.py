@@ -27,8 +27,11 @@ Heading is the compass bearing of the body x axis (clockwise from true north); E
 counter-clockwise from east: yaw_enu = pi/2 - heading.
 """
 
+import functools
+
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from insalign_ros.core.nav import dcm
 
 C_ENU_NED = np.array([[0.0, 1.0, 0.0],
                       [1.0, 0.0, 0.0],
@@ -38,8 +41,15 @@ C_ENU_NED = np.array([[0.0, 1.0, 0.0],
 C_FRD_FLU = np.diag([1.0, -1.0, -1.0])
 """DCM taking FLU body vectors to FRD (and FRD to FLU)."""
 
-_ROT_ENU_NED = Rotation.from_matrix(C_ENU_NED)
-_ROT_FRD_FLU = Rotation.from_matrix(C_FRD_FLU)
+_Q_ENU_NED = dcm.quat_from_dcm(C_ENU_NED)
+_Q_FRD_FLU = dcm.quat_from_dcm(C_FRD_FLU)
+
+
+@functools.lru_cache(maxsize=1)
+def _rotations():
+    """``Rotation`` of C_ENU_NED and C_FRD_FLU (scipy.spatial imported on first use only)."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_matrix(C_ENU_NED), Rotation.from_matrix(C_FRD_FLU)
 
 
 def wrap_to_pi(angle_rad):
@@ -52,13 +62,37 @@ def wrap_to_2pi(angle_rad):
     return np.asarray(angle_rad) % (2.0 * np.pi)
 
 
-def rot_nb_from_rph(roll_rad, pitch_rad, heading_rad) -> Rotation:
+def rot_nb_from_rph(roll_rad, pitch_rad, heading_rad):
     """Rotation FRD body -> NED from aerospace roll, pitch, heading [rad] (scalars or arrays)."""
+    from scipy.spatial.transform import Rotation  # lazily: 0.2 s of start-up
     angles = np.stack(np.broadcast_arrays(heading_rad, pitch_rad, roll_rad), axis=-1)
     return Rotation.from_euler('ZYX', angles)
 
 
-def rph_from_rot_nb(rot_nb: Rotation):
+def C_nb_from_rph(roll_rad, pitch_rad, heading_rad):
+    """DCM(s) (..., 3, 3) of :func:`rot_nb_from_rph`: ``Rz(heading) Ry(pitch) Rx(roll)``."""
+    h, p, r = (np.asarray(a, dtype=float) for a in np.broadcast_arrays(
+        heading_rad, pitch_rad, roll_rad))
+    zero = np.zeros_like(h)
+    axis = [np.stack([np.sin(a / 2) if i == k else zero for i in range(3)] + [np.cos(a / 2)],
+                     axis=-1) for k, a in ((2, h), (1, p), (0, r))]
+    return dcm.from_quat(dcm.quat_multiply(dcm.quat_multiply(axis[0], axis[1]), axis[2]))
+
+
+def rph_from_C_nb(C_nb):
+    """
+    Aerospace roll, pitch, heading [rad] of DCMs FRD body -> NED (..., 3, 3).
+
+    The angles of :func:`rph_from_rot_nb` from the DCM's elements (the same to round-off away
+    from pitch +-90 deg): roll in [-pi, pi], pitch in [-pi/2, pi/2], heading in [0, 2 pi).
+    """
+    C = np.asarray(C_nb, dtype=float)
+    roll = np.arctan2(C[..., 2, 1], C[..., 2, 2])
+    pitch = np.arctan2(-C[..., 2, 0], np.hypot(C[..., 2, 1], C[..., 2, 2]))
+    return roll, pitch, wrap_to_2pi(np.arctan2(C[..., 1, 0], C[..., 0, 0]))
+
+
+def rph_from_rot_nb(rot_nb):
     """
     Aerospace roll, pitch, heading [rad] of a rotation FRD body -> NED.
 
@@ -72,7 +106,7 @@ def rph_from_rot_nb(rot_nb: Rotation):
     return roll, pitch, wrap_to_2pi(heading)
 
 
-def heading_from_rot_nb(rot_nb: Rotation):
+def heading_from_rot_nb(rot_nb):
     """Heading of the body x axis [rad] in [-pi, pi), well defined for any tilt below 90 deg."""
     C_nb = rot_nb.as_matrix()
     return np.arctan2(C_nb[..., 1, 0], C_nb[..., 0, 0])
@@ -108,19 +142,27 @@ def ned_from_enu(v_enu):
     return np.asarray(v_enu) @ C_ENU_NED.T
 
 
-def rot_enu_flu_from_rot_nb(rot_nb: Rotation) -> Rotation:
+def rot_enu_flu_from_rot_nb(rot_nb):
     """REP-145 orientation (FLU sensor w.r.t. ENU world) from the core's FRD -> NED rotation."""
-    return _ROT_ENU_NED * rot_nb * _ROT_FRD_FLU
+    enu_ned, frd_flu = _rotations()
+    return enu_ned * rot_nb * frd_flu
 
 
-def rot_nb_from_rot_enu_flu(rot_enu_flu: Rotation) -> Rotation:
+def quat_enu_flu_from_C_nb(C_nb):
+    """Quaternions (..., 4) (x, y, z, w) of :func:`rot_enu_flu_from_rot_nb` from DCMs."""
+    return dcm.quat_multiply(dcm.quat_multiply(_Q_ENU_NED, dcm.quat_from_dcm(C_nb)),
+                             _Q_FRD_FLU)
+
+
+def rot_nb_from_rot_enu_flu(rot_enu_flu):
     """Return the core's FRD -> NED rotation from a REP-145 orientation (FLU w.r.t. ENU)."""
-    return _ROT_ENU_NED * rot_enu_flu * _ROT_FRD_FLU
+    enu_ned, frd_flu = _rotations()
+    return enu_ned * rot_enu_flu * frd_flu
 
 
-def rot_ned_flu_from_rot_nb(rot_nb: Rotation) -> Rotation:
+def rot_ned_flu_from_rot_nb(rot_nb):
     """Orientation of the FLU sensor frame w.r.t. NED (world_frame: ned output)."""
-    return rot_nb * _ROT_FRD_FLU
+    return rot_nb * _rotations()[1]
 
 
 def cov_enu_from_ned(P_ned):

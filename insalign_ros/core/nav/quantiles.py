@@ -17,22 +17,57 @@ Chi-square and normal quantiles from ``scipy.special``, without importing ``scip
 ``scipy.stats`` costs about 0.5 s to import on this machine, more than the rest of
 ``insalign align``'s start-up; these are the very expressions its ``chi2.ppf``,
 ``chi2.isf`` and ``norm.ppf`` evaluate (scipy 1.17 ``_continuous_distns``), so the results
-are bit-identical (pinned by ``test/core/test_quantiles.py``).
+are bit-identical (pinned by ``test/core/test_quantiles.py``). The values a default alignment
+asks for come from :mod:`~insalign_ros.core.nav.quantile_table` (scipy's, cached): only other
+arguments import ``scipy.special`` (0.24 s), on first use.
 """
 
-from scipy import special
+import numpy as np
+
+from insalign_ros.core.nav import quantile_table
+
+
+def _special():
+    from scipy import special  # lazily: 0.24 s of start-up, see the module docstring
+    return special
+
+
+def _cached_ppf(p, dof):
+    """Return the cached ``chi2.ppf(p, dof)`` (float) or None."""
+    entry = quantile_table.CHI2_PPF.get(p)
+    if entry is None or dof != int(dof):
+        return None
+    first, step, values = entry
+    index, rest = divmod(int(dof) - first, step)
+    return values[index] if rest == 0 and 0 <= index < len(values) else None
 
 
 def chi2_ppf(p, dof):
     """Return the ``p`` quantile of a chi-square with ``dof`` degrees of freedom."""
-    return 2.0 * special.gammaincinv(dof / 2, p)
+    if np.ndim(p) == 0 and np.ndim(dof) == 0:
+        cached = _cached_ppf(float(p), dof)
+        if cached is not None:
+            return np.float64(cached)
+    elif np.ndim(p) == 1 and np.ndim(dof) == 0:
+        cached = [_cached_ppf(float(q), dof) for q in p]
+        if None not in cached:
+            return np.array(cached)
+    return 2.0 * _special().gammaincinv(dof / 2, p)
 
 
 def chi2_isf(p, dof):
     """Return the value a chi-square with ``dof`` degrees of freedom exceeds with chance ``p``."""
-    return special.chdtri(dof, p)
+    if np.ndim(p) == 0 and np.ndim(dof) == 0:
+        cached = quantile_table.CHI2_ISF.get((float(p), dof))
+        if cached is not None:
+            return np.float64(cached)
+    return _special().chdtri(dof, p)
 
 
 def norm_ppf(p):
     """Return the ``p`` quantile of the standard normal distribution."""
-    return special.ndtri(p)
+    if np.ndim(p) == 0:
+        cached = quantile_table.NORM_PPF.get(float(p))
+        if cached is not None:
+            return np.float64(cached)
+    return _special().ndtri(p)

@@ -22,9 +22,8 @@ interval this is the plain per-sample integration, which the tests compare again
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from insalign_ros.core.nav import earth
+from insalign_ros.core.nav import dcm, earth
 
 
 def segment_increments(omega_ib_b, f_b, dt_s, starts):
@@ -124,16 +123,15 @@ def update_attitude(C_nb, rotvec_b, omega_in_n, duration_s, C_bb=None, C_nn=None
     ``rotvec_b`` is the body rotation over the interval [rad], ``omega_in_n`` the turn rate of
     NED w.r.t. inertial space (Earth plus transport rate) [rad/s]. ``C_bb`` and ``C_nn``, the
     exponential maps of ``rotvec_b`` and ``-omega_in_n T``, may be passed in when the caller
-    has them (the aligner computes every interval's ``C_bb`` in one ``Rotation`` call);
-    otherwise both come from one ``Rotation.from_rotvec`` call.
+    has them (the aligner computes every interval's ``C_bb`` in one call);
+    otherwise both come from one ``dcm.from_rotvec`` call.
     """
     shape = np.shape(C_nb)
     if C_bb is None or C_nn is None:
         rotvec_b = np.asarray(rotvec_b, dtype=float)
         zeta_n = np.broadcast_to(np.asarray(omega_in_n) * np.asarray(duration_s)[..., None],
                                  rotvec_b.shape)
-        both = Rotation.from_rotvec(np.concatenate([-zeta_n.reshape(-1, 3),
-                                                    rotvec_b.reshape(-1, 3)])).as_matrix()
+        both = dcm.from_rotvec(np.concatenate([-zeta_n.reshape(-1, 3), rotvec_b.reshape(-1, 3)]))
         half = both.shape[0] // 2
         C_nn = both[:half] if C_nn is None else C_nn
         C_bb = both[half:] if C_bb is None else C_bb
@@ -182,4 +180,4 @@ def propagate_attitude(C_nb, omega_ib_b, dt_s, omega_ie_n):
     """
     C_nb = np.asarray(C_nb, dtype=float)
     omega_nb_b = np.asarray(omega_ib_b, dtype=float) - C_nb.T @ np.asarray(omega_ie_n)
-    return C_nb @ Rotation.from_rotvec(omega_nb_b * float(dt_s)).as_matrix()
+    return C_nb @ dcm.from_rotvec(omega_nb_b * float(dt_s))
