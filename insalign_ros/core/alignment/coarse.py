@@ -108,6 +108,11 @@ def tilt_floor(accel_bias_sd, latitude_rad, height_m=0.0) -> float:
 
 
 def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> 'Rotation':
+    """Return :func:`inertial_frame_dcm` as a ``Rotation`` (one per run)."""
+    return _rotation(inertial_frame_dcm(omega_ib_b, f_b, dt_s, latitude_rad, block))
+
+
+def inertial_frame_dcm(omega_ib_b, f_b, dt_s, latitude_rad, block=10):
     """
     Coarse alignment in inertial frames (PSINS ``aligni0``), robust to sway and vibration.
 
@@ -132,8 +137,8 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> 'Rota
 
     Returns
     -------
-    Rotation
-        FRD -> NED attitude at the end of the window (one per run).
+    ndarray, shape ([runs,] 3, 3)
+        FRD -> NED attitude (DCM, orthonormalized) at the end of the window.
 
     """
     omega_ib_b = np.asarray(omega_ib_b, dtype=float)
@@ -159,7 +164,7 @@ def inertial_frame_align(omega_ib_b, f_b, dt_s, latitude_rad, block=10) -> 'Rota
     C_n0b0 = M_n @ np.swapaxes(M_b, -1, -2)
     C_nn0 = dcm.from_rotvec(earth.omega_ie_n(latitude_rad) * t[-1]).T
     C_nb = C_nn0 @ C_n0b0 @ C_b0b
-    return _rotation(C_nb.reshape(lead + (3, 3)) if lead else C_nb[0])
+    return dcm.orthonormalize(C_nb.reshape(lead + (3, 3)) if lead else C_nb[0])
 
 
 def _gravity_integral_n0(latitude_rad, t_s):
@@ -318,17 +323,15 @@ class CoarseWindow:
 
     def attitude(self) -> 'Rotation':
         """Attitude FRD -> NED at the last sample of the window, one per run."""
-        if not self.angular_motion:
-            return coarse_align(self.f_mean, self.omega_mean, self.config.latitude_rad)
-        dt = np.diff(self.t_ns, prepend=self.t_ns[0]) * 1e-9
-        dt[0] = self.duration_s / max(self.t_ns.size - 1, 1)
-        return inertial_frame_align(self.omega_ib_b, self.f_b, dt, self.config.latitude_rad)
+        return _rotation(self.attitude_dcm())
 
     def attitude_dcm(self):
-        """DCMs (runs, 3, 3) of :meth:`attitude` (scipy only with angular motion)."""
+        """DCMs (runs, 3, 3) of :meth:`attitude`."""
         if not self.angular_motion:
             return coarse_dcm(self.f_mean, self.omega_mean, self.config.latitude_rad)
-        return self.attitude().as_matrix()
+        dt = np.diff(self.t_ns, prepend=self.t_ns[0]) * 1e-9
+        dt[0] = self.duration_s / max(self.t_ns.size - 1, 1)
+        return inertial_frame_dcm(self.omega_ib_b, self.f_b, dt, self.config.latitude_rad)
 
     def level(self, heading_rad) -> 'Rotation':
         """Roll and pitch from the mean gravity direction, with a given heading [rad]."""

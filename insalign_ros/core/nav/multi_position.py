@@ -76,7 +76,7 @@ def sequence(headings_deg, rest_s, turn_s=0.0):
 
 def _level(heading_rad):
     """C_nb FRD -> NED of a level body at a heading [rad], shape (3, 3)."""
-    return frames.rot_nb_from_rph(0.0, 0.0, heading_rad).as_matrix()
+    return frames.C_nb_from_rph(0.0, 0.0, heading_rad)
 
 
 def sequence_observability(rests, latitude_rad, height_m=0.0,

@@ -34,12 +34,7 @@ def _special():
 
 def _cached_ppf(p, dof):
     """Return the cached ``chi2.ppf(p, dof)`` (float) or None."""
-    entry = quantile_table.CHI2_PPF.get(p)
-    if entry is None or dof != int(dof):
-        return None
-    first, step, values = entry
-    index, rest = divmod(int(dof) - first, step)
-    return values[index] if rest == 0 and 0 <= index < len(values) else None
+    return quantile_table.CHI2_PPF.get((p, float(dof)))
 
 
 def chi2_ppf(p, dof):

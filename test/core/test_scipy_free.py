@@ -1,0 +1,158 @@
+# Copyright 2026 insalign_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+What replaces scipy in ``insalign align`` (issue 16, start-up) gives scipy's results.
+
+Rotation formulas (``nav/dcm.py``, ``frames``), the matrix exponential (``nav/matrix_exp.py``),
+the cached quantiles (``nav/quantile_table.py``) and the spectral floor's dilation, each against
+the scipy function it stands for, on seeded random inputs.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import linalg, ndimage, special
+from scipy.spatial.transform import Rotation
+
+from insalign_ros.core.ekf.discretization import Discretizer
+from insalign_ros.core.ekf.process_noise import ProcessNoise
+from insalign_ros.core.nav import dcm, earth, frames, kalman, quantile_table, quantiles
+from insalign_ros.core.nav.matrix_exp import expm
+from insalign_ros.core.noise.spectral_floor import _dilate
+
+RNG_SEED = 16
+
+
+def _rotvecs(rng):
+    """Rotation vectors from 0 through 1e-5 rad (the series branch) to near pi."""
+    v = np.concatenate([rng.normal(size=(300, 3)) * s for s in (1e-5, 3e-4, 0.3, 1.5)])
+    v[0] = 0.0
+    v[1] = [math.pi - 1e-9, 0.0, 0.0]
+    return v
+
+
+def test_rotvec_and_quaternion_formulas_are_scipys_bit_for_bit():
+    rng = np.random.default_rng(RNG_SEED)
+    v = _rotvecs(rng)
+    C = Rotation.from_rotvec(v).as_matrix()
+    assert np.array_equal(dcm.from_rotvec(v), C)
+    assert np.array_equal(dcm.quat_from_dcm(C), Rotation.from_matrix(C).as_quat())
+    assert np.array_equal(dcm.rotvec_from_dcm(C), Rotation.from_matrix(C).as_rotvec())
+    skewed = C + rng.normal(size=C.shape) * 1e-9  # not orthogonal to 1e-12: projected
+    assert np.array_equal(dcm.orthonormalize(skewed), Rotation.from_matrix(skewed).as_matrix())
+    assert dcm.from_rotvec(v[5]).shape == (3, 3)
+    with pytest.raises(ValueError, match='determinant'):
+        dcm.quat_from_dcm(-np.eye(3))
+
+
+def test_quaternion_product_is_scipys_composition():
+    rng = np.random.default_rng(RNG_SEED)
+    p, q = Rotation.from_rotvec(_rotvecs(rng)), Rotation.from_rotvec(_rotvecs(rng))
+    np.testing.assert_allclose(dcm.quat_multiply(p.as_quat(), q.as_quat()), (p * q).as_quat(),
+                               rtol=0, atol=1e-15)
+
+
+def test_attitude_angles_and_ros_quaternion_are_those_of_rotation():
+    rng = np.random.default_rng(RNG_SEED)
+    rph = np.column_stack([rng.uniform(-math.pi, math.pi, 500), rng.uniform(-1.5, 1.5, 500),
+                           rng.uniform(0.0, 2 * math.pi, 500)])
+    C = frames.C_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])
+    rot = frames.rot_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])
+    np.testing.assert_allclose(C, rot.as_matrix(), rtol=0, atol=1e-15)
+    ours, theirs = np.stack(frames.rph_from_C_nb(C), -1), np.stack(frames.rph_from_rot_nb(rot), -1)
+    np.testing.assert_allclose(frames.wrap_to_pi(ours - theirs), 0.0, rtol=0, atol=1e-13)
+    # the report's quaternion: of Rotation.from_matrix(C_nb), sign included
+    np.testing.assert_allclose(frames.quat_enu_flu_from_C_nb(C), frames.rot_enu_flu_from_rot_nb(
+        Rotation.from_matrix(C)).as_quat(), rtol=0, atol=1e-15)
+    assert frames.C_nb_from_rph(0.1, 0.2, 0.3).shape == (3, 3)
+
+
+def _van_loan_matrices():
+    """Van Loan's M of the fine filter: paper, tactical and MEMS noise; 0.01 to 10 s."""
+    lat = math.radians(35.7)
+    disc = Discretizer(1, earth.gravity_n(lat, 0.0), lat, 0.0)
+    C = Rotation.from_rotvec([0.01, -0.02, 2.0]).as_matrix()[None]
+    F = disc.system_matrix(C)[0]
+    n = F.shape[0]
+    for arw, vrw in ((1.7e-5, 2.9e-8), (1e-3, 3e-6), (1e-2, 1e-4)):
+        Qc = ProcessNoise(arw, vrw, 1e-9, 1e-11).Qc
+        for T in (0.01, 1.0, 2.0, 10.0):
+            M = np.zeros((2 * n, 2 * n))
+            M[:n, :n], M[:n, n:], M[n:, n:] = -F * T, Qc * T, F.T * T
+            yield M
+
+
+def test_matrix_exponential_agrees_with_scipy_on_random_and_van_loan_matrices():
+    rng = np.random.default_rng(RNG_SEED)
+    cases = [rng.normal(size=(8, 8)) * s for s in (1e-3, 0.03, 0.1, 0.5, 1.0, 3.0, 10.0)]
+    for A in cases + list(_van_loan_matrices()):
+        ours, theirs = expm(A), linalg.expm(A)
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=2e-14 * np.abs(theirs).max())
+    D = np.diag([0.5, -1.0, 2.0])
+    assert np.array_equal(expm(D), linalg.expm(D))
+
+
+def test_van_loan_noise_agrees_with_scipys_exponential():
+    # Qd's blocks span ten decades (accelerometer to gyro-bias noise): compare each element
+    # with the geometric mean of its two variances.
+    for M in _van_loan_matrices():
+        n = M.shape[0] // 2
+        F, Qc, T = -M[:n, :n], M[:n, n:], 1.0
+        Phi, Qd = kalman.van_loan(F, Qc, T)
+        E = linalg.expm(M)
+        Phi_ref = E[n:, n:].T
+        Qd_ref = Phi_ref @ E[:n, n:]
+        Qd_ref = 0.5 * (Qd_ref + Qd_ref.T)
+        np.testing.assert_allclose(Phi, Phi_ref, rtol=0, atol=1e-14 * np.abs(Phi_ref).max())
+        scale = np.sqrt(np.outer(np.diag(Qd_ref), np.diag(Qd_ref)))
+        assert np.all(np.abs(Qd - Qd_ref) <= 1e-6 * scale + 1e-300)
+        np.testing.assert_allclose(np.diag(Qd), np.diag(Qd_ref), rtol=1e-9)
+
+
+def test_cached_quantiles_are_scipys_bit_for_bit():
+    for (p, dof), value in quantile_table.CHI2_ISF.items():
+        assert value == float(special.chdtri(dof, p)), (p, dof)
+        assert quantiles.chi2_isf(p, dof) == value
+    for (p, dof), value in quantile_table.CHI2_PPF.items():
+        assert value == float(2.0 * special.gammaincinv(dof / 2, p)), (p, dof)
+        assert quantiles.chi2_ppf(p, dof) == value
+    for p, value in quantile_table.NORM_PPF.items():
+        assert value == float(special.ndtri(p)), p
+    # the NIS monitor's two-sided pair, and a value outside the table (scipy's, uncached)
+    q = np.array([(1.0 - 0.999) / 2.0, (1.0 + 0.999) / 2.0])
+    assert np.array_equal(quantiles.chi2_ppf(q, 180), 2.0 * special.gammaincinv(90.0, q))
+    assert quantiles.chi2_ppf(0.3, 7.5) == 2.0 * special.gammaincinv(3.75, 0.3)
+
+
+def test_the_table_holds_what_its_generator_writes():
+    import importlib.util
+    import pathlib
+    path = pathlib.Path(__file__).resolve().parents[2] / 'tools' / 'make_quantile_table.py'
+    spec = importlib.util.spec_from_file_location('make_quantile_table', path)
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    isf, ppf, norm = tool.arguments()
+    assert sorted(quantile_table.CHI2_ISF) == sorted(isf)
+    assert sorted(quantile_table.CHI2_PPF) == sorted(ppf)
+    assert sorted(quantile_table.NORM_PPF) == sorted(norm)
+
+
+@pytest.mark.parametrize('bins', [1, 4, 9, 10, 57, 200])
+def test_line_dilation_is_ndimage_binary_dilation(bins):
+    rng = np.random.default_rng(RNG_SEED + bins)
+    for share in (0.01, 0.1, 0.5):
+        mask = rng.random((bins, 3)) < share
+        expected = ndimage.binary_dilation(mask, structure=np.ones((9, 1), dtype=bool))
+        assert np.array_equal(_dilate(mask, 4), expected)
