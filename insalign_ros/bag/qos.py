@@ -28,8 +28,6 @@ A profile recorded by ``ros2 bag record`` from a live publisher has ``history: u
 
 import re
 
-import yaml
-
 INFINITE_DURATION = {'sec': 9223372036, 'nsec': 854775807}  # RMW_DURATION_INFINITE
 
 HISTORY = ('system_default', 'keep_last', 'keep_all', 'unknown')
@@ -246,6 +244,7 @@ def resolve_qos(qos):
     if isinstance(qos, str):
         if not qos.strip():
             return '[]', []
+        import yaml  # lazily: 0.03 s of every bag reader's start-up, needed only here
         try:
             profiles = yaml.safe_load(qos)
         except yaml.YAMLError as err:

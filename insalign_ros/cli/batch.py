@@ -25,12 +25,10 @@ aligned).
 """
 
 import argparse
-import concurrent.futures
 import contextlib
 import glob
 import io
 import json
-import multiprocessing
 import os
 import sys
 
@@ -81,6 +79,8 @@ def _pool(jobs):
     # A fresh forkserver, not fork: the caller (pytest, a node) may hold rclpy/DDS threads.
     # One BLAS thread per worker: the pool already uses every core.
     os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+    import concurrent.futures  # lazily, with multiprocessing: a single bag never needs them
+    import multiprocessing
     context = multiprocessing.get_context('forkserver')
     context.set_forkserver_preload(['insalign_ros.cli.align'])
     return concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context)
@@ -109,6 +109,7 @@ def run(args) -> int:
             futures = None
             done = ((i, align_one(args, bag)) for i, bag in enumerate(bags))
         else:
+            import concurrent.futures
             pool = _pool(jobs)
             futures = {pool.submit(align_one, args, bag): i for i, bag in enumerate(bags)}
             done = ((futures[f], _result(f, bags[futures[f]]))
