@@ -19,8 +19,11 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SAMPLE_BAG = ROOT / 'bags' / 'paper_level_north_lat45.mcap'
+SWAY_BAG = ROOT / 'bags' / 'paper_sway_h250_lat60.mcap'
 HEAVY = ('matplotlib', 'allantools', 'scipy.stats', 'scipy.signal', 'scipy.optimize',
          'scipy.interpolate', 'rclpy')
 """Packages no sub-command below may import: plotting, Allan deviation, statistics, ROS."""
@@ -59,12 +62,17 @@ def test_help_imports_no_sub_command_and_no_numpy():
         'insalign_ros.cli', 'insalign_ros.cli.main')] == []
 
 
-def test_align_imports_neither_plots_nor_statistics():
-    code, stdout, modules = _imports('align', SAMPLE_BAG, '--latitude-deg', 45, '--json')
+@pytest.mark.parametrize('bag, latitude, phase', [(SAMPLE_BAG, 45, 'aligned'),
+                                                   (SWAY_BAG, 60, 'fine')])
+def test_align_imports_neither_plots_nor_statistics_nor_scipy(bag, latitude, phase):
+    # scipy.linalg, .special, .spatial and .ndimage cost 0.39 s with their array-API layer
+    # (the 600-s bag's goal is 0.5 s): a default alignment uses none of them (the sway bag:
+    # the inertial-frame coarse alignment).
+    code, stdout, modules = _imports('align', bag, '--latitude-deg', latitude, '--json')
     assert code == 0
-    assert json.loads(stdout.splitlines()[-1])['phase'] == 'aligned'
+    assert json.loads(stdout.splitlines()[-1])['phase'] == phase
     assert 'insalign_ros.core.alignment.aligner' in modules  # the probe did align
-    for package in HEAVY:
+    for package in HEAVY + ('scipy', 'yaml', 'multiprocessing'):
         assert _loaded(modules, package) == [], package
 
 
