@@ -64,32 +64,41 @@ def segment_increments(omega_ib_b, f_b, dt_s, starts):
     """
     dt = np.asarray(dt_s, dtype=float)
     starts = np.asarray(starts)
-    dtheta = omega_ib_b * dt[:, None]
-    dv = f_b * dt[:, None]
     counts = np.diff(np.append(starts, dt.shape[0]))
-    alpha_prev = _exclusive_segment_sum(dtheta, starts, counts)
-    phi_prev = alpha_prev + _exclusive_segment_sum(0.5 * cross(alpha_prev, dtheta), starts,
-                                                   counts)
-    rot_terms = (dtheta + 0.5 * cross(phi_prev, dtheta)
-                 + (cross(phi_prev, cross(phi_prev, dtheta))
-                    + cross(dtheta, cross(dtheta, phi_prev))) / 12.0)
-    theta_dv = cross(dtheta, dv)
-    w = dv + 0.5 * theta_dv + cross(dtheta, theta_dv) / 6.0
-    phi_w = cross(phi_prev, w)
-    dv_terms = w + phi_w + 0.5 * cross(phi_prev, phi_w)
-    return (np.add.reduceat(rot_terms, starts, axis=-2),
-            np.add.reduceat(dv_terms, starts, axis=-2), np.add.reduceat(dt, starts))
+    # Component by component on contiguous (runs, N) arrays: the same operations as on the
+    # (runs, N, 3) layout, without its stride-3 access (the aligner's largest per-sample cost).
+    dtheta = [np.ascontiguousarray(omega_ib_b[..., i]) * dt for i in range(3)]
+    dv = [np.ascontiguousarray(f_b[..., i]) * dt for i in range(3)]
+    alpha_prev = [_exclusive_segment_sum(c, starts, counts) for c in dtheta]
+    half = [0.5 * c for c in _cross3(alpha_prev, dtheta)]
+    phi_prev = [a + _exclusive_segment_sum(h, starts, counts) for a, h in zip(alpha_prev, half)]
+    first = _cross3(phi_prev, dtheta)
+    second = _cross3(phi_prev, first)
+    third = _cross3(dtheta, _cross3(dtheta, phi_prev))
+    rot_terms = [d + 0.5 * f + (s + t) / 12.0 for d, f, s, t in zip(dtheta, first, second, third)]
+    theta_dv = _cross3(dtheta, dv)
+    w = [d + 0.5 * t + c / 6.0 for d, t, c in zip(dv, theta_dv, _cross3(dtheta, theta_dv))]
+    phi_w = _cross3(phi_prev, w)
+    dv_terms = [x + p + 0.5 * q for x, p, q in zip(w, phi_w, _cross3(phi_prev, phi_w))]
+    return (np.stack([np.add.reduceat(c, starts, axis=-1) for c in rot_terms], axis=-1),
+            np.stack([np.add.reduceat(c, starts, axis=-1) for c in dv_terms], axis=-1),
+            np.add.reduceat(dt, starts))
 
 
 def _exclusive_segment_sum(values, starts, counts):
     """
-    Return the run sum of ``values`` along axis -2, shape of ``values``.
+    Return the run sum of ``values`` along the last axis, shape of ``values``.
 
     The sum restarts at each segment and excludes the current sample.
     """
-    cumulative = np.cumsum(values, axis=-2)
-    before_start = np.take(cumulative, starts, axis=-2) - np.take(values, starts, axis=-2)
-    return cumulative - values - np.repeat(before_start, counts, axis=-2)
+    cumulative = np.cumsum(values, axis=-1)
+    before_start = np.take(cumulative, starts, axis=-1) - np.take(values, starts, axis=-1)
+    return cumulative - values - np.repeat(before_start, counts, axis=-1)
+
+
+def _cross3(a, b):
+    """Cross product of vectors given as three component arrays each."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
 def cross(a, b):
