@@ -125,7 +125,7 @@ def expm(A):
     A = np.asarray(A, dtype=float)
     if A.shape == (1, 1):
         return np.exp(A)
-    if not np.any(A - np.diag(np.diagonal(A))):  # diagonal
+    if np.count_nonzero(A) == np.count_nonzero(np.diagonal(A)):  # diagonal
         return np.diag(np.exp(np.diagonal(A)))
     m, s, powers = _structure(A)
     U, V = _pade(m, powers)
