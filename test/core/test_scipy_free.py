@@ -52,6 +52,10 @@ def test_rotvec_and_quaternion_formulas_are_scipys_bit_for_bit():
     assert np.array_equal(dcm.rotvec_from_dcm(C), Rotation.from_matrix(C).as_rotvec())
     skewed = C + rng.normal(size=C.shape) * 1e-9  # not orthogonal to 1e-12: projected
     assert np.array_equal(dcm.orthonormalize(skewed), Rotation.from_matrix(skewed).as_matrix())
+    for one in list(C[::6]) + list(skewed[::6]):  # one matrix: the float path
+        assert np.array_equal(dcm.quat_from_dcm(one), Rotation.from_matrix(one).as_quat())
+        assert np.array_equal(dcm.quat_from_dcm(one[None]),
+                              Rotation.from_matrix(one[None]).as_quat())
     assert dcm.from_rotvec(v[5]).shape == (3, 3)
     with pytest.raises(ValueError, match='determinant'):
         dcm.quat_from_dcm(-np.eye(3))

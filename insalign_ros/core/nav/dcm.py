@@ -21,6 +21,8 @@ builds a ``Rotation`` only where an API returns one. Each is the algorithm scipy
 (``test/core/test_scipy_free.py``). Quaternions are (x, y, z, w), scalar last, as scipy's.
 """
 
+import math
+
 import numpy as np
 
 
@@ -60,33 +62,60 @@ def quat_from_dcm(C):
     as scipy does; a non-positive determinant raises ValueError.
     """
     C = np.array(C, dtype=float)
+    if C.size == 9:  # one matrix: floats (numpy calls on 3 x 3 cost more than the maths)
+        quat = _quat_one(C.reshape(3, 3).tolist())
+        if quat is not None:
+            return np.array(quat).reshape(C.shape[:-2] + (4,))
     if np.any(np.linalg.det(C) <= 0):
         raise ValueError('non-positive determinant: not a rotation matrix')
     gram = C @ np.swapaxes(C, -1, -2)
-    orthogonal = np.all(np.isclose(gram, np.eye(3), rtol=1e-5, atol=1e-12), axis=(-2, -1))
+    eye = np.eye(3)
+    orthogonal = np.all(np.abs(gram - eye) <= 1e-12 + 1e-5 * eye, axis=(-2, -1))  # isclose
     if not np.all(orthogonal):
         U, _, Vt = np.linalg.svd(C[~orthogonal])
         C[~orthogonal] = U @ Vt
-    trace = C[..., 0, 0] + C[..., 1, 1] + C[..., 2, 2]
-    decision = np.stack([C[..., 0, 0], C[..., 1, 1], C[..., 2, 2], trace], axis=-1)
-    choice = np.argmax(decision, axis=-1)
-    quat = np.empty(C.shape[:-2] + (4,))
-    for i in range(3):  # the largest diagonal element leads
-        j, k = (i + 1) % 3, (i + 2) % 3
-        sel = choice == i
-        quat[..., i] = np.where(sel, 1 - trace + 2 * C[..., i, i], 0.0)
-        quat[..., j] = np.where(sel, C[..., j, i] + C[..., i, j], 0.0)
-        quat[..., k] = np.where(sel, C[..., k, i] + C[..., i, k], 0.0)
-        quat[..., 3] = np.where(sel, C[..., k, j] - C[..., j, k], 0.0)
-        if i == 0:
-            first = quat.copy()
-        else:
-            first = np.where(sel[..., None], quat, first)
-    lead = choice == 3  # the trace leads
-    quat = np.where(lead[..., None], np.stack(
-        [C[..., 2, 1] - C[..., 1, 2], C[..., 0, 2] - C[..., 2, 0], C[..., 1, 0] - C[..., 0, 1],
-         1 + trace], axis=-1), first)
+    m = [[C[..., i, j] for j in range(3)] for i in range(3)]
+    trace = m[0][0] + m[1][1] + m[2][2]
+    # The four candidates; the largest of the diagonal and the trace leads (scipy's choice).
+    candidates = np.stack([
+        np.stack([1 - trace + 2 * m[0][0], m[1][0] + m[0][1], m[2][0] + m[0][2],
+                  m[2][1] - m[1][2]], axis=-1),
+        np.stack([m[0][1] + m[1][0], 1 - trace + 2 * m[1][1], m[2][1] + m[1][2],
+                  m[0][2] - m[2][0]], axis=-1),
+        np.stack([m[0][2] + m[2][0], m[1][2] + m[2][1], 1 - trace + 2 * m[2][2],
+                  m[1][0] - m[0][1]], axis=-1),
+        np.stack([m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1], 1 + trace],
+                 axis=-1)], axis=-2)
+    choice = np.argmax(np.stack([m[0][0], m[1][1], m[2][2], trace], axis=-1), axis=-1)
+    quat = np.take_along_axis(candidates, choice[..., None, None], axis=-2)[..., 0, :]
     return quat / np.sqrt(np.sum(quat * quat, axis=-1, keepdims=True))
+
+
+def _quat_one(m):
+    """The same for one matrix (nested lists), None unless orthogonal to 1e-12 and proper."""
+    for i in range(3):
+        for j in range(3):
+            g = m[i][0] * m[j][0] + m[i][1] * m[j][1] + m[i][2] * m[j][2]
+            if abs(g - (1.0 if i == j else 0.0)) > 1e-12 + (1e-5 if i == j else 0.0):
+                return None
+    det = (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+           - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+           + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+    if det <= 0.0:
+        return None
+    trace = m[0][0] + m[1][1] + m[2][2]
+    decision = [m[0][0], m[1][1], m[2][2], trace]
+    choice = decision.index(max(decision))  # the first of equal ones, as argmax
+    if choice == 0:
+        q = [1 - trace + 2 * m[0][0], m[1][0] + m[0][1], m[2][0] + m[0][2], m[2][1] - m[1][2]]
+    elif choice == 1:
+        q = [m[0][1] + m[1][0], 1 - trace + 2 * m[1][1], m[2][1] + m[1][2], m[0][2] - m[2][0]]
+    elif choice == 2:
+        q = [m[0][2] + m[2][0], m[1][2] + m[2][1], 1 - trace + 2 * m[2][2], m[1][0] - m[0][1]]
+    else:
+        q = [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1], 1 + trace]
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return [q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm]
 
 
 def orthonormalize(C):
