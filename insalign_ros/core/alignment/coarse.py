@@ -33,9 +33,9 @@ def _rotation(C):
 def _triad(primary, secondary):
     """Orthonormal triad (as matrix columns) from two non-parallel vectors, shape (..., 3, 3)."""
     t1 = primary / np.linalg.norm(primary, axis=-1, keepdims=True)
-    t2 = np.cross(primary, secondary)
+    t2 = strapdown.cross(primary, secondary)
     t2 = t2 / np.linalg.norm(t2, axis=-1, keepdims=True)
-    return np.stack([t1, t2, np.cross(t1, t2)], axis=-1)
+    return np.stack([t1, t2, strapdown.cross(t1, t2)], axis=-1)
 
 
 def _coarse_matrix(f_b_mean, omega_ib_b_mean, latitude_rad):

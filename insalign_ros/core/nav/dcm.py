@@ -45,13 +45,20 @@ def quat_from_rotvec(rotvec):
 
 def from_quat(quat):
     """DCM stack (..., 3, 3) of unit quaternions (..., 4) (``Rotation.as_matrix``)."""
-    x, y, z, w = np.moveaxis(np.asarray(quat, dtype=float), -1, 0)
+    quat = np.asarray(quat, dtype=float)
+    if quat.size == 4:  # one: the same operations on floats
+        x, y, z, w = quat.ravel().tolist()
+        return np.array(_rows(x, y, z, w)).reshape(quat.shape[:-1] + (3, 3))
+    x, y, z, w = np.moveaxis(quat, -1, 0)
+    return np.stack([np.stack(row, axis=-1) for row in _rows(x, y, z, w)], axis=-2)
+
+
+def _rows(x, y, z, w):
     x2, y2, z2, w2 = x * x, y * y, z * z, w * w
     xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
-    rows = [[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+    return [[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
             [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
             [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]]
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
 
 
 def quat_from_dcm(C):
