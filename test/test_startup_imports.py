@@ -62,8 +62,8 @@ def test_help_imports_no_sub_command_and_no_numpy():
         'insalign_ros.cli', 'insalign_ros.cli.main')] == []
 
 
-@pytest.mark.parametrize('bag, latitude, phase', [(SAMPLE_BAG, 45, 'aligned'),
-                                                   (SWAY_BAG, 60, 'fine')])
+@pytest.mark.parametrize('bag, latitude, phase',
+                         [(SAMPLE_BAG, 45, 'aligned'), (SWAY_BAG, 60, 'fine')])
 def test_align_imports_neither_plots_nor_statistics_nor_scipy(bag, latitude, phase):
     # scipy.linalg, .special, .spatial and .ndimage cost 0.39 s with their array-API layer
     # (the 600-s bag's goal is 0.5 s): a default alignment uses none of them (the sway bag:

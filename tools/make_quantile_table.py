@@ -79,7 +79,7 @@ def main():
     lines += _dict('CHI2_PPF', '``chi2.ppf`` by (p, dof): noise identification, bias '
                    'instability (one run), NIS windows.',
                    [(k, float(2.0 * special.gammaincinv(k[1] / 2, k[0]))) for k in ppf])
-    lines += _dict('NORM_PPF', '``norm.ppf`` by p: the noise identification\'s levels.',
+    lines += _dict('NORM_PPF', "``norm.ppf`` by p: the noise identification's levels.",
                    [(p, float(special.ndtri(p))) for p in norm])
     header = (OUT.parents[3] / 'tools' / 'license_header.txt').read_text()
     OUT.write_text(header + '\n'.join(lines).rstrip() + '\n')

@@ -57,7 +57,7 @@ def coarse_align(f_b_mean, omega_ib_b_mean, latitude_rad) -> 'Rotation':
 
 
 def coarse_dcm(f_b_mean, omega_ib_b_mean, latitude_rad):
-    """DCM(s) ([runs,] 3, 3) of :func:`coarse_align` (without scipy)."""
+    """Return the DCM(s) ([runs,] 3, 3) of :func:`coarse_align` (without scipy)."""
     return dcm.orthonormalize(_coarse_matrix(f_b_mean, omega_ib_b_mean, latitude_rad))
 
 
@@ -72,7 +72,7 @@ def level(f_b_mean, heading_rad) -> 'Rotation':
 
 
 def level_dcm(f_b_mean, heading_rad):
-    """DCM(s) ([runs,] 3, 3) of :func:`level` (without scipy)."""
+    """Return the DCM(s) ([runs,] 3, 3) of :func:`level` (without scipy)."""
     return frames.C_nb_from_rph(*_level_angles(f_b_mean), heading_rad)
 
 
@@ -326,7 +326,7 @@ class CoarseWindow:
         return _rotation(self.attitude_dcm())
 
     def attitude_dcm(self):
-        """DCMs (runs, 3, 3) of :meth:`attitude`."""
+        """Return the DCMs (runs, 3, 3) of :meth:`attitude`."""
         if not self.angular_motion:
             return coarse_dcm(self.f_mean, self.omega_mean, self.config.latitude_rad)
         dt = np.diff(self.t_ns, prepend=self.t_ns[0]) * 1e-9
@@ -338,5 +338,5 @@ class CoarseWindow:
         return level(self.f_mean, heading_rad)
 
     def level_dcm(self, heading_rad):
-        """DCMs (runs, 3, 3) of :meth:`level`."""
+        """Return the DCMs (runs, 3, 3) of :meth:`level`."""
         return level_dcm(self.f_mean, heading_rad)

@@ -219,7 +219,7 @@ class GrowingGyrocompass:
         return coarse.coarse_align(*self._means_or_level_north(), self.config.latitude_rad)
 
     def attitude_dcm(self):
-        """DCMs (runs, 3, 3) of :meth:`attitude`."""
+        """Return the DCMs (runs, 3, 3) of :meth:`attitude`."""
         return coarse.coarse_dcm(*self._means_or_level_north(), self.config.latitude_rad)
 
     def _means_or_level_north(self):

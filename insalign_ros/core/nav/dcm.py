@@ -27,12 +27,12 @@ import numpy as np
 
 
 def from_rotvec(rotvec):
-    """DCM stack (..., 3, 3) of rotation vectors (..., 3) [rad] (``Rotation.from_rotvec``)."""
+    """Return the DCMs (..., 3, 3) of rotation vectors (..., 3) [rad] (``from_rotvec``)."""
     return from_quat(quat_from_rotvec(rotvec))
 
 
 def quat_from_rotvec(rotvec):
-    """Unit quaternions (..., 4) of rotation vectors (..., 3) [rad]."""
+    """Return the unit quaternions (..., 4) of rotation vectors (..., 3) [rad]."""
     rotvec = np.asarray(rotvec, dtype=float)
     angle = np.sqrt(np.sum(rotvec * rotvec, axis=-1))
     angle2 = angle * angle
@@ -44,7 +44,7 @@ def quat_from_rotvec(rotvec):
 
 
 def from_quat(quat):
-    """DCM stack (..., 3, 3) of unit quaternions (..., 4) (``Rotation.as_matrix``)."""
+    """Return the DCMs (..., 3, 3) of unit quaternions (..., 4) (``Rotation.as_matrix``)."""
     quat = np.asarray(quat, dtype=float)
     if quat.size == 4:  # one: the same operations on floats
         x, y, z, w = quat.ravel().tolist()
@@ -63,7 +63,7 @@ def _rows(x, y, z, w):
 
 def quat_from_dcm(C):
     """
-    Unit quaternions (..., 4) of DCMs (..., 3, 3) (``Rotation.from_matrix``).
+    Return the unit quaternions (..., 4) of DCMs (..., 3, 3) (``Rotation.from_matrix``).
 
     A stack that is not orthogonal to 1e-12 is first projected on the nearest rotation (SVD),
     as scipy does; a non-positive determinant raises ValueError.
@@ -99,7 +99,7 @@ def quat_from_dcm(C):
 
 
 def _quat_one(m):
-    """The same for one matrix (nested lists), None unless orthogonal to 1e-12 and proper."""
+    """Return the same for one matrix (nested lists); None unless proper and orthogonal."""
     for i in range(3):
         for j in range(3):
             g = m[i][0] * m[j][0] + m[i][1] * m[j][1] + m[i][2] * m[j][2]
@@ -126,12 +126,12 @@ def _quat_one(m):
 
 
 def orthonormalize(C):
-    """Nearest rotations of a DCM stack (``Rotation.from_matrix(C).as_matrix()``)."""
+    """Return the nearest rotations of DCMs (``Rotation.from_matrix(C).as_matrix()``)."""
     return from_quat(quat_from_dcm(C))
 
 
 def rotvec_from_quat(quat):
-    """Rotation vectors (..., 3) [rad], angle in [0, pi], of unit quaternions (..., 4)."""
+    """Return the rotation vectors (..., 3) [rad], angle in [0, pi], of quaternions (..., 4)."""
     quat = np.asarray(quat, dtype=float)
     quat = np.where(quat[..., 3:] < 0, -quat, quat)
     norm = np.sqrt(np.sum(quat[..., :3] ** 2, axis=-1))
@@ -145,12 +145,12 @@ def rotvec_from_quat(quat):
 
 
 def rotvec_from_dcm(C):
-    """Rotation vectors (..., 3) [rad] of DCMs (..., 3, 3) (``as_rotvec`` of ``from_matrix``)."""
+    """Return the rotation vectors (..., 3) [rad] of DCMs (..., 3, 3) (``as_rotvec``)."""
     return rotvec_from_quat(quat_from_dcm(C))
 
 
 def quat_multiply(p, q):
-    """Quaternions of ``p * q`` (q applied first), (..., 4) each (``Rotation.__mul__``)."""
+    """Return the quaternions of ``p * q`` (q applied first), (..., 4) (``__mul__``)."""
     p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
     pv, pw, qv, qw = p[..., :3], p[..., 3:], q[..., :3], q[..., 3:]
     return np.concatenate([pw * qv + qw * pv + np.cross(pv, qv),

@@ -70,7 +70,7 @@ def rot_nb_from_rph(roll_rad, pitch_rad, heading_rad):
 
 
 def C_nb_from_rph(roll_rad, pitch_rad, heading_rad):
-    """DCM(s) (..., 3, 3) of :func:`rot_nb_from_rph`: ``Rz(heading) Ry(pitch) Rx(roll)``."""
+    """Return the DCM(s) (..., 3, 3) of :func:`rot_nb_from_rph`: ``Rz(h) Ry(p) Rx(r)``."""
     h, p, r = (np.asarray(a, dtype=float) for a in np.broadcast_arrays(
         heading_rad, pitch_rad, roll_rad))
     zero = np.zeros_like(h)
@@ -149,7 +149,7 @@ def rot_enu_flu_from_rot_nb(rot_nb):
 
 
 def quat_enu_flu_from_C_nb(C_nb):
-    """Quaternions (..., 4) (x, y, z, w) of :func:`rot_enu_flu_from_rot_nb` from DCMs."""
+    """Return the quaternions (x, y, z, w) of :func:`rot_enu_flu_from_rot_nb` from DCMs."""
     return dcm.quat_multiply(dcm.quat_multiply(_Q_ENU_NED, dcm.quat_from_dcm(C_nb)),
                              _Q_FRD_FLU)
 
