@@ -14,70 +14,30 @@
 """
 ament_flake8 over the package, with the one flake8 configuration: setup.cfg.
 
-flake8 checks each file on its own, so a file found clean is not checked again while its
-bytes, the configuration and the linters' versions are the same: the keys of the clean files
-are kept in pytest's cache (``pytest --cache-clear`` or ``-p no:cacheprovider`` checks all).
+A file found clean is not checked again while it and the linters are the same (linters.py).
 """
 
-import hashlib
-import importlib.metadata
 import os
 
 from ament_flake8.main import main_with_errors
-from linters import ROOT, SOURCES
+from linters import check_changed, linters_key, python_files, ROOT, SOURCES
 import pytest
 
 CACHE_KEY = 'insalign/flake8_clean'
-EXCLUDED_DIRS = {'.git', '.venv', 'build', 'install', 'log', '__pycache__'}
-"""setup.cfg's exclude; ament_flake8 also skips directories starting with '.' or '_'."""
 
 
-def python_files():
-    """Return the files flake8 reads in SOURCES (its *.py pattern and the excludes)."""
-    files = []
-    for source in SOURCES:
-        if os.path.isfile(source):
-            files.append(source)
-            continue
-        for dirpath, dirnames, filenames in os.walk(source):
-            dirnames[:] = sorted(d for d in dirnames
-                                 if d not in EXCLUDED_DIRS and d[0] not in '._')
-            files.extend(os.path.join(dirpath, f) for f in sorted(filenames)
-                         if f.endswith('.py'))
-    return files
-
-
-def _linters_key():
-    """Hash of the configuration and the versions of flake8 and its plugins."""
-    digest = hashlib.sha256((ROOT / 'setup.cfg').read_bytes())
-    for dist in sorted(importlib.metadata.distributions(),
-                       key=lambda d: d.metadata['Name'].lower()):
-        name = dist.metadata['Name'].lower()
-        if (name.startswith(('flake8', 'ament-flake8', 'ament_flake8', 'pep8', 'pydocstyle'))
-                or name in ('pycodestyle', 'pyflakes', 'mccabe')):
-            digest.update(f'{name}=={dist.version};'.encode())
-    return digest.hexdigest()
-
-
-def _file_key(linters_key, path):
-    with open(path, 'rb') as f:
-        return hashlib.sha256(linters_key.encode() + path.encode() + f.read()).hexdigest()
+def _flake8(paths):
+    rc, errors = main_with_errors(argv=['--config', str(ROOT / 'setup.cfg')] + paths)
+    assert rc == 0, \
+        'Found %d code style errors / warnings:\n' % len(errors) + '\n'.join(errors)
 
 
 @pytest.mark.flake8
 @pytest.mark.linter
 def test_flake8(request):
-    cache = getattr(request.config, 'cache', None)
-    linters_key = _linters_key()
-    keys = {path: _file_key(linters_key, path) for path in python_files()}
-    clean = set(cache.get(CACHE_KEY, [])) if cache is not None else set()
-    todo = [path for path, key in keys.items() if key not in clean]
-    if todo:
-        rc, errors = main_with_errors(argv=['--config', str(ROOT / 'setup.cfg')] + todo)
-        assert rc == 0, \
-            'Found %d code style errors / warnings:\n' % len(errors) + '\n'.join(errors)
-    if cache is not None:
-        cache.set(CACHE_KEY, sorted(keys.values()))
+    key = linters_key(('flake8', 'ament-flake8', 'ament_flake8', 'pep8', 'pydocstyle'),
+                      ('pycodestyle', 'pyflakes', 'mccabe'))
+    check_changed(request, CACHE_KEY, key, _flake8)
 
 
 def test_python_files_are_what_flake8_finds():
