@@ -135,9 +135,26 @@ class Harness:
         return future.result()
 
     def next_diagnostics(self, timeout_s=3.0):
+        """
+        Publish /diagnostics now and return what the tester received.
+
+        The node's 1-s wall-clock timer callback is called at once instead of waited for (its
+        period is seen across processes: test_fine_alignment_processes.py).
+        """
         count = len(self.diag)
+        self.node._on_tick()
         assert self.spin_until(lambda: len(self.diag) > count, timeout_s), 'no /diagnostics'
         return self.diag[-1]
+
+    def diagnostics_until(self, predicate, timeout_s):
+        """Publish /diagnostics every 50 ms until ``predicate(diag)`` holds; return it."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            diag = self.next_diagnostics()
+            if predicate(diag):
+                return diag
+            self.spin_until(lambda: False, 0.05)
+        raise AssertionError(f'diagnostics never matched; last: {self.diag[-1:]}')
 
     def close(self):
         self.executor.shutdown()
@@ -344,14 +361,16 @@ def test_every_bad_input_case_is_counted_and_survived(harness, monkeypatch):
 
 
 def test_repeated_rejections_and_no_data_are_errors(harness):
-    h = harness(no_data_timeout_s=1.5)
+    h = harness(no_data_timeout_s=0.5)
     msgs = ideal_imu(90.0, 50)
     for m in msgs[25:]:
         m.angular_velocity.z = math.nan
+    t_fed = time.monotonic()
     h.feed(msgs)
     diag = h.next_diagnostics()
     assert diag['input'].level == ERROR and 'repeated rejections' in diag['input'].message
-    assert h.spin_until(lambda: h.diag[-1]['input'].message.startswith('no IMU data'), 4.0)
+    h.diagnostics_until(lambda d: d['input'].message.startswith('no IMU data'), 4.0)
+    assert time.monotonic() - t_fed >= 0.5  # not before no_data_timeout_s of silence
     assert h.diag[-1]['input'].level == ERROR
     assert h.diag[-1]['alignment'].level == WARN  # not aligned
     assert h.diag[-1]['recorder'].level == OK and values(h.diag[-1]['recorder'])['state'] == 'off'
@@ -488,6 +507,8 @@ def test_unwritable_record_path_keeps_the_filter_running(harness, tmp_path):
 
 def test_disk_full_stops_recording_once(harness, tmp_path, monkeypatch):
     from insalign_ros.bag import writer as writer_module
+    from insalign_ros.node import recorder as recorder_module
+    monkeypatch.setattr(recorder_module, 'FLUSH_PERIOD_S', 0.05)  # the next flush comes soon
     h = harness(record_path=str(tmp_path / 'full.mcap'))
     h.feed(ideal_imu(90.0, 150))
     errors = []
