@@ -46,11 +46,32 @@ def test_wrap_deg():
     assert demo.wrap_deg(180.0) == pytest.approx(180.0)
 
 
-@pytest.mark.skipif(importlib.util.find_spec(demo.NODE_MODULE) is None,
-                    reason='the fine_alignment node is not there yet')
+NEEDS_NODE = pytest.mark.skipif(importlib.util.find_spec(demo.NODE_MODULE) is None,
+                                reason='the fine_alignment node is not there yet')
+
+
+@NEEDS_NODE
+def test_quick_demo_of_60_s_case1_then_case2(tmp_path):
+    """
+    The demo's steps and checks on 60 s of simulated time (--quick: 120 s, the slow suite).
+
+    Case 1 gets the knock only (no drive): the wiring, the live lines, the service call, the
+    table within 4 sigma, the recorded bag and its picture are the same.
+    """
+    check_demo(tmp_path / 'demo.mcap', 60.0)
+
+
+@NEEDS_NODE
+@pytest.mark.slow
 def test_quick_demo_case1_then_case2(tmp_path):
-    bag = tmp_path / 'demo.mcap'
+    check_demo(tmp_path / 'demo.mcap', None)
+
+
+def check_demo(bag, duration_s):
+    """Run ``demo --quick`` (for ``duration_s`` [s] of simulated time if given) and check it."""
     cmd = [sys.executable, '-m', 'insalign_ros.tools.demo', '--quick', '--record', str(bag)]
+    if duration_s is not None:
+        cmd += ['--duration-s', f'{duration_s:g}']
     try:
         result = subprocess.run(cmd, env=ros_process.ros_environment(), capture_output=True,
                                 text=True, timeout=DEMO_TIMEOUT_S, cwd=str(ros_process.REPO))
@@ -64,7 +85,7 @@ def test_quick_demo_case1_then_case2(tmp_path):
         'case 2: calling /fine_alignment/set_heading heading_deg=137.05 sigma_deg=0.1')
     assert case1 < call < out.index('-> accepted:')
     lines = re.findall(r'^  t = +(\d+) s  (\w+) +(case \d)', out, re.M)
-    assert len(lines) >= 10
+    assert len(lines) >= (duration_s or 120.0) / demo.PRINT_EVERY_S - 2.0
     assert any(c == 'case 1' and p in ('FINE', 'ALIGNED') for _, p, c in lines)
     assert lines[-1][2] == 'case 2'
     assert 'exit codes imu_sim 0, fine_alignment 0' in out
