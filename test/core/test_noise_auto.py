@@ -175,28 +175,31 @@ def _check_study(result, level=0.95):
     assert np.all(result.max_ratio[:tested] <= 4.0), result
 
 
-# The default suite: 16 runs of 300 s per case (the slow suite: 50 of 600 s at the issue's 95 %).
+# The default suite: 16 runs of 150 s per case (the slow suite: 50 of 600 s at the issue's 95 %).
 # Sway is in the slow suite as a known failure (see there). The small version checks 18 ratios
 # at once, so at 95 % one fails by chance on about every other seed: it uses the 99 % band
 # (seed 11 at 95 % fails the sinusoidal case's heading, 1.39 > 1.34, and so do the simulator's
-# own figures given, 1.42).
+# own figures given, 1.42). At 150 s (issue 16; 300 s before) seed 11 gives RMS ratios
+# 0.77-1.10 (band 0.57-1.46) and at most 2.8 sigma in every default case.
 # The random-vibration case is slow (issue 16: 80 s, the longest of them); the default suite
 # keeps its identification (test_issue_table_reproduced_with_table1_then_honest_with_auto).
 # The 25 Hz case at 300 s was heading 1.59 (strict xfail) until the coarse window's means were
 # tapered: its 1001 samples hold 250.25 cycles, and the plain mean leaked 5e-6 rad/s of the
 # line's rate, coarse heading RMS(error/sigma) 4.5 (coarse.tapered_weights; now 1.09).
+_SLOW_SMALL_CASES = {'paper + random vibration'}
+"""The small cases in the slow suite, at their 300 s."""
 
 
-def _small_marks(case):
-    if case == 'paper + random vibration':
-        return [pytest.mark.slow]
-    return []
+def _small_case(case):
+    if case in _SLOW_SMALL_CASES:
+        return pytest.param(case, 300.0, marks=pytest.mark.slow)
+    return pytest.param(case, 150.0)
 
 
-@pytest.mark.parametrize('case', [pytest.param(c, marks=_small_marks(c))
-                                  for c in mismatch_study.CASES if 'sway' not in c])
-def test_mismatch_monte_carlo_small(case):
-    _check_study(mismatch_study.run_case(case, runs=16, duration_s=300.0, seed=11), 0.99)
+@pytest.mark.parametrize('case, duration_s', [_small_case(c) for c in mismatch_study.CASES
+                                              if 'sway' not in c])
+def test_mismatch_monte_carlo_small(case, duration_s):
+    _check_study(mismatch_study.run_case(case, runs=16, duration_s=duration_s, seed=11), 0.99)
 
 
 @pytest.mark.slow
