@@ -95,7 +95,8 @@ def test_sim_to_node_within_3_sigma_then_set_heading_case_2(graph, start_node):
     seen = watch(graph, node)
     diagnostics = []
     graph.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
-    status = wait_status(graph, seen, node, lambda s: s.elapsed_s >= 100.0, START_TIMEOUT_S)
+    # 60 s: SEED 2's worst attitude error offline is 1.1 sigma from 60 s on (100 s before)
+    status = wait_status(graph, seen, node, lambda s: s.elapsed_s >= 60.0, START_TIMEOUT_S)
     stamps = [d.header.stamp.sec for d in diagnostics
               if d.status and d.status[0].name.startswith(node.name)]
     assert stamps and 1_700_000_000 < stamps[-1] < 1_700_000_400  # node clock = sim time

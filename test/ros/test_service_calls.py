@@ -144,7 +144,7 @@ def test_not_found_one_line_exit_1(capsys, command):
 
 
 def test_no_answer_within_timeout_exits_1(capsys):
-    server = FakeAligner(delay_s=2.0)
+    server = FakeAligner(delay_s=1.0)  # twice the timeout; close() waits it out
     try:
         code, out, err = run_cli(capsys, 'set-heading', '1', '--node', server.fqn,
                                  '--timeout', '0.5')
