@@ -20,6 +20,7 @@ issue's checks). Every test pins the settings it depends on (grade figures, dete
 """
 
 import dataclasses
+import functools
 
 import motion_study as ms
 import numpy as np
@@ -37,9 +38,15 @@ CONFIG = dataclasses.replace(AlignmentConfig(latitude_rad=ms.L).with_sensor(ms.P
                              motion_reset_count=10, zupt_gate_nis=30.0, zero_rate='off')
 
 
+@functools.lru_cache(maxsize=2)
+def _undisturbed(runs, seed, rate_hz):
+    """The same runs at rest, shared by the scenarios of one seed (read only)."""
+    return ms.run('rest', runs, seed, 600.0, rate_hz, config=CONFIG)
+
+
 def check_kept(name, runs, rate_hz, seed):
     """Check one scenario at t = 300 s of 600 s as the issue says."""
-    undisturbed = ms.run('rest', runs, seed, 600.0, rate_hz, config=CONFIG)
+    undisturbed = _undisturbed(runs, seed, rate_hz)
     study = ms.run(name, runs, seed, 600.0, rate_hz, config=CONFIG)
     assert study.aligner.resets == 0 and undisturbed.aligner.resets == 0
     assert study.aligner.motion.events >= 1
@@ -209,8 +216,15 @@ def test_bulk_and_chunked_input_agree_through_a_motion_restart():
         np.testing.assert_allclose(a.P, b.P, rtol=1e-9, atol=1e-15)
 
 
+@pytest.fixture(scope='module')
+def rest_with_noise_auto():
+    """The undisturbed runs of test_noise_auto_leaves_the_motion_out, shared by its cases."""
+    return ms.run('rest', 6, 11, 600.0, 50.0,
+                  config=AlignmentConfig(latitude_rad=ms.L, noise_auto=True))
+
+
 @pytest.mark.parametrize('name', ['knock', 'drive'])
-def test_noise_auto_leaves_the_motion_out(name):
+def test_noise_auto_leaves_the_motion_out(name, rest_with_noise_auto):
     """
     Identify the noise from the rest only: a knock or a drive is motion, not noise.
 
@@ -221,7 +235,7 @@ def test_noise_auto_leaves_the_motion_out(name):
     turned body then looked like bias instability and the heading sigma reached 54 deg.
     """
     config = AlignmentConfig(latitude_rad=ms.L, noise_auto=True)
-    rest = ms.run('rest', 6, 11, 600.0, 50.0, config=config)
+    rest = rest_with_noise_auto
     moved = ms.run(name, 6, 11, 600.0, 50.0, config=config)
     identified = moved.solutions[-1].noise['noise_identified']
     assert identified['noise_class'] == 'paper'
