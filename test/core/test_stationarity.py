@@ -81,7 +81,9 @@ CASES = [(grade, None) for grade in imu_errors.GRADES] + [
 
 @pytest.mark.parametrize('grade, disturbances', CASES)
 def test_false_alarms_at_rest(grade, disturbances):
-    moving = moving_windows(imu_errors.GRADES[grade], 5, 600.0, 3, disturbances)
+    # 1500 windows (issue 16: 3000 before, 0 alarms in every case either way); the slow suite
+    # has 15000 of another seed.
+    moving = moving_windows(imu_errors.GRADES[grade], 5, 300.0, 3, disturbances)
     assert moving.sum() <= false_alarm_limit(moving.size)
 
 
