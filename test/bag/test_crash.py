@@ -86,7 +86,10 @@ def test_sigkill_leaves_a_readable_bag(tmp_path):
         while 'ready\n' not in lines and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         assert 'ready\n' in lines, proc.stderr.read() if proc.poll() is not None else 'timeout'
-        time.sleep(3.0)
+        # Killed once two periodic flushes are reported (~2 s; a fixed 3 s before).
+        while (len([line for line in lines if line.strip().isdigit() and int(line)]) < 2
+               and proc.poll() is None and time.monotonic() < deadline):
+            time.sleep(0.05)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=10)

@@ -40,7 +40,7 @@ CONFIG = dataclasses.replace(AlignmentConfig(latitude_rad=ms.L).with_sensor(ms.P
 
 @functools.lru_cache(maxsize=2)
 def _undisturbed(runs, seed, rate_hz):
-    """The same runs at rest, shared by the scenarios of one seed (read only)."""
+    """Return the same runs at rest, shared by the scenarios of one seed (read only)."""
     return ms.run('rest', runs, seed, 600.0, rate_hz, config=CONFIG)
 
 
@@ -218,7 +218,7 @@ def test_bulk_and_chunked_input_agree_through_a_motion_restart():
 
 @pytest.fixture(scope='module')
 def rest_with_noise_auto():
-    """The undisturbed runs of test_noise_auto_leaves_the_motion_out, shared by its cases."""
+    """Return the undisturbed runs of test_noise_auto_leaves_the_motion_out (both cases)."""
     return ms.run('rest', 6, 11, 600.0, 50.0,
                   config=AlignmentConfig(latitude_rad=ms.L, noise_auto=True))
 

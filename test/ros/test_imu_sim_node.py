@@ -146,7 +146,7 @@ def test_runtime_parameter_validation_and_live_change(graph, start_node):
     assert result.successful, result.reason
     graph.spin_for(0.2)
     start = len(received)
-    graph.spin_for(2.0)
+    graph.spin_for(1.0)  # the bound below is for the samples received, however many
     gyro = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
                      for _, m in received[start:]])
     lat = math.radians(45.0)

@@ -47,15 +47,17 @@ def test_mems_imu_with_default_node_reports_heading_unknown_and_the_identified_n
     def done():
         return (statuses and statuses[-1].elapsed_s >= 40.0) or node.proc.poll() is not None
 
+    def alignment():
+        return [s for d in diagnostics for s in d.status if s.name == f'{node.name}: alignment']
+
     assert graph.spin_until(done, 40.0), statuses[-1:]
     assert node.proc.poll() is None, node.stderr
-    graph.spin_for(1.5)  # one more diagnostics period
+    seen = len(alignment())
+    assert graph.spin_until(lambda: len(alignment()) > seen, 3.0)  # the next diagnostics
     status = statuses[-1]
     assert not status.heading_observable
     assert 'heading unknown' in status.message and 'mems class' in status.message
-    alignment = [s for d in diagnostics for s in d.status
-                 if s.name == f'{node.name}: alignment']
-    values = {kv.key: kv.value for kv in alignment[-1].values}
+    values = {kv.key: kv.value for kv in alignment()[-1].values}
     assert values['noise_mode'] == 'auto'
     assert values['identified_noise_class'] == 'mems'
     assert values['assumed_source'] == 'auto: mems class'
