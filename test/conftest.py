@@ -20,7 +20,11 @@ The environment is set at import, before any test module can import rclpy:
 - ``AMENT_PREFIX_PATH=sys.prefix`` if unset: ament_index lookups (message definitions,
   installed share files) need it, and the PyPI wheels' bootstrapper does not set it;
 - ``ROS_DOMAIN_ID`` in 1..100 derived from the pid if unset, so that concurrent runs
-  (other developers, CI) do not see each other's nodes. Subprocesses inherit all three.
+  (other developers, CI) do not see each other's nodes;
+- ``OPENBLAS_NUM_THREADS=1`` if unset, as ``insalign_ros.limit_blas_threads`` sets it for the
+  commands and nodes: test modules import numpy before insalign_ros, and OpenBLAS's second
+  thread spins on the small matrices (a batched Van Loan ``expm`` 2.7x the CPU time on this
+  2-core machine under load). Subprocesses inherit all four.
 
 rclpy is imported lazily, in the fixtures only, so that the ROS-free core tests never load it.
 """
@@ -36,6 +40,8 @@ if not os.environ.get('AMENT_PREFIX_PATH'):
 if not os.environ.get('ROS_DOMAIN_ID'):
     # Fast DDS fails for domains above ~230; 1..100 also leaves 0 (the default) alone.
     os.environ['ROS_DOMAIN_ID'] = str(os.getpid() % 100 + 1)
+if 'numpy' not in sys.modules:  # OpenBLAS reads it once, when numpy loads it
+    os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
 TEST_SEED = 20260101
 
