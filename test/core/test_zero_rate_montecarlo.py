@@ -26,16 +26,20 @@ from insalign_ros.core.nav.imu_errors import GRADES
 from insalign_ros.core.studies import montecarlo as mc
 
 
-def _all_consistent(res):
-    bad = [(r.quantity, r.t_s, round(r.ratio, 3)) for r in res.statistics() if not r.consistent]
-    bad += [('NEES', s.t_s, round(s.mean, 3)) for s in res.nees_statistics() if not s.consistent]
+def _all_consistent(res, times=mc.TABLE_TIMES_S):
+    bad = [(r.quantity, r.t_s, round(r.ratio, 3)) for r in res.statistics(times)
+           if not r.consistent]
+    bad += [('NEES', s.t_s, round(s.mean, 3)) for s in res.nees_statistics(times)
+            if not s.consistent]
     return bad
 
 
 @pytest.mark.parametrize('case', [1, 2])
 def test_25_runs_with_the_aid_are_consistent(case):
-    res = mc.run_study(case, runs=25, duration_s=600.0, seed=mc.DEFAULT_SEED, zero_rate='auto')
-    assert _all_consistent(res) == []
+    # 300 s, the table's times up to 300 s (issue 16: 600 s before); 600 s is in the slow
+    # suite's 400 pooled runs.
+    res = mc.run_study(case, runs=25, duration_s=300.0, seed=mc.DEFAULT_SEED, zero_rate='auto')
+    assert _all_consistent(res, [t for t in mc.TABLE_TIMES_S if t <= 300.0]) == []
     if case == 1:  # the aid at work: heading RMS 0.41 deg at 30 s (ZUPT only: 1.18)
         heading = {r.t_s: r for r in res.statistics(quantities=('heading',))}
         assert math.degrees(heading[30.0].sigma) < 0.55
