@@ -24,7 +24,11 @@ The environment is set at import, before any test module can import rclpy:
 - ``OPENBLAS_NUM_THREADS=1`` if unset, as ``insalign_ros.limit_blas_threads`` sets it for the
   commands and nodes: test modules import numpy before insalign_ros, and OpenBLAS's second
   thread spins on the small matrices (a batched Van Loan ``expm`` 2.7x the CPU time on this
-  2-core machine under load). Subprocesses inherit all four.
+  2-core machine under load);
+- ``FASTRTPS_DEFAULT_PROFILES_FILE=test/fastdds_tests.xml`` if unset: participants announce
+  themselves every 0.25 s instead of 3 s, so that a node process started by a test is
+  discovered in about a second even when its first announcements were missed (they were, for
+  every other imu_sim test: 3.6 s instead of 1.2 s). Subprocesses inherit all five.
 
 rclpy is imported lazily, in the fixtures only, so that the ROS-free core tests never load it.
 """
@@ -42,6 +46,8 @@ if not os.environ.get('ROS_DOMAIN_ID'):
     os.environ['ROS_DOMAIN_ID'] = str(os.getpid() % 100 + 1)
 if 'numpy' not in sys.modules:  # OpenBLAS reads it once, when numpy loads it
     os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+FASTDDS_PROFILES = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fastdds_tests.xml')
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', FASTDDS_PROFILES)
 
 TEST_SEED = 20260101
 
