@@ -21,7 +21,10 @@ narrow enough (about 0.88-1.12 at a 95 % family-wise level) to catch a 15 % misc
 that a single 25-run batch cannot.
 """
 
+import contextlib
+import io
 import math
+import re
 
 import numpy as np
 import pytest
@@ -127,33 +130,48 @@ def test_invalid_arguments():
         res.index_at(2.5)
 
 
-def test_figures_are_png(small, tmp_path):
+@pytest.fixture(scope='module')
+def cli_run(tmp_path_factory):
+    """
+    Run ``insalign montecarlo --plots --table`` once (the figures cost ~2.5 s per set).
+
+    Returns the exit code, stdout, stderr, the table path and the figures directory.
+    """
+    from insalign_ros.cli.main import main
+    root = tmp_path_factory.mktemp('montecarlo_cli')
+    table, figs = root / 'out' / 'table.md', root / 'figs'
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(['montecarlo', '--runs', '4', '--duration', '12', '--case', '2', '1',
+                     '--plots', str(figs), '--table', str(table), '--seed', '7'])
+    return code, out.getvalue(), err.getvalue(), table, figs
+
+
+def test_figures_are_png(cli_run, small, tmp_path):
     from insalign_ros.reporting import plots
-    paths = plots.write_figures([small[1], small[2]], tmp_path / 'figs')
-    assert [p.rsplit('/', 1)[-1] for p in paths] == list(plots.FIGURES)
-    for path in paths:
-        with open(path, 'rb') as stream:
+    _, out, _, _, figs = cli_run
+    # every figure, in order (write_figures' paths, as the table links them)
+    assert re.findall(r'\(\.\./figs/(fig\w+\.png)\)', out) == list(plots.FIGURES)
+    for name in plots.FIGURES:
+        with open(figs / name, 'rb') as stream:
             head = stream.read(24)
-        assert head[:8] == b'\x89PNG\r\n\x1a\n', path
+        assert head[:8] == b'\x89PNG\r\n\x1a\n', name
         width, height = int.from_bytes(head[16:20], 'big'), int.from_bytes(head[20:24], 'big')
-        assert width >= 1000 and height >= 400, (path, width, height)
+        assert width >= 1000 and height >= 400, (name, width, height)
     (tmp_path / 'one').mkdir()
     one = plots.fig5_heading_error([small[2]], tmp_path / 'one')  # a single case works too
     assert one.endswith('fig5_heading_error.png')
+    assert (tmp_path / 'one' / 'fig5_heading_error.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
-def test_cli(tmp_path, capsys):
-    from insalign_ros.cli.main import main
-    table = tmp_path / 'out' / 'table.md'
-    code = main(['montecarlo', '--runs', '4', '--duration', '12', '--case', '2', '1',
-                 '--plots', str(tmp_path / 'figs'), '--table', str(table), '--seed', '7'])
-    out, err = capsys.readouterr()
+def test_cli(cli_run):
+    code, out, err, table, figs = cli_run
     assert code == 0
     assert '| roll [deg] | 10 |' in out and 'case 1 RMS' in out and 'case 2 RMS' in out
     assert 'insalign montecarlo: case 1' in err
     assert table.read_text(encoding='utf-8') == out
     from insalign_ros.reporting.plots import FIGURES
-    assert sorted(p.name for p in (tmp_path / 'figs').iterdir()) == sorted(FIGURES)
+    assert sorted(p.name for p in figs.iterdir()) == sorted(FIGURES)
     assert '(../figs/fig4_roll_pitch_error.png)' in out
 
 
