@@ -19,6 +19,7 @@ the seed, the zero-rate aid (off) and the coarse window (10 s) and filter period
 """
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -50,7 +51,14 @@ def _auto_config():
                            stationarity_detector=True)
 
 
+@functools.lru_cache(maxsize=8)
 def _align(grade, rph_deg, seed, disturbances, config, duration_s=600.0, rate_hz=100.0):
+    """
+    Align one simulated run; return (aligner, last solution, |error| / sigma).
+
+    Cached (read only): the vibration bag and the paper IMU of seed 1 are each aligned by two
+    tests with the same arguments.
+    """
     data = imu_sim.simulate_static_imu(SITE, np.radians(rph_deg), duration_s, rate_hz,
                                        imu_errors.GRADES[grade], seed, disturbances)
     t_ns = 10 ** 18 + np.round(np.arange(data.t_s.size) * 1e9 / rate_hz).astype(np.int64)
