@@ -107,12 +107,19 @@ def test_signal_stops_cleanly(graph, start_node, sig):
     assert 'Traceback' not in sim.stderr
 
 
-@pytest.mark.parametrize('parameter,name', [('rate_hz:=-5.0', 'rate_hz'),
-                                            ('latitude_deg:=95.0', 'latitude_deg'),
-                                            ('roll_deg:=.nan', 'roll_deg'),
-                                            ('rate_hz:=0.0', 'rate_hz'),
-                                            ('grade:=consumer', 'grade'),
-                                            ('preset:=bmi088', 'preset')])
+# Each case starts a process (~1 s). SimConfig.validate() is the check at start-up and on a
+# runtime change: rate 0 and latitude 95 are refused at runtime in the default suite
+# (test_runtime_parameter_validation_and_live_change), at start-up in the slow one.
+_SAME_CHECK_AT_RUNTIME = [pytest.mark.slow]
+
+
+@pytest.mark.parametrize('parameter,name', [
+    ('rate_hz:=-5.0', 'rate_hz'),
+    pytest.param('latitude_deg:=95.0', 'latitude_deg', marks=_SAME_CHECK_AT_RUNTIME),
+    ('roll_deg:=.nan', 'roll_deg'),
+    pytest.param('rate_hz:=0.0', 'rate_hz', marks=_SAME_CHECK_AT_RUNTIME),
+    ('grade:=consumer', 'grade'),
+    ('preset:=bmi088', 'preset')])
 def test_bad_startup_parameter_exits_nonzero(start_node, parameter, name):
     sim = start_node(MODULE, parameter)
     assert sim.wait(30.0) != 0
