@@ -42,9 +42,23 @@ LINES = RealErrors(vibration_lines=((17.3, 0.5, 0.05 * DEG), (41.9, 0.3, 0.03 * 
 # The issue's parked vehicle: lines near 15, 22 and 98 Hz at 200 Hz, 0.155 deg/s per sample.
 ENGINE = RealErrors(vibration_lines=((15.1, 0.1, 0.1 * DEG), (22.3, 0.05, 0.07 * DEG),
                                      (98.3, 0.3, 0.18 * DEG)))
-TURN30 = [mp.Segment.make('turn', 10.0, 300.96, angle_deg=30.0, abrupt=1.0)]
-DRIVE20 = [mp.Segment.make('drive', 10.0, 300.97, accel_mps2=0.5, turn_deg=20.0),
-           mp.Segment.make('drive', 10.0, None, accel_mps2=-0.5)]
+
+
+def turn30(at_s):
+    """A 30 deg turn at 3 deg/s starting ``at_s`` [s], late in a filter interval."""
+    return [mp.Segment.make('turn', 10.0, at_s, angle_deg=30.0, abrupt=1.0)]
+
+
+def drive20(at_s):
+    """A 20 s drive (20 deg turn) starting ``at_s`` [s], late in a filter interval."""
+    return [mp.Segment.make('drive', 10.0, at_s, accel_mps2=0.5, turn_deg=20.0),
+            mp.Segment.make('drive', 10.0, None, accel_mps2=-0.5)]
+
+
+TURN30, DRIVE20 = turn30(300.96), drive20(300.97)
+"""The motions at the middle of a 600-s record (the slow Monte Carlo)."""
+SHORT_S = 400.0
+"""The default suite's records (issue 16: 600 s before): motions at their middle too."""
 
 
 def _white(n, sd, seed):
@@ -150,12 +164,12 @@ def _run(spec, real, segments, runs, duration_s, rate_hz, seed=3):
 
 @pytest.fixture(scope='module')
 def undisturbed():
-    return _run(PAPER, None, [], 4, 600.0, 100.0)[1]
+    return _run(PAPER, None, [], 4, SHORT_S, 100.0)[1]
 
 
 def test_paper_imu_with_vibration_lines_keeps_its_class(undisturbed):
-    """Measured: ARW 0.0100, paper, heading sigma 0.1361 against 0.1246 deg (1.09x)."""
-    aligner, last, _ = _run(PAPER, LINES, [], 4, 600.0, 100.0)
+    """Measured: ARW 0.0100, paper, heading sigma 1.15x the undisturbed (600 s: 1.09x)."""
+    aligner, last, _ = _run(PAPER, LINES, [], 4, SHORT_S, 100.0)
     identified = last.noise['noise_identified']
     assert identified['noise_class'] == 'paper'
     assert identified['gyro_arw_dpsh'] == pytest.approx(0.01, rel=0.1)
@@ -163,10 +177,11 @@ def test_paper_imu_with_vibration_lines_keeps_its_class(undisturbed):
     assert np.all(last.rph_sd[:, 2] <= 1.5 * undisturbed.rph_sd[:, 2])
 
 
-@pytest.mark.parametrize('segments', [TURN30, DRIVE20], ids=['turn30', 'drive20'])
+@pytest.mark.parametrize('segments', [turn30(SHORT_S / 2 + 0.96), drive20(SHORT_S / 2 + 0.97)],
+                         ids=['turn30', 'drive20'])
 def test_abrupt_motion_edges_do_not_move_the_identified_noise(segments, undisturbed):
-    """Measured: ARW 0.0100 after both, heading sigma 1.00x / 1.01x the undisturbed one."""
-    aligner, last, _ = _run(PAPER, None, segments, 4, 600.0, 100.0)
+    """Measured: ARW 0.0100 after both, heading sigma 1.01x / 1.02x the undisturbed one."""
+    aligner, last, _ = _run(PAPER, None, segments, 4, SHORT_S, 100.0)
     identified = last.noise['noise_identified']
     assert aligner.motion.events >= 1 and aligner.resets == 0
     assert identified['gyro_arw_dpsh'] == pytest.approx(0.01, rel=0.2)
