@@ -45,12 +45,12 @@ ENGINE = RealErrors(vibration_lines=((15.1, 0.1, 0.1 * DEG), (22.3, 0.05, 0.07 *
 
 
 def turn30(at_s):
-    """A 30 deg turn at 3 deg/s starting ``at_s`` [s], late in a filter interval."""
+    """Return a 30 deg turn at 3 deg/s starting ``at_s`` [s], late in a filter interval."""
     return [mp.Segment.make('turn', 10.0, at_s, angle_deg=30.0, abrupt=1.0)]
 
 
 def drive20(at_s):
-    """A 20 s drive (20 deg turn) starting ``at_s`` [s], late in a filter interval."""
+    """Return a 20 s drive (20 deg turn) starting ``at_s`` [s], late in a filter interval."""
     return [mp.Segment.make('drive', 10.0, at_s, accel_mps2=0.5, turn_deg=20.0),
             mp.Segment.make('drive', 10.0, None, accel_mps2=-0.5)]
 
