@@ -188,7 +188,7 @@ def _check_study(result, level=0.95):
 # at once, so at 95 % one fails by chance on about every other seed: it uses the 99 % band
 # (seed 11 at 95 % fails the sinusoidal case's heading, 1.39 > 1.34, and so do the simulator's
 # own figures given, 1.42). At 150 s (issue 16; 300 s before) seed 11 gives RMS ratios
-# 0.77-1.10 (band 0.57-1.46) and at most 2.8 sigma in every default case.
+# 0.76-1.09 (band 0.57-1.46) and at most 2.8 sigma in every default case.
 # The random-vibration case is slow (issue 16: 80 s, the longest of them); the default suite
 # keeps its identification (test_issue_table_reproduced_with_table1_then_honest_with_auto).
 # The 25 Hz case at 300 s was heading 1.59 (strict xfail) until the coarse window's means were

@@ -168,7 +168,7 @@ def undisturbed():
 
 
 def test_paper_imu_with_vibration_lines_keeps_its_class(undisturbed):
-    """Measured: ARW 0.0100, paper, heading sigma 1.15x the undisturbed (600 s: 1.09x)."""
+    """Measured: ARW 0.0100, paper, heading sigma 1.11x the undisturbed (600 s: 1.09x)."""
     aligner, last, _ = _run(PAPER, LINES, [], 4, SHORT_S, 100.0)
     identified = last.noise['noise_identified']
     assert identified['noise_class'] == 'paper'
