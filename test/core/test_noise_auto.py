@@ -252,7 +252,9 @@ def test_chunking_does_not_change_the_result():
     assert a['assumptions'] == b['assumptions'] and a['noise_warnings'] == b['noise_warnings']
 
 
-def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors():
+# 12 runs (issue 16): data, K 2.64, heading RMS(error/sigma) 0.60; 25 runs (slow): 2.60, 0.72.
+@pytest.mark.parametrize('runs', [12, pytest.param(25, marks=pytest.mark.slow)])
+def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors(runs):
     """
     Put a bias instability seen in the data into Q and widen the priors.
 
@@ -264,7 +266,7 @@ def test_bias_instability_seen_in_the_data_enters_q_and_widens_the_priors():
     spec = dataclasses.replace(imu_errors.GRADES['paper'],
                                gyro_bias_instability=0.5 * units.DEG_PER_HOUR,
                                bias_correlation_time_s=300.0)
-    runs = 25  # 50 before issue 16 (87 s); at 25 the figures below still hold (measured)
+    # 50 runs before issue 16 (87 s); at 25 and 12 the figures below still hold (measured)
     data = imu_sim.simulate_static_imu(SITE, np.radians([0.0, 0.0, 40.0]), 600.0, 100.0,
                                        spec, 1, runs=runs)
     t_ns = 10 ** 18 + np.arange(data.t_s.size, dtype=np.int64) * 10_000_000
