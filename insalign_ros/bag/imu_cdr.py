@@ -283,7 +283,10 @@ class _Frames:
 def _decode_segment(result, frames, base, u8, offsets, lengths):
     str_len, big = _check_segment(u8, offsets, lengths)
     key = str_len * 2 + big
-    groups = np.unique(key)
+    # Almost always one group; np.unique would import numpy.ma (11 ms of start-up) to learn
+    # that the keys are not masked.
+    first = key[0] if key.size else 0
+    groups = np.array([first]) if key.size and np.all(key == first) else np.unique(key)
     for k in groups.tolist():
         if groups.size == 1:
             idx, sel = np.arange(offsets.size), slice(base, base + offsets.size)

@@ -310,7 +310,9 @@ class StationarityDetector:
         v = np.cumsum(_rotate(theta, f_b) * dt[..., None], axis=-2)
         t = np.cumsum(dt, axis=-1)
         T = t[..., -1:]
-        edges = np.unique(np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)[1:-1] - 1)
+        edges = np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)[1:-1] - 1
+        # Sorted already: drop repeats without np.unique (it imports numpy.ma, 11 ms).
+        edges = edges[np.concatenate([[True], np.diff(edges) > 0])] if edges.size else edges
         t_e = t[..., edges]  # (k, E)
         excursion = v[..., edges, :] - (t_e / T)[..., None] * v[..., -1:, :]
         var = self._vrw2 * t_e * (T - t_e) / T + self._zupt2

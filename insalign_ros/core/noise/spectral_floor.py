@@ -82,6 +82,15 @@ def segment_length(dt_s, samples=None) -> int:
     return int(2 ** max(4, int(np.floor(np.log2(max(n, 16.0))))))
 
 
+def _median(x, axis):
+    """``np.median`` of finite data, bit for bit (np.median imports numpy.ma: 11 ms)."""
+    n = x.shape[axis]
+    lo, hi = (n - 1) // 2, n // 2
+    part = np.partition(x, [lo, hi], axis=axis)
+    low, high = np.take(part, lo, axis=axis), np.take(part, hi, axis=axis)
+    return low if lo == hi else 0.5 * (low + high)
+
+
 def floor_psd(segments, dt_s):
     """
     Return the floor PSD per axis and the segments it rests on.
@@ -99,13 +108,13 @@ def floor_psd(segments, dt_s):
         band[3:-1] = True
     spectrum = np.fft.rfft(x, axis=1)[:, band]
     pxx = 2.0 * dt_s * (spectrum.real ** 2 + spectrum.imag ** 2) / np.sum(window ** 2)
-    level = np.median(pxx, axis=1)  # (k, 3): robust to lines
+    level = _median(pxx, axis=1)  # (k, 3): robust to lines
     keep = np.ones_like(level, dtype=bool)
     if k >= 3:
-        keep = level <= EDGE_RATIO * np.median(level, axis=0)
+        keep = level <= EDGE_RATIO * _median(level, axis=0)
     kept = keep.sum(axis=0)
     mean = np.einsum('kfa,ka->fa', pxx, keep) / np.maximum(kept, 1)  # (bins, 3)
-    threshold = (1.0 + 6.0 / np.sqrt(np.maximum(kept, 1))) * np.median(mean, axis=0)
+    threshold = (1.0 + 6.0 / np.sqrt(np.maximum(kept, 1))) * _median(mean, axis=0)
     lines = _dilate(mean > threshold, _MAIN_LOBE_BINS)
     clean = ~lines
     psd = np.where(kept > 0, np.sum(mean * clean, axis=0) / np.maximum(clean.sum(axis=0), 1),
