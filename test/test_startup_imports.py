@@ -72,7 +72,8 @@ def test_align_imports_neither_plots_nor_statistics_nor_scipy(bag, latitude, pha
     assert code == 0
     assert json.loads(stdout.splitlines()[-1])['phase'] == phase
     assert 'insalign_ros.core.alignment.aligner' in modules  # the probe did align
-    for package in HEAVY + ('scipy', 'yaml', 'multiprocessing'):
+    # numpy.ma: np.unique and np.median import it (11 ms and its docstrings).
+    for package in HEAVY + ('scipy', 'yaml', 'multiprocessing', 'numpy.ma'):
         assert _loaded(modules, package) == [], package
 
 

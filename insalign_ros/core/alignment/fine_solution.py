@@ -24,7 +24,7 @@ import numpy as np
 
 from insalign_ros.core.alignment.solution import PHASE_ALIGNED, PHASE_FINE, Solution
 from insalign_ros.core.alignment.turn_advice import TurnAdvisor
-from insalign_ros.core.nav import earth
+from insalign_ros.core.nav import dcm, earth
 from insalign_ros.core.nav.rotvec import rotvec_to_dcm
 
 
@@ -110,10 +110,11 @@ def at_stamp(solution, omega_ib_b, dt_s, latitude_rad, nominal_dt_s=None):
     dt_s = min(float(dt_s), float(nominal_dt_s)) if nominal_dt_s else float(dt_s)
     omega_ie_n = earth.omega_ie_n(latitude_rad)
     C_nb = solution.C_nb
-    out = np.empty_like(C_nb)
-    for r in range(C_nb.shape[0]):  # runs: a 3 x 3 product each (one in the CLI and node)
-        C = C_nb[r]
-        w = (np.asarray(omega_ib_b[r]) - C.T.dot(omega_ie_n)) * (-0.5 * float(dt_s))
-        out[r] = C.dot(np.array(rotvec_to_dcm(*w.tolist())))
-    solution.C_nb = out
+    if C_nb.shape[0] == 1:  # the CLI and the node: floats (numpy calls cost more)
+        C = C_nb[0]
+        w = (np.asarray(omega_ib_b[0]) - C.T.dot(omega_ie_n)) * (-0.5 * dt_s)
+        solution.C_nb = C.dot(np.array(rotvec_to_dcm(*w.tolist())))[None]
+        return solution
+    omega_nb_b = np.asarray(omega_ib_b) - np.einsum('rji,j->ri', C_nb, omega_ie_n)
+    solution.C_nb = C_nb @ dcm.from_rotvec(omega_nb_b * (-0.5 * dt_s))
     return solution
