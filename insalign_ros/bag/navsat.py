@@ -92,7 +92,9 @@ def decode_navsat_fix(cdr) -> dict:
 
 def navsat_topics(path) -> list:
     """Return the NavSatFix topics of a bag, sorted."""
-    table = BagFile(path).topic_table()
+    # Mapped: the table needs the record headers only (reading a 150-MB bag whole cost
+    # `insalign align` 0.07 s before its IMU stream mapped it again).
+    table = BagFile(path, mapped=True).topic_table()
     return sorted({reader._slash(row[0]) for row in table.values() if row[1] == NAVSAT_TYPE})
 
 

@@ -32,6 +32,8 @@ one call and the live node's feed give the same segments and the same floor. Cos
 5 s segment, once per refinement; no per-sample Python.
 """
 
+import functools
+
 import numpy as np
 
 SEGMENT_S = 5.0
@@ -47,11 +49,26 @@ _MAIN_LOBE_BINS = 4  # Blackman-Harris main lobe half-width [bins]
 _BLACKMAN_HARRIS = (0.35875, 0.48829, 0.14128, 0.01168)  # 4-term, 92 dB sidelobes
 
 
+@functools.lru_cache(maxsize=8)
 def _window(length):
-    """Return the periodic 4-term Blackman-Harris window (scipy.signal's, DFT-even)."""
+    """
+    Return the periodic 4-term Blackman-Harris window (scipy.signal's, DFT-even).
+
+    Also its energy ``sum(w^2)``. Cached (read-only): one length serves a whole record.
+    """
     x = 2.0 * np.pi * np.arange(length) / length
     a0, a1, a2, a3 = _BLACKMAN_HARRIS
-    return a0 - a1 * np.cos(x) + a2 * np.cos(2 * x) - a3 * np.cos(3 * x)
+    window = a0 - a1 * np.cos(x) + a2 * np.cos(2 * x) - a3 * np.cos(3 * x)
+    window.flags.writeable = False
+    return window, float(np.sum(window ** 2))
+
+
+@functools.lru_cache(maxsize=8)
+def _line(length):
+    """Return the centred sample index ``t`` of a segment and ``t . t`` (cached, read-only)."""
+    t = np.arange(length) - 0.5 * (length - 1)
+    t.flags.writeable = False
+    return t, np.dot(t, t)
 
 
 def _dilate(mask, half_width):
@@ -63,15 +80,28 @@ def _dilate(mask, half_width):
     start-up with its array-API layer).
     """
     padded = np.pad(mask, ((half_width, half_width), (0, 0)))
-    return np.lib.stride_tricks.sliding_window_view(padded, 2 * half_width + 1, axis=0).any(-1)
+    bins = mask.shape[0]
+    out = padded[:bins].copy()
+    for shift in range(1, 2 * half_width + 1):  # a few ORs: the window view's any() was slow
+        out |= padded[shift:shift + bins]
+    return out
 
 
-def _detrend(segments):
-    """Remove each segment's least-squares line (axis 1 of (k, L, 3))."""
-    t = np.arange(segments.shape[1]) - 0.5 * (segments.shape[1] - 1)
-    centred = segments - segments.mean(axis=1, keepdims=True)
-    slope = np.einsum('t,kta->ka', t, centred) / np.dot(t, t)
-    return centred - slope[:, None, :] * t[None, :, None]
+def _detrended_by_sample(segments):
+    """
+    Return ``segments`` (k, L, axes) less each one's least-squares line, as (L, k * axes).
+
+    Sample-major, so that numpy's inner loops run over the k * axes lines rather than over
+    3 axes (every operation was per-element overhead). The same operations in the same order
+    as on (k, L, axes): bit for bit the values of a segment-major detrend.
+    """
+    k, length, axes = segments.shape
+    t, tt = _line(length)
+    x = np.ascontiguousarray(segments.transpose(1, 0, 2)).reshape(length, k * axes)
+    x = x - np.add.reduce(x, axis=0) / length  # the mean: a sequential sum over t, / L
+    slope = np.einsum('t,tk->k', t, x) / tt
+    x -= t[:, None] * slope
+    return x
 
 
 def segment_length(dt_s, samples=None) -> int:
@@ -86,9 +116,13 @@ def _median(x, axis):
     """``np.median`` of finite data, bit for bit (np.median imports numpy.ma: 11 ms)."""
     n = x.shape[axis]
     lo, hi = (n - 1) // 2, n // 2
-    part = np.partition(x, [lo, hi], axis=axis)
-    low, high = np.take(part, lo, axis=axis), np.take(part, hi, axis=axis)
-    return low if lo == hi else 0.5 * (low + high)
+    # One partition: the lower middle value is the largest of those before the upper one
+    # (a second kth cost three times as much).
+    part = np.partition(x, hi, axis=axis)
+    high = np.take(part, hi, axis=axis)
+    if lo == hi:
+        return high
+    return 0.5 * (np.take(part, range(hi), axis=axis).max(axis=axis) + high)
 
 
 def floor_psd(segments, dt_s):
@@ -98,22 +132,24 @@ def floor_psd(segments, dt_s):
     ``segments`` (k, L, 3) samples [unit] at ``dt_s`` [s]; returns ``(psd (3,) [unit^2 s],
     kept (3,))`` (one-sided PSD: ``2 q``; NaN where no segment is kept).
     """
-    k, length = segments.shape[:2]
-    window = _window(length)
-    x = _detrend(segments) * window[None, :, None]
+    k, length, axes = segments.shape
+    window, energy = _window(length)
+    x = _detrended_by_sample(segments)
+    x *= window[:, None]
     freq = np.fft.rfftfreq(length, dt_s)
     band = (freq >= BAND_LOW_HZ) & (freq <= BAND_HIGH * 0.5 / dt_s)
     if np.count_nonzero(band) < 8:  # a low rate: all but DC, the first bins and Nyquist
         band = np.zeros(freq.size, dtype=bool)
         band[3:-1] = True
-    spectrum = np.fft.rfft(x, axis=1)[:, band]
-    pxx = 2.0 * dt_s * (spectrum.real ** 2 + spectrum.imag ** 2) / np.sum(window ** 2)
-    level = _median(pxx, axis=1)  # (k, 3): robust to lines
+    spectrum = np.fft.rfft(x, axis=0)[band]
+    pxx = 2.0 * dt_s * (spectrum.real ** 2 + spectrum.imag ** 2) / energy  # (bins, k * axes)
+    level = _median(pxx, axis=0).reshape(k, axes)  # robust to lines
     keep = np.ones_like(level, dtype=bool)
     if k >= 3:
         keep = level <= EDGE_RATIO * _median(level, axis=0)
     kept = keep.sum(axis=0)
-    mean = np.einsum('kfa,ka->fa', pxx, keep) / np.maximum(kept, 1)  # (bins, 3)
+    pxx = pxx.reshape(-1, k, axes).transpose(1, 0, 2)  # (k, bins, axes), a view
+    mean = np.einsum('kfa,ka->fa', pxx, keep) / np.maximum(kept, 1)  # (bins, axes)
     threshold = (1.0 + 6.0 / np.sqrt(np.maximum(kept, 1))) * _median(mean, axis=0)
     lines = _dilate(mean > threshold, _MAIN_LOBE_BINS)
     clean = ~lines
