@@ -181,11 +181,21 @@ def encode_imu(stamp_ns, frame_id, *, gyro, accel, orientation_xyzw=DEFAULT_ORIE
     return [buf[i:i + size] for i in range(0, len(buf), size)]
 
 
-def _empty_result(n):
+def _empty_result(n, fields):
     result = {'stamp_ns': np.empty(n, dtype=np.int64), 'frame_id': ''}
-    for key, _, width in _FIELDS:
+    for key, _, width in fields:
         result[key] = np.empty((n, width), dtype=np.float64)
     return result
+
+
+def _wanted(fields):
+    """Return the ``_FIELDS`` rows of the keys ``fields`` (None: all)."""
+    if fields is None:
+        return _FIELDS
+    unknown = set(fields) - {key for key, _, _ in _FIELDS} - {'stamp_ns'}
+    if unknown:
+        raise ValueError(f'unknown Imu fields {sorted(unknown)}')
+    return tuple(row for row in _FIELDS if row[0] in fields)
 
 
 def _group_dtype(order, str_len, itemsize):
@@ -280,7 +290,7 @@ class _Frames:
         return self.common or ''
 
 
-def _decode_segment(result, frames, base, u8, offsets, lengths):
+def _decode_segment(result, frames, base, u8, offsets, lengths, fields=_FIELDS):
     str_len, big = _check_segment(u8, offsets, lengths)
     key = str_len * 2 + big
     # Almost always one group; np.unique would import numpy.ma (11 ms of start-up) to learn
@@ -304,8 +314,8 @@ def _decode_segment(result, frames, base, u8, offsets, lengths):
         stamp *= 1_000_000_000
         stamp += view['nanosec']
         result['stamp_ns'][sel] = stamp
-        doubles = np.ascontiguousarray(view['doubles'], dtype=np.float64)
-        for name, start, width in _FIELDS:
+        doubles = view['doubles']  # copied field by field: only those asked for
+        for name, start, width in fields:
             result[name][sel] = doubles[:, start:start + width]
         if length_field > 1:
             names = view['frame']
@@ -318,7 +328,7 @@ def _decode_segment(result, frames, base, u8, offsets, lengths):
         frames.assign(base + idx, values)
 
 
-def decode_imu_segments(segments):
+def decode_imu_segments(segments, fields=None):
     """
     Decode Imu messages spread over several buffers into one set of arrays.
 
@@ -327,11 +337,14 @@ def decode_imu_segments(segments):
     segments : sequence of (buf, offsets, lengths)
         For each bytes-like `buf`, the start [bytes] and length [bytes] of each of its messages,
         int arrays of shape (m,). Messages keep the order of `segments`, then of `offsets`.
+    fields : collection of str or None
+        The float fields to decode (keys of :func:`decode_imu`'s result); None: all. Every
+        message is checked whole either way.
 
     Returns
     -------
     dict
-        See :func:`decode_imu`.
+        See :func:`decode_imu` (``stamp_ns``, ``frame_id`` and the fields asked for).
 
     Raises
     ------
@@ -339,15 +352,16 @@ def decode_imu_segments(segments):
         If a message is too short, has an unsupported encapsulation or a bad string length.
 
     """
+    wanted = _wanted(fields)
     prepared = [(np.frombuffer(buf, dtype=np.uint8), np.asarray(off, dtype=np.int64),
                  np.asarray(length, dtype=np.int64)) for buf, off, length in segments]
     n = sum(off.shape[0] for _, off, _ in prepared)
-    result = _empty_result(n)
+    result = _empty_result(n, wanted)
     frames = _Frames(n)
     base = 0
     for u8, off, length in prepared:
         if off.size:
-            _decode_segment(result, frames, base, u8, off, length)
+            _decode_segment(result, frames, base, u8, off, length, wanted)
         base += off.shape[0]
     result['frame_id'] = frames.value()
     return result

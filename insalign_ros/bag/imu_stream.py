@@ -134,7 +134,7 @@ class ImuStream:
             arrays = bag.messages(chunk, self._cids)
             if arrays is not None and arrays[1].size:
                 parts.append((bag.data(chunk), arrays))
-        arrays = decode_in_log_order(bag.path, parts)
+        arrays = decode_in_log_order(bag.path, parts, self._fields)
         out = {'stamp_ns': arrays['stamp_ns'], 'frame_id': arrays['frame_id'],
                'log_time_ns': arrays['log_time_ns']}
         out.update((name, arrays[name]) for name in self._fields)

@@ -195,15 +195,17 @@ def _imu_channels(table, topic):
     raise BagReadError(f'several {IMU_TYPE} topics {names}; pass `topic`')
 
 
-def decode_in_log_order(path, parts) -> dict:
+def decode_in_log_order(path, parts, fields=None) -> dict:
     """
     Decode Imu message segments and order them by log time (``log_time_ns`` added).
 
     ``parts`` is ``[(chunk data, (.., log times, offsets, sizes)), ...]`` as the chunk reader
-    gives them; a decoding failure is a ``BagReadError`` naming ``path``.
+    gives them; ``fields`` as :func:`~insalign_ros.bag.imu_cdr.decode_imu_segments`'s; a
+    decoding failure is a ``BagReadError`` naming ``path``.
     """
     try:
-        arrays = imu_cdr.decode_imu_segments([(data, off, n) for data, (_, _, off, n) in parts])
+        arrays = imu_cdr.decode_imu_segments(
+            [(data, off, n) for data, (_, _, off, n) in parts], fields)
     except imu_cdr.CdrDecodeError as err:
         raise BagReadError(f'{path!r}: {err}') from None
     log_time = (np.concatenate([index[1] for _, index in parts]) if parts

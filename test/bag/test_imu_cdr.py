@@ -137,6 +137,29 @@ def test_big_endian_and_mixed_frames(rng):
     assert np.array_equal(decoded['angular_velocity'], np.vstack([fields['gyro']] * 2))
 
 
+def test_only_the_fields_asked_for(rng):
+    n = 7
+    stamps, fields = _stamps(rng, n), _fields(rng, n)
+    messages = imu_cdr.encode_imu(stamps, 'a', **fields) + imu_cdr.encode_imu(
+        stamps, 'other_frame', big_endian=True, **fields)
+    buf = b''.join(messages)
+    lengths = np.array([len(m) for m in messages])
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    whole = imu_cdr.decode_imu_segments([(buf, offsets, lengths)])
+    asked = ('angular_velocity', 'linear_acceleration_covariance')
+    some = imu_cdr.decode_imu_segments([(buf, offsets, lengths)], asked)
+    assert set(some) == {'stamp_ns', 'frame_id', *asked}
+    for key in ('stamp_ns', *asked):
+        assert np.array_equal(some[key], whole[key])
+    assert some['frame_id'] == whole['frame_id'] == ['a'] * n + ['other_frame'] * n
+    with pytest.raises(ValueError, match='orientation_cov'):
+        imu_cdr.decode_imu_segments([(buf, offsets, lengths)], ['orientation_cov'])
+    bad = bytearray(buf)
+    bad[0] = 7  # unsupported encapsulation: found when no field of it is asked for, too
+    with pytest.raises(imu_cdr.CdrDecodeError, match='encapsulation'):
+        imu_cdr.decode_imu_segments([(bytes(bad), offsets, lengths)], ['angular_velocity'])
+
+
 def test_deterministic_and_defaults():
     stamps = T0 + np.arange(3) * 10_000_000
     a = imu_cdr.encode_imu(stamps, 'imu', gyro=[0.0, 0.0, 1e-5], accel=[0.0, 0.0, 9.8])
