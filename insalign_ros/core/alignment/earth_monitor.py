@@ -84,7 +84,7 @@ class EarthMonitor:
         larger).
         """
         self.checked = False
-        if at_rest is not None and not np.all(at_rest):
+        if at_rest is not None and not np.asarray(at_rest).all():  # the method: np.all costs 4x
             self.restart()
             return '', ()
         rotvec_b, dv_b = np.asarray(rotvec_b, dtype=float), np.asarray(dv_b, dtype=float)

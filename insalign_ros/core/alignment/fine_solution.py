@@ -18,6 +18,7 @@ The builder keeps what a fine phase needs besides the filter: when it started (t
 elapsed time) and the turn advisor of a single run.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -92,6 +93,14 @@ class SolutionBuilder:
                     and np.all(heading_sd < cfg.aligned_heading_sd_rad))
 
 
+@functools.lru_cache(maxsize=16)
+def _omega_ie_n(latitude_rad):
+    """Return ``earth.omega_ie_n`` (read-only: cached for the one latitude of a record)."""
+    omega = earth.omega_ie_n(latitude_rad)
+    omega.flags.writeable = False
+    return omega
+
+
 def at_stamp(solution, omega_ib_b, dt_s, latitude_rad, nominal_dt_s=None):
     """
     Move a solution's attitude back half a sample, to the instant of its stamp.
@@ -108,7 +117,7 @@ def at_stamp(solution, omega_ib_b, dt_s, latitude_rad, nominal_dt_s=None):
     # After dropped samples the last one held its rate over the gap: the half sample the
     # rectangle added is still that of a regular period.
     dt_s = min(float(dt_s), float(nominal_dt_s)) if nominal_dt_s else float(dt_s)
-    omega_ie_n = earth.omega_ie_n(latitude_rad)
+    omega_ie_n = _omega_ie_n(float(latitude_rad))
     C_nb = solution.C_nb
     if C_nb.shape[0] == 1:  # the CLI and the node: floats (numpy calls cost more)
         C = C_nb[0]

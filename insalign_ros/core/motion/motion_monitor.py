@@ -72,20 +72,24 @@ class MotionMonitor:
         """
         at_rest = np.asarray(at_rest, dtype=bool)
         accepted = np.asarray(accepted, dtype=bool)
-        self._track(t_start_ns, t_end_ns, not accepted.all())
-        if accepted.shape == (1,):  # one run: the same count on Python ints
-            gate_only = bool(at_rest.reshape(-1)[0]) and not accepted[0]
-            count = 0 if self._gate_only is None else int(self._gate_only[0])
-            self._gate_only = np.array([count + 1 if gate_only else 0])
+        if accepted.shape == (1,):  # one run: the same count on Python ints and bools
+            accepted_one = bool(accepted[0])
+            self._track(t_start_ns, t_end_ns, not accepted_one)
+            gate_only = bool(at_rest.reshape(-1)[0]) and not accepted_one
+            count = 0 if self._gate_only is None else self._gate_only[0]
+            self._gate_only = [count + 1 if gate_only else 0]
+            most = self._gate_only[0]
             gate_only = np.array([gate_only])
         else:
+            self._track(t_start_ns, t_end_ns, not accepted.all())
             gate_only = at_rest & ~accepted
             self._gate_only = (np.where(gate_only, 1, 0) if self._gate_only is None
                                else np.where(gate_only, self._gate_only + 1, 0))
+            most = np.max(self._gate_only)
         if self.moving and self.current_s > self.max_motion_s + 1e-9:
             return (f'moving for more than max_motion_s = {self.max_motion_s:g} s: the INS '
                     'drift is beyond what the filter keeps, alignment restarted')
-        if np.max(self._gate_only) >= self.reset_count:
+        if most >= self.reset_count:
             speed = float(np.max(np.linalg.norm(velocity_n, axis=-1)[gate_only]))
             return (f'not at rest: the IMU looks still, but {self.reset_count} ZUPTs in a row '
                     f'were rejected (INS speed {speed:.3g} m/s): a constant-velocity move or an '

@@ -305,16 +305,19 @@ class StationarityDetector:
         n = dt.shape[-1]
         if n < 2:
             return np.zeros(f_b.shape[:-2])
-        step = omega_ib_b * dt[..., None]
-        theta = np.cumsum(step, axis=-2) - step
-        v = np.cumsum(_rotate(theta, f_b) * dt[..., None], axis=-2)
+        # Component by component on contiguous (runs, k, n) arrays, as strapdown's sums: the
+        # same operations as on (runs, k, n, 3), without its stride-3 access.
+        step = [np.ascontiguousarray(omega_ib_b[..., i]) * dt for i in range(3)]
+        theta = [np.cumsum(c, axis=-1) - c for c in step]
+        v = [np.cumsum(c * dt, axis=-1) for c in _rotate(theta, f_b)]
         t = np.cumsum(dt, axis=-1)
         T = t[..., -1:]
         edges = np.linspace(0, n, min(SUB_WINDOWS, n) + 1).astype(int)[1:-1] - 1
         # Sorted already: drop repeats without np.unique (it imports numpy.ma, 11 ms).
         edges = edges[np.concatenate([[True], np.diff(edges) > 0])] if edges.size else edges
         t_e = t[..., edges]  # (k, E)
-        excursion = v[..., edges, :] - (t_e / T)[..., None] * v[..., -1:, :]
+        ratio = t_e / T
+        excursion = np.stack([c[..., edges] - ratio * c[..., -1:] for c in v], axis=-1)
         var = self._vrw2 * t_e * (T - t_e) / T + self._zupt2
         return np.max(np.sum(excursion ** 2, axis=-1) / var, axis=-1)
 
@@ -351,17 +354,22 @@ class StationarityDetector:
 
 def _rotate(rotvec, v):
     """
-    Rotate ``v`` by the rotation vectors ``rotvec`` (Rodrigues), both (..., 3).
+    Rotate ``v`` by the rotation vectors ``rotvec`` (Rodrigues), sample by sample.
 
-    The same as ``Rotation.from_rotvec(rotvec).apply(v)`` sample by sample, without building
-    a Rotation per window (it cost more than the rest of the detector).
+    ``rotvec``: three component arrays of one shape S; ``v``: shape S + (3,). Returns the
+    three components of the result. The same as ``Rotation.from_rotvec(rotvec).apply(v)``
+    without building a Rotation per window (it cost more than the rest of the detector).
     """
-    angle2 = np.einsum('...i,...i->...', rotvec, rotvec)[..., None]
+    # |rotvec|^2 by einsum on the stacked vectors: the bits of the (..., 3) layout's.
+    stacked = np.stack(rotvec, axis=-1)
+    angle2 = np.einsum('...i,...i->...', stacked, stacked)
     small = angle2 < 1e-12
     angle = np.sqrt(angle2)
     # sin(a)/a and (1 - cos(a))/a^2, with their series where a -> 0.
     a = np.where(small, 1.0 - angle2 / 6.0, np.sin(angle) / np.where(small, 1.0, angle))
     b = np.where(small, 0.5 - angle2 / 24.0,
                  (1.0 - np.cos(angle)) / np.where(small, 1.0, angle2))
-    k_v = strapdown.cross(rotvec, v)
-    return v + a * k_v + b * strapdown.cross(rotvec, k_v)
+    v = [np.ascontiguousarray(v[..., i]) for i in range(3)]
+    k_v = strapdown._cross3(rotvec, v)
+    k_k_v = strapdown._cross3(rotvec, k_v)
+    return [x + a * k + b * kk for x, k, kk in zip(v, k_v, k_k_v)]
