@@ -220,3 +220,17 @@ def test_counters_accumulate_and_restart_keeps_them():
     segments = gate.split(t2, f2, w2)
     assert kinds(segments) == ['data']
     assert gate.counters.rejected == 2 and gate.counters.time_jumps == 0
+
+
+@pytest.mark.parametrize('runs', [None, 2])
+def test_whole_batch_bound_and_per_sample_limit_agree(runs):
+    # Components above half a limit leave the whole-array bound to the per-sample norms: a
+    # sample at 0.9 of the limit is kept, one at 1.01 of it counted implausible.
+    limit = input_gate.MAX_SPECIFIC_FORCE
+    t, f, w = record(4, runs=runs)
+    f[..., 1, :] = [0.9 * limit / np.sqrt(2), 0.9 * limit / np.sqrt(2), 0.0]
+    f[..., 2, :] = [0.0, 0.0, -1.01 * limit]
+    gate = InputGate(1.0, 1.0)
+    segments = gate.split(t, f, w)
+    assert data_indices(segments) == [[0, 1, 3]]
+    assert gate.counters.implausible == 1 and gate.counters.rejected == 1

@@ -66,6 +66,21 @@ class Segment:
 _ONE_SAMPLE = Segment('data', np.arange(1))
 
 
+def _all_plausible(f_b, omega_ib_b) -> bool:
+    """
+    Return True if every sample is finite and well inside the magnitude limits.
+
+    A sufficient test on whole arrays: every component below half a limit bounds each norm by
+    0.87 of it (the per-sample norms over stride-3 rows cost a bag 0.1 s per million samples).
+    False sends the batch to the per-sample checks.
+    """
+    f_b, omega_ib_b = np.asarray(f_b), np.asarray(omega_ib_b)
+    if not (np.isfinite(f_b).all() and np.isfinite(omega_ib_b).all()):
+        return False
+    return bool(np.abs(f_b).max(initial=0.0) < 0.5 * MAX_SPECIFIC_FORCE
+                and np.abs(omega_ib_b).max(initial=0.0) < 0.5 * MAX_RATE)
+
+
 class InputGate:
     """Checks stamps and values sample by sample; remembers the last accepted stamp."""
 
@@ -87,16 +102,16 @@ class InputGate:
         if t_ns.size == 1 and np.shape(f_b)[0] == 1 and self._accepts_one(
                 int(t_ns[0]), f_b, omega_ib_b):
             return [_ONE_SAMPLE]
+        dt = np.diff(t_ns, prepend=t_ns[0] - 1 if self.last_t_ns is None else self.last_t_ns)
+        stamps_ok = (t_ns > 0).all() and (dt > 0).all() and dt.max() <= self.max_gap_ns
+        if stamps_ok and _all_plausible(f_b, omega_ib_b):
+            self.last_t_ns = int(t_ns[-1])
+            return [Segment('data', np.arange(t_ns.size))]
         finite = np.isfinite(f_b).all(axis=-1) & np.isfinite(omega_ib_b).all(axis=-1)
         plausible = ((np.linalg.norm(f_b, axis=-1) < MAX_SPECIFIC_FORCE)
                      & (np.linalg.norm(omega_ib_b, axis=-1) < MAX_RATE))
         if finite.ndim > 1:
             finite, plausible = finite.all(axis=0), plausible.all(axis=0)
-        dt = np.diff(t_ns, prepend=t_ns[0] - 1 if self.last_t_ns is None else self.last_t_ns)
-        if (finite.all() and plausible.all() and (t_ns > 0).all() and (dt > 0).all()
-                and dt.max() <= self.max_gap_ns):
-            self.last_t_ns = int(t_ns[-1])
-            return [Segment('data', np.arange(t_ns.size))]
         return self._split_slowly(t_ns, finite, plausible)
 
     def _accepts_one(self, t, f_b, omega_ib_b) -> bool:
