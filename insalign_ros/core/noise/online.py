@@ -144,8 +144,10 @@ class _Scale:
         first_diff = fresh - m  # index (in the fresh values) of the first value ending one
         lo = np.maximum(g_start - first_diff, 0)
         hi = np.maximum(g_end - first_diff, 0)
-        cs = np.vstack([np.zeros((1, 3)), np.cumsum(sq, axis=0)])
-        cw = np.concatenate([[0.0], np.cumsum(w)])
+        cs = np.zeros((m + 1, 3))  # the running sums after a zero row, written in place
+        np.cumsum(sq, axis=0, out=cs[1:])
+        cw = np.zeros(m + 1)
+        np.cumsum(w, out=cw[1:])
         self._queue.append([cs[hi] - cs[lo], (hi - lo) * y.shape[0], cw[hi] - cw[lo],
                             g_end - g_start, 0])
 
