@@ -82,7 +82,7 @@ def test_align_help_imports_only_the_align_command():
     assert code == 0 and '--latitude-deg' in stdout
     assert _loaded(modules, 'insalign_ros.cli') == [
         'insalign_ros.cli', 'insalign_ros.cli.align', 'insalign_ros.cli.align_output',
-        'insalign_ros.cli.main']
+        'insalign_ros.cli.allocator', 'insalign_ros.cli.main']
     for package in HEAVY:
         assert _loaded(modules, package) == [], package
 

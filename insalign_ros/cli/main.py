@@ -74,6 +74,9 @@ def main(argv=None):
     # Before a sub-command imports numpy: OpenBLAS threads only spin on the filter's small
     # matrices (measured: 2-3x the CPU time of `align` on this 2-core machine).
     insalign_ros.limit_blas_threads()
+    if command is not None:  # bulk work ahead (not for `insalign --help`)
+        from insalign_ros.cli.allocator import keep_large_blocks
+        keep_large_blocks()
     parser = build_parser(command)
     args = parser.parse_args(argv)
     if getattr(args, 'func', None) is None:
