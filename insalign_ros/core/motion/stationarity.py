@@ -263,6 +263,10 @@ class StationarityDetector:
         """
         k = T.shape[0]
         f_means, norms, quiets = f_mean[0].tolist(), norm[0].tolist(), quiet[0].tolist()
+        f_ends = f_end[0].tolist()
+        # Iterating gives the same np.float64 scalars as T[j], rest_var[j] (their arithmetic
+        # below stays numpy's), without an index call per window.
+        Ts, rest_vars = list(T), list(rest_var)
         change, magnitude, at_rest = [0.0] * k, [0.0] * k, [False] * k
         g_ref, g_ref_var = float(self._g_ref[0]), float(self._g_ref_var[0])
         rest_time = float(self._rest_time_s[0])
@@ -270,14 +274,14 @@ class StationarityDetector:
         T_prev = None if self._prev is None else self._prev[1]
         for j in range(k):
             if f_prev is not None:
-                var = self._change_variance(T[j], T_prev)
+                var = self._change_variance(Ts[j], T_prev)
                 d = [a - b for a, b in zip(f_means[j], f_prev)]
                 change[j] = float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / var)
             e = norms[j] - g_ref
-            magnitude[j] = float(e * e / (rest_var[j] + g_ref_var))
+            magnitude[j] = float(e * e / (rest_vars[j] + g_ref_var))
             at_rest[j] = bool(quiets[j] and change[j] <= self.change_threshold
                               and magnitude[j] <= self.magnitude_threshold)
-            f_prev, T_prev = f_end[0, j].tolist(), float(T[j])
+            f_prev, T_prev = f_ends[j], float(Ts[j])
             if at_rest[j]:  # _learn
                 total = min(rest_time + T_prev, _MEMORY_S)
                 g_ref = norms[j] if rest_time == 0.0 else (
