@@ -34,7 +34,7 @@ from insalign_ros.core.alignment import coarse, fine_start, rest_evidence, sampl
 from insalign_ros.core.alignment.coarse_window import CoarseBuffer
 from insalign_ros.core.alignment.earth_monitor import EarthMonitor
 from insalign_ros.core.alignment.fine_intervals import FineIntervals
-from insalign_ros.core.alignment.fine_solution import at_stamp, SolutionBuilder
+from insalign_ros.core.alignment.fine_solution import at_stamp, at_stamps, SolutionBuilder
 from insalign_ros.core.alignment.heading_requests import HeadingRequests
 from insalign_ros.core.alignment.heading_seed import HeadingSeed
 from insalign_ros.core.alignment.input_gate import InputGate
@@ -359,6 +359,7 @@ class StaticAligner:
             rotvec.shape + (3,))
         snapshot = self.rest.snapshot()
         at_rest_all = self.rest.intervals(f_all, w_all, dt_all, starts, ends, dv, C_bb)
+        pending = []
         for k in range(starts.size):
             at_rest = (self.rest.interval(f_all, w_all, dt_all, starts[k], ends[k] + 1,
                                           (dv[:, k], C_bb[:, k]))
@@ -367,11 +368,19 @@ class StaticAligner:
                                                        duration[k], at_rest)
             if gap_var is not None and gap_var[:, k].any():
                 self._filter.add_attitude_variance(gap_var[:, k])
-            solutions.append(at_stamp(
-                self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]], C_bb_k, at_rest),
-                w_all[:, ends[k]], dt_all[ends[k]], self.config.latitude_rad,
-                duration[k] / max(ends[k] + 1 - starts[k], 1)))
+            solution = self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]], C_bb_k,
+                                  at_rest)
+            # One run: the stamps' attitudes in one product after the loop (nothing reads a
+            # solution's attitude before); several: at_stamp batches over the runs.
+            stamp = (solution, w_all[:, ends[k]], dt_all[ends[k]],
+                     duration[k] / max(ends[k] + 1 - starts[k], 1))
+            if self.runs == 1:
+                pending.append(stamp)
+            else:
+                at_stamp(*stamp[:3], self.config.latitude_rad, stamp[3])
+            solutions.append(solution)
             if self._filter is None:
+                at_stamps(pending, self.config.latitude_rad)
                 # A motion reset inside the batch: what follows starts coarse alignment again,
                 # exactly as if it had arrived in later calls. The detector decided the whole
                 # batch ahead: take it back to where the sequence stopped.
@@ -382,6 +391,7 @@ class StaticAligner:
                                            (dv[:, j], C_bb[:, j]))
                 rest = slice(ends[k] + 1, None)
                 return t_all[rest], f_all[:, rest], w_raw[:, rest]
+        at_stamps(pending, self.config.latitude_rad)
         return None
 
     def _step(self, rotvec_b, dv_b, duration_s, t_ns, C_bb=None, at_rest=None):
