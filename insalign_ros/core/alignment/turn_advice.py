@@ -27,7 +27,6 @@ import math
 import numpy as np
 
 from insalign_ros.core.alignment import coarse
-from insalign_ros.core.nav import multi_position
 
 BIAS_LIMITED_RATIO = 1.5
 """The heading counts as bias-limited below this many times the single-position floor."""
@@ -75,6 +74,8 @@ def advise(P, heading_rad, heading_sd_rad, config, turn_deg=180.0):
     floor = coarse.heading_floor(config.gyro_bias_sd, config.latitude_rad)
     if not (math.isfinite(heading_sd_rad) and heading_sd_rad < BIAS_LIMITED_RATIO * floor):
         return None
+    # Only when an advice is read (deferred): the bound's module is 6 ms of start-up.
+    from insalign_ros.core.nav import multi_position
     figures = multi_position.SensorFigures.of(config)
     longest = max(RESTS_S)
     period = BOUND_PERIOD_S
