@@ -188,7 +188,7 @@ class NoiseSupervisor:
         if self.auto and not self._unqueued:
             # Moving intervals (stationarity detector) are motion, not noise: left out (kept
             # for the refinement only: with given noise nothing takes them out again).
-            self._at_rest.append(result.at_rest is None or bool(np.all(result.at_rest)))
+            self._at_rest.append(result.at_rest is None or bool(np.asarray(result.at_rest).all()))
         self._unqueued = False
         if not self.auto or self._steps % REFINE_STEPS or self._filter_noise is None:
             return
