@@ -41,7 +41,8 @@ import numpy as np
 from insalign_ros.core.config import AlignmentConfig
 from insalign_ros.core.ekf import discretization, heading_reference, process_noise
 from insalign_ros.core.ekf import feedback, interval_motion, measurements, mechanization
-from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, tilt_bias, zero_rate
+from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run, single_run_step
+from insalign_ros.core.ekf import tilt_bias, zero_rate
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
 from insalign_ros.core.nav import earth, error_model, frames, kalman
@@ -138,6 +139,7 @@ class FineAlignmentFilter:
         """The zero-angular-rate aid (its mode, identified noise and rows)."""
         self.zero_rate_active = np.zeros(runs, dtype=bool)
         """Runs whose last step had the zero-rate update, shape (runs,)."""
+        self._one_run_blocks = single_run_step.OneRunBlocks()
 
     # -- the filter step ----------------------------------------------------------------
     def zero_rate_variance(self):
@@ -181,6 +183,13 @@ class FineAlignmentFilter:
 
         C_nb = self.C_nb
         Phi, Qd = self._discretizer.transition(self._C_lin, T, f_n, self.process_noise)
+        if self.runs == 1 and self.heading_known:  # 2-D arrays, the same operations
+            velocity_n, nis, dof, gain, self.zero_rate_active = single_run_step.predict_update(
+                self, C_start, zr_variance, at_rest)
+            self._feed_back()
+            return StepResult(velocity_n=velocity_n, nis=nis, nis_dof=dof, accepted=gain,
+                              at_rest=at_rest, zero_rate_active=self.zero_rate_active,
+                              zero_rate_variance=zr_variance)
         augmented = None
         if zr_variance is None:
             self.x, self.P = kalman.predict(self.x, self.P, Phi, Qd)

@@ -116,23 +116,36 @@ def predict_with_clone(x, P, Phi_a, Qd_a):
     Returns ``x_a`` (runs, n + 3) and ``P_a`` (runs, n + 3, n + 3), see
     :func:`clone_transition`.
     """
-    if x.shape[0] == 1:  # one run: the clone's blocks are slices of Phi P
+    if x.shape[0] == 1:
         n = x.shape[-1]
-        Phi0 = Phi_a[0, :n]
-        A = Phi0.dot(P[0])
-        P_a = np.empty((1, n + 3, n + 3))
-        P_nn = A.dot(Phi0.T) + Qd_a[0, :n, :n]
-        P_a[0, :n, :n] = 0.5 * (P_nn + P_nn.T)
-        P_a[0, :n, n:] = A[:, _PHI]
-        P_a[0, n:, :n] = A[:, _PHI].T
-        P_a[0, n:, n:] = P[0, _PHI, _PHI]
-        x_a = np.empty((1, n + 3))
-        x_a[0, :n] = Phi0.dot(x[0])
-        x_a[0, n:] = x[0, _PHI]
-        return x_a, P_a
+        x_a, P_a = predict_with_clone_one(x[0], P[0], Phi_a[0, :n], Qd_a[0, :n, :n])
+        return x_a[None], P_a[None]
     x_a = np.einsum('...ij,...j->...i', Phi_a, x)
     P_a = Phi_a @ P @ np.swapaxes(Phi_a, -1, -2) + Qd_a
     return x_a, 0.5 * (P_a + np.swapaxes(P_a, -1, -2))
+
+
+def predict_with_clone_one(x, P, Phi, Qd):
+    """
+    :func:`predict_with_clone` of one run from its ``Phi`` and ``Qd`` (n, n) without the clone.
+
+    ``x`` (n,), ``P`` (n, n); returns ``x_a`` (n + 3,) and ``P_a`` (n + 3, n + 3): the same
+    products and sums, the clone's blocks slices of ``Phi P`` written in place.
+    """
+    n = x.shape[-1]
+    A = Phi.dot(P)
+    P_a = np.empty((n + 3, n + 3))
+    P_nn = A.dot(Phi.T)
+    P_nn += Qd
+    np.multiply(0.5, P_nn + P_nn.T, out=P_a[:n, :n])
+    A_phi = A[:, _PHI]
+    P_a[:n, n:] = A_phi
+    P_a[n:, :n] = A_phi.T
+    P_a[n:, n:] = P[_PHI, _PHI]
+    x_a = np.empty(n + 3)
+    x_a[:n] = Phi.dot(x)
+    x_a[n:] = x[_PHI]
+    return x_a, P_a
 
 
 def measurement_rows(n_states):
@@ -304,7 +317,7 @@ class ZeroRateAid:
         self.estimator = DisturbanceEstimator(runs, sigma_rad, interval_gyro_var)
         self.ready = True
         """False after a gap: no interval to difference over at the next step."""
-        self._rows = {}  # constant H with the zero-rate rows, by row count
+        self._rows = {}  # by row count: (the H it holds, H with the zero-rate rows)
         self._noise = {}  # by row count: (the R it holds, the augmented R buffer)
 
     def variance(self, heading_known):
@@ -341,13 +354,12 @@ class ZeroRateAid:
         if not active.any():
             return None, None, None, active
         m, n = H.shape[-2], H.shape[-1]
-        H_a = self._rows.get(m) if H.ndim == 2 else None
-        if H_a is None:
+        if H.ndim == 2:
+            H_a = self.rows(H)
+        else:
             H_a = np.zeros(H.shape[:-2] + (m + 3, n + 3))
             H_a[..., :m, :n] = H
             H_a[..., m:, :] = measurement_rows(n)
-            if H.ndim == 2:
-                self._rows[m] = H_a
         var = variance
         if not active.all():
             var = np.where(active[:, None], variance, INACTIVE_VARIANCE)
@@ -374,8 +386,35 @@ class ZeroRateAid:
             active = active & (np.add.reduce(nu * nu / total, axis=-1) <= self.gate_nis)
         return nu, active
 
+    def rows(self, H):
+        """
+        Return the one-run update's H (m + 3, n + 3): ``H`` (m, n) and the zero-rate rows.
+
+        Kept per row count while ``H`` is the ZUPT's own constant array.
+        """
+        m = H.shape[0]
+        entry = self._rows.get(m)
+        if entry is not None and entry[0] is H:
+            return entry[1]
+        H_a = np.zeros((m + 3, H.shape[1] + 3))
+        H_a[:m, :H.shape[1]] = H
+        H_a[m:, :] = measurement_rows(H.shape[1])
+        self._rows[m] = (H, H_a)
+        return H_a
+
     def _decide_one(self, C_start, C_end, x_a, P_a, variance, rest):
-        """:meth:`_decide` of one run on floats: the same element-wise operations."""
+        """:meth:`decide_one` with the batched shapes: (1, 3) innovations, (1,) active."""
+        nu, active = self.decide_one(C_start, C_end, x_a, P_a, variance, rest)
+        return np.array([nu]), np.array([active])
+
+    def decide_one(self, C_start, C_end, x_a, P_a, variance, rest):
+        """
+        :meth:`_decide` of one run on floats: the same element-wise operations.
+
+        ``C_start``, ``C_end`` (3, 3), ``x_a`` (n + 3,), ``P_a`` (n + 3, n + 3), ``variance``
+        (1, 3), ``rest`` bool (1,) or None. Returns the innovation (a list of 3) and whether
+        the run is active (a bool).
+        """
         estimator = self.estimator
         var = variance[0].tolist()
         nu, s0, total = _innovation_one(C_start, C_end, x_a, P_a, var,
@@ -389,7 +428,7 @@ class ZeroRateAid:
         if self.gate_nis > 0.0:
             active = active and (nu[0] * nu[0] / total[0] + nu[1] * nu[1] / total[1]
                                  + nu[2] * nu[2] / total[2]) <= self.gate_nis
-        return np.array([nu]), np.array([active])
+        return nu, bool(active)
 
     def _augmented_noise(self, R, m):
         """

@@ -20,6 +20,7 @@ Shapes: ``x`` (..., n), ``P`` (..., n, n), ``H`` (..., m, n), ``R`` (..., m, m).
 import functools
 
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 from insalign_ros.core.nav.matrix_exp import expm
 
@@ -118,19 +119,45 @@ def update(x, P, innovation, H, R, accept=None, gain_map=None):
     return x, 0.5 * (P + np.swapaxes(P, -1, -2)), nis
 
 
+def _inv(S):
+    """
+    ``np.linalg.inv`` of one square matrix without its wrapper (the same LAPACK gufunc).
+
+    The wrapper's checks and ``errstate`` cost 5 us of an 8 us call; ``S = H P H^T + R`` with
+    R positive definite is never singular (a singular one would give NaN, not LinAlgError).
+    """
+    return _umath_linalg.inv(S, signature='d->d')
+
+
 def _update_one(x, P, innovation, H, R, accept):
     """
     :func:`update` of one run on 2-D arrays: the same operations, without the batch loops.
 
     Returns the batched shapes (leading axis 1).
     """
-    # ndarray.dot: the same BLAS calls as @ on 2-D arrays, with less overhead per call.
-    PHt = P.dot(H.T)
-    S_inv = np.linalg.inv(H.dot(PHt) + R)
-    nis = np.array([innovation.dot(S_inv.dot(innovation))])
     if accept is False:  # zero gain: the prior, as the general path gives it
+        S_inv = _inv(H.dot(P.dot(H.T)) + R)
+        nis = np.array([innovation.dot(S_inv.dot(innovation))])
         return x[None].copy(), (0.5 * (P + P.T))[None], nis
+    x, P, nis = update_one(x, P, innovation, H, R, x.shape[-1])
+    return x[None], P[None], np.array([nis])
+
+
+def update_one(x, P, innovation, H, R, keep):
+    """
+    One run's :func:`update` on 2-D arrays, the result cut to its first ``keep`` states.
+
+    ``x`` (n,), ``P`` (n, n), ``innovation`` (m,), ``H`` (m, n), ``R`` (m, m). Returns ``x``
+    (keep,) and ``P`` (keep, keep), both new contiguous arrays, and the NIS (a float): the
+    same BLAS calls as :func:`update` (``ndarray.dot`` on 2-D arrays is ``@``'s call, with
+    less overhead), the symmetrization on the kept block only (element by element the same).
+    """
+    PHt = P.dot(H.T)
+    S_inv = _inv(H.dot(PHt) + R)
+    nis = float(innovation.dot(S_inv.dot(innovation)))
     K = PHt.dot(S_inv)
     I_KH = _identity(P.shape[-1]) - K.dot(H)
     P = I_KH.dot(P).dot(I_KH.T) + K.dot(R).dot(K.T)
-    return (x + K.dot(innovation))[None], (0.5 * (P + P.T))[None], nis
+    x = x[:keep] + K.dot(innovation)[:keep]
+    P = P[:keep, :keep]
+    return x, 0.5 * (P + P.T), nis
