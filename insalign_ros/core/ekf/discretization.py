@@ -47,6 +47,21 @@ class Discretization:
     Phi_a: np.ndarray | None = None
     """Phi with the zero-rate clone appended (:func:`zero_rate.clone_transition`)."""
     Qd_a: np.ndarray | None = None
+    C_nb_list: list | None = None
+    """``C_nb`` of one run as a flat list (the reuse check on floats)."""
+
+
+def _max_abs_difference(last, C_nb):
+    """
+    Return ``max |last.C_nb - C_nb|`` over the DCM elements.
+
+    One run on floats: the same differences and the same maximum as numpy's.
+    """
+    if C_nb.shape[0] != 1:
+        return np.max(np.abs(last.C_nb - C_nb))
+    if last.C_nb_list is None:
+        last.C_nb_list = last.C_nb.ravel().tolist()
+    return max(abs(a - b) for a, b in zip(last.C_nb_list, C_nb.ravel().tolist()))
 
 
 class Discretizer:
@@ -83,7 +98,7 @@ class Discretizer:
         """
         last = self.last
         if (last is not None and last.noise_version == noise.version and last.T == T
-                and np.max(np.abs(last.C_nb - C_nb)) < F_REUSE_TOL
+                and _max_abs_difference(last, C_nb) < F_REUSE_TOL
                 and ((f_n is None and last.f_n is None)
                      or (f_n is not None and last.f_n is not None and np.max(
                          np.abs(last.f_n - f_n)) < F_REUSE_TOL * np.abs(self._g_n[2])))):

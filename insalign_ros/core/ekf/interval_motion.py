@@ -51,8 +51,10 @@ def specific_force_n(config, C_nb, P, dv_b, T, g_n, at_rest):
     if runs == 1 and at_rest[0]:
         rest_sd = math.sqrt(config.accel_vrw ** 2 / T + 2.0 * (config.zupt_sigma_mps / T) ** 2
                             + float(g_n[2]) ** 2 * (float(P[0, 3, 3]) + float(P[0, 4, 4])))
-        moved = np.array([single_run.accelerating(
-            C_nb[0].tolist(), dv_b[0].tolist(), T, g_n.tolist(), 5.0 * rest_sd)])
+        if not single_run.accelerating(C_nb[0].tolist(), dv_b[0].tolist(), T, g_n.tolist(),
+                                       5.0 * rest_sd):
+            return None, None  # at rest, not accelerating: the rest F
+        moved = np.ones(1, dtype=bool)
     else:
         tilt_var = P[:, 3, 3] + P[:, 4, 4]
         rest_sd = np.sqrt(config.accel_vrw ** 2 / T + 2.0 * (config.zupt_sigma_mps / T) ** 2

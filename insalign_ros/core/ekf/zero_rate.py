@@ -184,15 +184,16 @@ def _innovation_one(C_start, C_end, x_a, P_a, variance, inactive_above):
     :meth:`ZeroRateAid.augment` on floats (``variance`` a list of 3).
     """
     (_, m01, m02), (m10, _, m12), (m20, m21, _) = C_start.dot(C_end.T).tolist()
-    n = x_a.shape[-1] - 3
+    n_a = x_a.shape[-1]
     x = x_a.tolist()
-    z = (0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01))
-    nu, s0, total = [], [], []
-    for i in range(3):
-        a, c = 3 + i, n + i
-        nu.append(z[i] - x[a] + x[c])
-        s0.append(float(P_a[a, a]) + float(P_a[c, c]) - 2.0 * float(P_a[a, c]))
-        total.append(s0[i] + min(variance[i], inactive_above))
+    # The diagonals of P_phi_phi, P_cc and P_phi_c in one gather (innovation_and_prior's).
+    p = P_a.ravel().take(_diagonal_gather(n_a)).tolist()
+    c = n_a - 3
+    nu = [0.5 * (m21 - m12) - x[3] + x[c], 0.5 * (m02 - m20) - x[4] + x[c + 1],
+          0.5 * (m10 - m01) - x[5] + x[c + 2]]
+    s0 = [p[0] + p[3] - 2.0 * p[6], p[1] + p[4] - 2.0 * p[7], p[2] + p[5] - 2.0 * p[8]]
+    total = [s0[0] + min(variance[0], inactive_above), s0[1] + min(variance[1], inactive_above),
+             s0[2] + min(variance[2], inactive_above)]
     return nu, s0, total
 
 
@@ -253,13 +254,15 @@ class DisturbanceEstimator:
 
     def add_one(self, nu, s0, at_rest, clip):
         """:meth:`add` of one run on floats (lists of 3; ``at_rest`` the mask)."""
-        excess, model, count = self.sum_excess[0], self.sum_model[0], self.count[0]
+        excess, model, count = (self.sum_excess[0].tolist(), self.sum_model[0].tolist(),
+                                self.count[0].tolist())
         for i in range(3):
             nu2 = min(nu[i] * nu[i], clip[i])
             w = float(s0[i] <= self.clean_below) * float(at_rest)
             excess[i] += w * (nu2 - s0[i])
             model[i] += w * s0[i]
             count[i] += w
+        self.sum_excess[0], self.sum_model[0], self.count[0] = excess, model, count
 
     def variance(self):
         """
@@ -287,9 +290,10 @@ class DisturbanceEstimator:
         """:meth:`variance` of one run on floats (the same element-wise operations)."""
         count = self.count[0].tolist()
         excess = self.sum_excess[0].tolist()
-        var = [max(e / max(c, 1.0), self.floor_var) for e, c in zip(excess, count)]
-        known = [c >= MIN_SAMPLES for c in count]
-        if not all(known):
+        floor = self.floor_var
+        var = [max(e / max(c, 1.0), floor) for e, c in zip(excess, count)]
+        if min(count) < MIN_SAMPLES:
+            known = [c >= MIN_SAMPLES for c in count]
             others = max((v for v, k in zip(var, known) if k), default=math.inf)
             var = [v if k else others for v, k in zip(var, known)]
         return np.array([var])
