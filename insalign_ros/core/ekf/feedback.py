@@ -49,6 +49,22 @@ def correct_attitudes(phi, C_nb, C_lin):
     return C_phi @ C_nb, C_tilt @ C_lin
 
 
+def correct_one(x, v_n, C_nb, C_lin):
+    """
+    One run's velocity and attitude feedback on floats (the batched path's bits).
+
+    ``x`` (n,) the error state (velocity [m/s], then attitude [rad] errors), ``v_n`` (3,) NED
+    [m/s], ``C_nb`` and ``C_lin`` (3, 3). Returns the corrected ``v_n`` (1, 3), ``C_nb`` and
+    ``C_lin`` (1, 3, 3).
+    """
+    dv0, dv1, dv2, p0, p1, p2 = x[:6].tolist()
+    v0, v1, v2 = v_n.tolist()
+    C_phi = np.array(rotvec.rotvec_to_dcm(p0, p1, p2))
+    C_tilt = np.array(rotvec.rotvec_to_dcm(p0, p1, 0.0))
+    return (np.array([[v0 - dv0, v1 - dv1, v2 - dv2]]), C_phi.dot(C_nb)[None],
+            C_tilt.dot(C_lin)[None])
+
+
 def orthonormalize(C):
     """Return the nearest rotation matrices of a DCM stack (runs, 3, 3)."""
     return dcm.orthonormalize(C)

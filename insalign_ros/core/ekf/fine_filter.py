@@ -279,11 +279,15 @@ class FineAlignmentFilter:
 
     def _feed_back(self):
         """Feed back (closed loop): correct velocity and attitude, zero those states."""
-        self.v_n = self.v_n - self.x[:, error_model.DV]
-        phi = self.x[:, error_model.PHI]
         # The estimate takes the whole correction, the linearization attitude its tilt part
         # only (see __init__: no turns from heading corrections).
-        self.C_nb, self._C_lin = feedback.correct_attitudes(phi, self.C_nb, self._C_lin)
+        if self.runs == 1:
+            self.v_n, self.C_nb, self._C_lin = feedback.correct_one(self.x[0], self.v_n[0],
+                                                                    self.C_nb[0], self._C_lin[0])
+        else:
+            self.v_n = self.v_n - self.x[:, error_model.DV]
+            self.C_nb, self._C_lin = feedback.correct_attitudes(self.x[:, error_model.PHI],
+                                                                self.C_nb, self._C_lin)
         self.x[:, :6] = 0.0
         self._steps += 1
         if self._steps % feedback.ORTHONORMALIZE_STEPS == 0:  # against round-off

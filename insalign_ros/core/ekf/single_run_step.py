@@ -102,7 +102,7 @@ def predict_update(f, C_start, zr_variance, rest):
         accepted = zupt_nis <= cfg.zupt_gate_nis
     gain = accepted and at_rest
     if not gain:  # zero gain: the prior (kalman.update with accept False)
-        new_x, new_P = x[:_N].copy(), (0.5 * (P + P.T))[:_N, :_N].copy()
+        new_x, new_P = x[:_N].copy(), kalman.symmetrized(P[:_N, :_N])
     f.x, f.P = new_x[None], new_P[None]
     if f.heading_reference is not None and not at_rest:
         f._heading_only_update(f.C_nb, ~rest)

@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from insalign_ros.core.nav import error_model
+from insalign_ros.core.nav import error_model, kalman
 
 MIN_SAMPLES = 5
 """Intervals per axis before ``auto`` trusts its identified noise."""
@@ -137,7 +137,7 @@ def predict_with_clone_one(x, P, Phi, Qd):
     P_a = np.empty((n + 3, n + 3))
     P_nn = A.dot(Phi.T)
     P_nn += Qd
-    np.multiply(0.5, P_nn + P_nn.T, out=P_a[:n, :n])
+    P_a[:n, :n] = kalman.symmetrized(P_nn)
     A_phi = A[:, _PHI]
     P_a[:n, n:] = A_phi
     P_a[n:, :n] = A_phi.T

@@ -58,8 +58,9 @@ def predict(x, P, Phi, Qd):
     """Propagate mean and covariance: ``x <- Phi x``, ``P <- Phi P Phi^T + Qd``."""
     if x.ndim == 2 and x.shape[0] == 1 and Phi.ndim == 3:  # one run: 2-D BLAS, no einsum
         Phi0 = Phi[0]
-        P0 = Phi0.dot(P[0]).dot(Phi0.T) + (Qd[0] if Qd.ndim == 3 else Qd)
-        return Phi0.dot(x[0])[None], (0.5 * (P0 + P0.T))[None]
+        P0 = Phi0.dot(P[0]).dot(Phi0.T)
+        P0 += Qd[0] if Qd.ndim == 3 else Qd
+        return Phi0.dot(x[0])[None], symmetrized(P0)[None]
     x = np.einsum('...ij,...j->...i', Phi, x)
     P = Phi @ P @ np.swapaxes(Phi, -1, -2) + Qd
     return x, 0.5 * (P + np.swapaxes(P, -1, -2))
@@ -138,7 +139,7 @@ def _update_one(x, P, innovation, H, R, accept):
     if accept is False:  # zero gain: the prior, as the general path gives it
         S_inv = _inv(H.dot(P.dot(H.T)) + R)
         nis = np.array([innovation.dot(S_inv.dot(innovation))])
-        return x[None].copy(), (0.5 * (P + P.T))[None], nis
+        return x[None].copy(), symmetrized(P)[None], nis
     x, P, nis = update_one(x, P, innovation, H, R, x.shape[-1])
     return x[None], P[None], np.array([nis])
 
@@ -153,11 +154,23 @@ def update_one(x, P, innovation, H, R, keep):
     less overhead), the symmetrization on the kept block only (element by element the same).
     """
     PHt = P.dot(H.T)
-    S_inv = _inv(H.dot(PHt) + R)
+    S = H.dot(PHt)
+    S += R
+    S_inv = _inv(S)
     nis = float(innovation.dot(S_inv.dot(innovation)))
     K = PHt.dot(S_inv)
     I_KH = _identity(P.shape[-1]) - K.dot(H)
-    P = I_KH.dot(P).dot(I_KH.T) + K.dot(R).dot(K.T)
+    P = I_KH.dot(P).dot(I_KH.T)
+    P += K.dot(R).dot(K.T)
     x = x[:keep] + K.dot(innovation)[:keep]
-    P = P[:keep, :keep]
-    return x, 0.5 * (P + P.T), nis
+    return x, symmetrized(P[:keep, :keep]), nis
+
+
+def symmetrized(P):
+    """Return ``0.5 * (P + P.T)`` of a square 2-D ``P`` as a new contiguous array (its bits)."""
+    # A transposed copy and in-place operations: the same sums and halvings, less overhead
+    # than a ufunc over a transposed (strided) operand.
+    S = P.T.copy()
+    S += P
+    S *= 0.5
+    return S
