@@ -52,11 +52,12 @@ class Mechanization:
         (runs, 3, 3) or None.
         """
         if f.runs == 1:
-            self._attitude_velocity_one(f, rotvec_b, dv_b, C_bb, T)
+            v_n = self._attitude_velocity_one(f, rotvec_b, dv_b, C_bb, T)
+            latitude, longitude, height = single_run.update_position(
+                float(f.latitude_rad[0]), float(f.longitude_rad[0]), float(f.height_m[0]),
+                v_n, T, self._radii)
             f.latitude_rad, f.longitude_rad, f.height_m = (
-                np.array([value]) for value in single_run.update_position(
-                    float(f.latitude_rad[0]), float(f.longitude_rad[0]), float(f.height_m[0]),
-                    f.v_n[0].tolist(), T, self._radii))
+                np.array([latitude]), np.array([longitude]), np.array([height]))
             return
         cfg = self.config
         omega_en_n = strapdown.transport_rate_n(f.v_n, cfg.latitude_rad, cfg.height_m,
@@ -75,7 +76,7 @@ class Mechanization:
             f.latitude_rad, f.longitude_rad, f.height_m, f.v_n, T, self._radii)
 
     def _attitude_velocity_one(self, f, rotvec_b, dv_b, C_bb, T):
-        """Update the velocity and both attitudes of one run: floats, 2-D products."""
+        """Update the velocity and both attitudes of one run (floats, 2-D products): new v_n."""
         g_n, omega_ie_n, tan_latitude, radii_h = self._one_run_site
         C_nb = f.C_nb[0]
         v_n, omega_en_n = single_run.mechanize(f.v_n[0].tolist(), C_nb.tolist(),
@@ -84,9 +85,10 @@ class Mechanization:
         f.v_n = np.array([v_n])
         C_nn = single_run.frame_turn(self._earth_turn(T), omega_en_n, T)
         C_bb = (np.array(rotvec.rotvec_to_dcm(*rotvec_b[0].tolist())) if C_bb is None
-                else C_bb.reshape(3, 3))
+                else C_bb[0] if C_bb.ndim == 3 else C_bb.reshape(3, 3))
         f.C_nb = C_nn.dot(C_nb).dot(C_bb)[None]
         f._C_lin = C_nn.dot(f._C_lin[0]).dot(C_bb)[None]
+        return v_n
 
     def _earth_turn(self, T):
         """Return the DCM of ``-omega_ie T`` (cached per ``T``)."""

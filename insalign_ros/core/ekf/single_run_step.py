@@ -78,11 +78,12 @@ def predict_update(f, C_start, zr_variance, rest):
         f.x, f.P = augmented[0][None, :_N], augmented[1][None, :_N, :_N]
     at_rest = True if rest is None else bool(rest[0])
     velocity_n = f.v_n.copy()
-    H, R, innovation = f._measurements(f.C_nb, velocity_n)
-    H = H[0] if H.ndim == 3 else H
-    innovation = innovation[0]
-    m = H.shape[0]
     x, P = f.x[0], f.P[0]
+    if f.heading_reference is None:  # ZuptRows.stack of the ZUPT alone
+        H, R, innovation = f.zupt.H, f.zupt.R, velocity_n[0] - x[:3]
+    else:
+        H, R, innovation = f._measurements(f.C_nb, velocity_n)
+        H, innovation = H[0], innovation[0]
     zr_active = False
     if augmented is not None:
         aid = f.zero_rate_aid
@@ -98,7 +99,7 @@ def predict_update(f, C_start, zr_variance, rest):
     if cfg.zupt_gate_nis > 0.0:
         # The ZUPT part alone (measurements.ZuptRows.gate_nis), from the prior P.
         zupt_nis = nis if H.shape[0] == 3 else single_run.zupt_nis(
-            (f.P[0, :3, :3] + f.zupt.R).tolist(), innovation[:3].tolist())
+            (P[:3, :3] + f.zupt.R).tolist(), innovation[:3].tolist())  # P_a's corner is P's
         accepted = zupt_nis <= cfg.zupt_gate_nis
     gain = accepted and at_rest
     if not gain:  # zero gain: the prior (kalman.update with accept False)
