@@ -24,10 +24,12 @@ The state is the fine filter's (:mod:`insalign_ros.core.ekf`): ``x`` (runs, N_ST
 ``P`` (runs, N_STATES, N_STATES), ``C_nb`` FRD -> NED (runs, 3, 3), ``v_n`` NED [m/s] (runs, 3).
 """
 
+import math
+
 import numpy as np
 
 from insalign_ros.core.config import HEADING_MODELS
-from insalign_ros.core.ekf import HEADING_REF, N_STATES
+from insalign_ros.core.ekf import HEADING_REF, N_STATES, single_run
 from insalign_ros.core.nav import dcm, error_model, frames
 
 _PHI_D = error_model.PHI_D
@@ -82,6 +84,22 @@ class HeadingReference:
         predicted = np.einsum('ri,ri->r', H[:, 0], x)
         innovation = frames.wrap_to_pi(heading_ins_rad - self.heading_rad - predicted)
         return H, np.array([[self.variance]]), innovation[:, None]
+
+
+    def row_one(self, x, C_nb, heading_ins_rad):
+        """
+        :meth:`rows` of one run: ``H`` (1, N_STATES), the variance and the innovation (floats).
+
+        The heading Jacobian and the wrap on floats (bit for bit numpy's element-wise
+        operations), the predicted error ``H x`` by the same ``einsum`` on the same operands.
+        """
+        H = np.zeros((1, N_STATES))
+        H[0, 3], H[0, 4], H[0, 5] = single_run.heading_jacobian(C_nb[0].tolist())
+        if self.model == 'constant':
+            H[0, HEADING_REF] = 1.0
+        predicted = np.einsum('ri,ri->r', H, x)
+        error = float(heading_ins_rad[0]) - float(self.heading_rad[0]) - float(predicted[0])
+        return H, self.variance, (error + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def needs_reset(innovation_rad, heading_variance, sigma_rad):

@@ -58,6 +58,23 @@ class ZuptRows:
             R[3:, 3:] = R_psi
         return H, R, np.concatenate([innovation, nu_psi], axis=1)
 
+    def stack_one(self, H_psi, R_psi):
+        """
+        One run's stacked ZUPT and heading H (4, N_STATES) and R (4, 4).
+
+        ``H_psi`` (1, N_STATES) and ``R_psi`` [rad^2] (a float) are the heading row and its
+        variance; the same blocks as :meth:`stack`.
+        """
+        H = np.empty((4, N_STATES))
+        H[:3] = self.H
+        H[3:] = H_psi
+        R = self._R_stacked
+        if R is None or R[3, 3] != R_psi:
+            R = self._R_stacked = np.zeros((4, 4))
+            R[:3, :3] = self.R
+            R[3, 3] = R_psi
+        return H, R
+
     def gate_nis(self, P, innovation, nis, rows):
         """
         Return the NIS of the ZUPT part of an update, shape (runs,).

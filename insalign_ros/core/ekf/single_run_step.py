@@ -81,9 +81,12 @@ def predict_update(f, C_start, zr_variance, rest):
     x, P = f.x[0], f.P[0]
     if f.heading_reference is None:  # ZuptRows.stack of the ZUPT alone
         H, R, innovation = f.zupt.H, f.zupt.R, velocity_n[0] - x[:3]
-    else:
-        H, R, innovation = f._measurements(f.C_nb, velocity_n)
-        H, innovation = H[0], innovation[0]
+    else:  # ZUPT and heading rows (fine_filter._measurements)
+        H_psi, R_psi, nu_psi = f.heading_reference.row_one(f.x, f.C_nb, f.heading_rad)
+        H, R = f.zupt.stack_one(H_psi, R_psi)
+        innovation = np.empty(4)
+        innovation[:3] = velocity_n[0] - x[:3]
+        innovation[3] = nu_psi
     zr_active = False
     if augmented is not None:
         aid = f.zero_rate_aid

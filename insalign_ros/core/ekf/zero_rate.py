@@ -394,15 +394,19 @@ class ZeroRateAid:
         """
         Return the one-run update's H (m + 3, n + 3): ``H`` (m, n) and the zero-rate rows.
 
-        Kept per row count while ``H`` is the ZUPT's own constant array.
+        Kept per row count while ``H`` is the ZUPT's own constant array; another ``H`` (with
+        the heading row) goes into a copy of the last one (the zero-rate rows are constant).
         """
-        m = H.shape[0]
+        m, n = H.shape
         entry = self._rows.get(m)
         if entry is not None and entry[0] is H:
             return entry[1]
-        H_a = np.zeros((m + 3, H.shape[1] + 3))
-        H_a[:m, :H.shape[1]] = H
-        H_a[m:, :] = measurement_rows(H.shape[1])
+        if entry is None:
+            H_a = np.zeros((m + 3, n + 3))
+            H_a[m:, :] = measurement_rows(n)
+        else:
+            H_a = entry[1].copy()
+        H_a[:m, :n] = H
         self._rows[m] = (H, H_a)
         return H_a
 
