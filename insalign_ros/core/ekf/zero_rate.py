@@ -256,9 +256,10 @@ class DisturbanceEstimator:
         """:meth:`add` of one run on floats (lists of 3; ``at_rest`` the mask)."""
         excess, model, count = (self.sum_excess[0].tolist(), self.sum_model[0].tolist(),
                                 self.count[0].tolist())
+        clean_below, rest = self.clean_below, float(at_rest)
         for i in range(3):
             nu2 = min(nu[i] * nu[i], clip[i])
-            w = float(s0[i] <= self.clean_below) * float(at_rest)
+            w = float(s0[i] <= clean_below) * rest
             excess[i] += w * (nu2 - s0[i])
             model[i] += w * s0[i]
             count[i] += w
@@ -429,7 +430,8 @@ class ZeroRateAid:
                                         estimator.inactive_above)
         at_rest = True if rest is None else bool(rest[0])
         if self.mode == 'auto':
-            active = at_rest and all(v <= estimator.inactive_above for v in var)
+            above = estimator.inactive_above
+            active = at_rest and var[0] <= above and var[1] <= above and var[2] <= above
             estimator.add_one(nu, s0, at_rest, [CLIP_SIGMAS ** 2 * t for t in total])
         else:
             active = at_rest
