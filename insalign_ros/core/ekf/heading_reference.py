@@ -85,7 +85,6 @@ class HeadingReference:
         innovation = frames.wrap_to_pi(heading_ins_rad - self.heading_rad - predicted)
         return H, np.array([[self.variance]]), innovation[:, None]
 
-
     def row_one(self, x, C_nb, heading_ins_rad):
         """
         :meth:`rows` of one run: ``H`` (1, N_STATES), the variance and the innovation (floats).

@@ -30,7 +30,7 @@ from insalign_ros.core.ekf import single_run
 
 @functools.lru_cache(maxsize=8)
 def _rest_terms(accel_vrw, zupt_sigma_mps, T, g_z, g_n):
-    """The rest check's constant part of the variance, ``g_z^2`` and ``g_n`` as a list."""
+    """Return the rest check's constant variance term, ``g_z^2`` and ``g_n`` as a list."""
     return accel_vrw ** 2 / T + 2.0 * (zupt_sigma_mps / T) ** 2, g_z ** 2, list(g_n)
 
 
