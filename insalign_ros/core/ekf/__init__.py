@@ -28,6 +28,7 @@ Modules:
 - ``measurements``: The ZUPT rows, their stacking with the heading row and the gate's ZUPT NIS.
 - ``process_noise``: Qc, its inflation and version; inflation and wider bias priors of P.
 - ``single_run``: The filter step's single-run fast paths (3-D maths on floats).
+- ``single_run_step``: One run's predict and update on 2-D arrays (the batched bits).
 - ``zero_rate``: The zero-angular-rate aid: at rest the true attitude is constant.
 """
 

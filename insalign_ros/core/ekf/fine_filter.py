@@ -47,9 +47,6 @@ from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.ekf.process_noise import ProcessNoise
 from insalign_ros.core.nav import earth, error_model, frames, kalman
 
-_TURN_RAD = np.radians(1.0)
-"""A heading change below this over a rest step: steady (not turning)."""
-
 
 @dataclasses.dataclass
 class StepResult:
@@ -124,9 +121,7 @@ class FineAlignmentFilter:
                                                        config.height_m)
         self._no_runs = np.zeros(runs, dtype=bool)
         self._no_runs.flags.writeable = False
-        self._turn_ref_rad = None  # heading when last steady at rest (heading unknown)
-        self._last_heading_rad = None
-        self._turn_var_added = None  # gyro variance added since, per axis
+        self._turns = process_noise.TurnWidening(runs, config.latitude_rad)  # heading unknown
         self._radii = earth.radii_of_curvature(config.latitude_rad)
         self._mechanization = mechanization.Mechanization(self.config, self._g_n,
                                                           self._omega_ie_n, self._radii)
@@ -139,6 +134,9 @@ class FineAlignmentFilter:
         """The zero-angular-rate aid (its mode, identified noise and rows)."""
         self.zero_rate_active = np.zeros(runs, dtype=bool)
         """Runs whose last step had the zero-rate update, shape (runs,)."""
+        self.one_run_path = True
+        """One run, heading known: predict and update on 2-D arrays (single_run_step, the same
+        operations); False takes the batched code (the tests compare the bits)."""
         self._one_run_blocks = single_run_step.OneRunBlocks()
 
     # -- the filter step ----------------------------------------------------------------
@@ -183,7 +181,7 @@ class FineAlignmentFilter:
 
         C_nb = self.C_nb
         Phi, Qd = self._discretizer.transition(self._C_lin, T, f_n, self.process_noise)
-        if self.runs == 1 and self.heading_known:  # 2-D arrays, the same operations
+        if self.runs == 1 and self.heading_known and self.one_run_path:
             velocity_n, nis, dof, gain, self.zero_rate_active = single_run_step.predict_update(
                 self, C_start, zr_variance, at_rest)
             self._feed_back()
@@ -199,7 +197,7 @@ class FineAlignmentFilter:
             self.x, self.P = augmented[0][:, :N_STATES], augmented[1][:, :N_STATES, :N_STATES]
         if not self.heading_known:
             heading_reference.freeze_heading(self.x, self.P)
-            self._widen_after_turns(at_rest)
+            self.P = self._turns.widen(self.P, self.C_nb, self.heading_rad, at_rest)
 
         rest = at_rest
         velocity_n = self.v_n.copy()
@@ -238,32 +236,6 @@ class FineAlignmentFilter:
                           accepted=gain, at_rest=at_rest,
                           zero_rate_active=self.zero_rate_active,
                           zero_rate_variance=zr_variance)
-
-    def _widen_after_turns(self, at_rest):
-        """
-        Widen the gyro bias as a turn moves the misprojected Earth rate (heading unknown).
-
-        The move is coherent over the turn: the variance follows the whole turn since the
-        heading was last steady at rest (added as it grows), not the sum of its steps.
-        """
-        heading = self.heading_rad
-        if self._turn_ref_rad is None:
-            self._turn_ref_rad, self._last_heading_rad = heading, heading
-            self._turn_var_added = np.zeros(self.runs)
-            return
-        turned = frames.wrap_to_pi(heading - self._turn_ref_rad)
-        target = np.where(np.abs(turned) > _TURN_RAD, process_noise.turn_variance(
-            turned, self.config.latitude_rad), 0.0)
-        extra = np.maximum(target - self._turn_var_added, 0.0)
-        if np.any(extra > 0.0):
-            self.P = process_noise.add_horizontal_gyro_variance(self.P, self.C_nb, extra)
-            self._turn_var_added = self._turn_var_added + extra
-        rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
-        steady = rest & (np.abs(frames.wrap_to_pi(heading - self._last_heading_rad))
-                         < _TURN_RAD)
-        self._turn_ref_rad = np.where(steady, heading, self._turn_ref_rad)
-        self._turn_var_added = np.where(steady, 0.0, self._turn_var_added)
-        self._last_heading_rad = heading
 
     def _heading_only_update(self, C_nb, runs):
         """Apply the heading reference alone to ``runs`` (not at rest: no ZUPT, no zero rate)."""

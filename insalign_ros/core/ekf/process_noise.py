@@ -18,7 +18,8 @@ The process noise of the fine filter: the density Qc, its inflation, wider bias 
 and the consistency monitor (:mod:`insalign_ros.core.noise.nis_monitor`) change in it while
 the filter runs; every change bumps :attr:`ProcessNoise.version`, on which the filter keys its
 discretization cache. What those changes do to the covariance itself (inflation, a wider bias
-prior) are functions on the filter's explicit ``P`` (runs, N_STATES, N_STATES).
+prior) are functions on the filter's explicit ``P`` (runs, N_STATES, N_STATES);
+:class:`TurnWidening` widens the gyro bias over turns while the heading is unknown.
 """
 
 import math
@@ -26,7 +27,10 @@ import math
 import numpy as np
 
 from insalign_ros.core.ekf import N_STATES
-from insalign_ros.core.nav import earth, error_model
+from insalign_ros.core.nav import earth, error_model, frames
+
+_TURN_RAD = np.radians(1.0)
+"""A heading change below this over a rest step: steady (not turning)."""
 
 _PHI_D = error_model.PHI_D
 
@@ -142,3 +146,39 @@ def add_horizontal_gyro_variance(P, C_nb, var):
     P[:, error_model.BG, error_model.BG] += var[:, None, None] * np.einsum(
         'rai,raj->rij', horizontal, horizontal)
     return P
+
+
+class TurnWidening:
+    """
+    Widen the gyro bias as a turn moves the misprojected Earth rate (heading unknown).
+
+    The move is coherent over the turn: the variance follows the whole turn since the
+    heading was last steady at rest (added as it grows), not the sum of its steps.
+    """
+
+    def __init__(self, runs, latitude_rad):
+        self.runs = runs
+        self.latitude_rad = latitude_rad
+        self.ref_rad = None  # heading when last steady at rest, per run
+        self.last_rad = None
+        self.added = None  # gyro variance added since, per run and horizontal axis
+
+    def widen(self, P, C_nb, heading, at_rest):
+        """Return ``P`` widened after a step to ``heading`` [rad] (runs,), ``at_rest`` or None."""
+        if self.ref_rad is None:
+            self.ref_rad, self.last_rad = heading, heading
+            self.added = np.zeros(self.runs)
+            return P
+        turned = frames.wrap_to_pi(heading - self.ref_rad)
+        target = np.where(np.abs(turned) > _TURN_RAD, turn_variance(turned, self.latitude_rad),
+                          0.0)
+        extra = np.maximum(target - self.added, 0.0)
+        if np.any(extra > 0.0):
+            P = add_horizontal_gyro_variance(P, C_nb, extra)
+            self.added = self.added + extra
+        rest = np.ones(self.runs, dtype=bool) if at_rest is None else at_rest
+        steady = rest & (np.abs(frames.wrap_to_pi(heading - self.last_rad)) < _TURN_RAD)
+        self.ref_rad = np.where(steady, heading, self.ref_rad)
+        self.added = np.where(steady, 0.0, self.added)
+        self.last_rad = heading
+        return P
