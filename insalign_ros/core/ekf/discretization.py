@@ -20,6 +20,7 @@ ProcessNoise` is of the same version, so a step at rest costs no matrix exponent
 """
 
 import dataclasses
+import operator
 
 import numpy as np
 
@@ -61,7 +62,7 @@ def _max_abs_difference(last, C_nb):
         return np.max(np.abs(last.C_nb - C_nb))
     if last.C_nb_list is None:
         last.C_nb_list = last.C_nb.ravel().tolist()
-    return max(abs(a - b) for a, b in zip(last.C_nb_list, C_nb.ravel().tolist()))
+    return max(map(abs, map(operator.sub, last.C_nb_list, C_nb.ravel().tolist())))
 
 
 class Discretizer:

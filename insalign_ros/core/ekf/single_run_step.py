@@ -96,7 +96,7 @@ def predict_update(f, C_start, zr_variance, rest):
             x, P = augmented
             H = aid.rows(H)
             R = f._one_run_blocks.noise(R, zr_variance[0].tolist())
-            innovation = np.concatenate([innovation, nu])
+            innovation = np.array(innovation.tolist() + nu)
     new_x, new_P, nis = kalman.update_one(x, P, innovation, H, R, _N)
     accepted = True
     if cfg.zupt_gate_nis > 0.0:
