@@ -20,7 +20,6 @@ allows) :func:`specific_force_n` gives the interval's own mean specific force in
 covariance grows by what the motion does to the attitude errors.
 """
 
-import functools
 import math
 
 import numpy as np
@@ -28,10 +27,17 @@ import numpy as np
 from insalign_ros.core.ekf import single_run
 
 
-@functools.lru_cache(maxsize=8)
-def _rest_terms(accel_vrw, zupt_sigma_mps, T, g_z, g_n):
+_rest_cache = [None]  # (config, T, g_n, terms) of the last call
+
+
+def _rest_terms(config, T, g_n):
     """Return the rest check's constant variance term, ``g_z^2`` and ``g_n`` as a list."""
-    return accel_vrw ** 2 / T + 2.0 * (zupt_sigma_mps / T) ** 2, g_z ** 2, list(g_n)
+    entry = _rest_cache[0]
+    if entry is None or entry[0] is not config or entry[1] != T or entry[2] is not g_n:
+        terms = (config.accel_vrw ** 2 / T + 2.0 * (config.zupt_sigma_mps / T) ** 2,
+                 float(g_n[2]) ** 2, g_n.tolist())
+        entry = _rest_cache[0] = (config, T, g_n, terms)
+    return entry[3]
 
 
 def specific_force_n(config, C_nb, P, dv_b, T, g_n, at_rest):
@@ -56,10 +62,8 @@ def specific_force_n(config, C_nb, P, dv_b, T, g_n, at_rest):
     # allows (a constant acceleration the detector may not see; the gate rejects it).
     # The INS's own tilt error shows up as g phi in f_meas: it is budgeted too.
     if runs == 1 and at_rest[0]:
-        rest_var, g_z2, g_list = _rest_terms(config.accel_vrw, config.zupt_sigma_mps, T,
-                                             float(g_n[2]), tuple(g_n.tolist()))
-        tilt = P[0, 3:5, 3:5].ravel().tolist()  # P_33, P_34, P_43, P_44
-        rest_sd = math.sqrt(rest_var + g_z2 * (tilt[0] + tilt[3]))
+        rest_var, g_z2, g_list = _rest_terms(config, T, g_n)
+        rest_sd = math.sqrt(rest_var + g_z2 * (float(P[0, 3, 3]) + float(P[0, 4, 4])))
         if not single_run.accelerating(C_nb[0].tolist(), dv_b[0].tolist(), T, g_list,
                                        5.0 * rest_sd):
             return None, None  # at rest, not accelerating: the rest F
