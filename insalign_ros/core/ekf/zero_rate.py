@@ -216,6 +216,7 @@ class DisturbanceEstimator:
         self.count = np.zeros((runs, 3))
         self.inactive_above = INACTIVE_RATIO * max(self.interval_gyro_var, self.floor_var)
         self.clean_below = (1.0 + STATE_SHARE) * self.interval_gyro_var
+        self._variance_one_cache = None  # one run: the variance after the last add_one
 
     def prime(self, z_n):
         """
@@ -228,6 +229,7 @@ class DisturbanceEstimator:
         if k < 3:
             return
         dof = k - 1
+        self._variance_one_cache = None
         scatter = np.sum((z_n - z_n.mean(axis=1, keepdims=True)) ** 2, axis=1)
         self.sum_excess += scatter - dof * self.interval_gyro_var
         self.sum_model += dof * self.interval_gyro_var
@@ -240,6 +242,7 @@ class DisturbanceEstimator:
         ``clip`` (runs, 3) bounds each ``nu^2`` (a motion edge the detector missed must not
         dominate the mean for ever; a body that really is that noisy still raises it).
         """
+        self._variance_one_cache = None
         nu2 = nu * nu if clip is None else np.minimum(nu * nu, clip)
         # Only innovations whose variance is mostly gyro noise: while the state's own
         # uncertainty dominates (the heading error in the east axis early on), a small or large
@@ -264,6 +267,7 @@ class DisturbanceEstimator:
             model[i] += w * s0[i]
             count[i] += w
         self.sum_excess[0], self.sum_model[0], self.count[0] = excess, model, count
+        self._variance_one_cache = self._variance_of(excess, count)
 
     def variance(self):
         """
@@ -288,16 +292,28 @@ class DisturbanceEstimator:
         return var
 
     def _variance_one(self):
-        """:meth:`variance` of one run on floats (the same element-wise operations)."""
-        count = self.count[0].tolist()
-        excess = self.sum_excess[0].tolist()
+        """
+        :meth:`variance` of one run on floats (the same element-wise operations).
+
+        Kept from the last :meth:`add_one` (the sums change only through :meth:`prime`,
+        :meth:`add` and :meth:`add_one`); the array is shared, read only.
+        """
+        if self._variance_one_cache is None:
+            self._variance_one_cache = self._variance_of(self.sum_excess[0].tolist(),
+                                                         self.count[0].tolist())
+        return self._variance_one_cache
+
+    def _variance_of(self, excess, count):
+        """Return the one-run variance (1, 3) of the sums ``excess`` and ``count`` (lists)."""
         floor = self.floor_var
         var = [max(e / max(c, 1.0), floor) for e, c in zip(excess, count)]
         if min(count) < MIN_SAMPLES:
             known = [c >= MIN_SAMPLES for c in count]
             others = max((v for v, k in zip(var, known) if k), default=math.inf)
             var = [v if k else others for v, k in zip(var, known)]
-        return np.array([var])
+        var = np.array([var])
+        var.flags.writeable = False
+        return var
 
     def active(self, variance=None):
         """Return the runs for which the aid is worth applying, shape (runs,)."""
