@@ -47,11 +47,12 @@ def accelerating(C_nb, dv_b, T, g_n, threshold_mps2):
     ``C_nb`` (3, 3) and ``dv_b`` (3,) [m/s] over ``T`` [s]: the interval's mean specific force
     in NED against gravity ``g_n`` [m/s^2].
     """
-    total = 0.0
-    for row, g in zip(C_nb, g_n):
-        e = (row[0] * dv_b[0] + row[1] * dv_b[1] + row[2] * dv_b[2]) / T + g
-        total += e * e
-    return math.sqrt(total) > threshold_mps2
+    (a, b, c), (d, e, f), (g, h, k) = C_nb
+    x, y, z = dv_b
+    e0 = (a * x + b * y + c * z) / T + g_n[0]
+    e1 = (d * x + e * y + f * z) / T + g_n[1]
+    e2 = (g * x + h * y + k * z) / T + g_n[2]
+    return math.sqrt(0.0 + e0 * e0 + e1 * e1 + e2 * e2) > threshold_mps2
 
 
 def zupt_nis(S, nu):
@@ -80,7 +81,9 @@ def mechanize(v_n, C_nb, dv_b, g_n, omega_ie_n, tan_latitude, radii_h, T):
     v0, v1, v2 = v_n
     r_n, r_e = radii_h
     wn0, wn1, wn2 = v1 / r_e, -v0 / r_n, -v1 * tan_latitude / r_e
-    d0, d1, d2 = (row[0] * dv_b[0] + row[1] * dv_b[1] + row[2] * dv_b[2] for row in C_nb)
+    (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = C_nb
+    x, y, z = dv_b
+    d0, d1, d2 = c00 * x + c01 * y + c02 * z, c10 * x + c11 * y + c12 * z, c20 * x + c21 * y + c22 * z
     ie0, ie1, ie2 = omega_ie_n
     a0, a1, a2 = (ie0 + wn0) * T, (ie1 + wn1) * T, (ie2 + wn2) * T  # frame turn over T
     c0, c1, c2 = 2.0 * ie0 + wn0, 2.0 * ie1 + wn1, 2.0 * ie2 + wn2  # Coriolis rate
