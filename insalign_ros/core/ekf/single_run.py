@@ -83,7 +83,9 @@ def mechanize(v_n, C_nb, dv_b, g_n, omega_ie_n, tan_latitude, radii_h, T):
     wn0, wn1, wn2 = v1 / r_e, -v0 / r_n, -v1 * tan_latitude / r_e
     (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = C_nb
     x, y, z = dv_b
-    d0, d1, d2 = c00 * x + c01 * y + c02 * z, c10 * x + c11 * y + c12 * z, c20 * x + c21 * y + c22 * z
+    d0 = c00 * x + c01 * y + c02 * z
+    d1 = c10 * x + c11 * y + c12 * z
+    d2 = c20 * x + c21 * y + c22 * z
     ie0, ie1, ie2 = omega_ie_n
     a0, a1, a2 = (ie0 + wn0) * T, (ie1 + wn1) * T, (ie2 + wn2) * T  # frame turn over T
     c0, c1, c2 = 2.0 * ie0 + wn0, 2.0 * ie1 + wn1, 2.0 * ie2 + wn2  # Coriolis rate

@@ -257,16 +257,18 @@ class DisturbanceEstimator:
 
     def add_one(self, nu, s0, at_rest, clip):
         """:meth:`add` of one run on floats (lists of 3; ``at_rest`` the mask)."""
-        excess, model, count = (self.sum_excess[0].tolist(), self.sum_model[0].tolist(),
-                                self.count[0].tolist())
+        (e0, e1, e2), (m0, m1, m2), (c0, c1, c2) = (
+            self.sum_excess[0].tolist(), self.sum_model[0].tolist(), self.count[0].tolist())
         clean_below, rest = self.clean_below, float(at_rest)
-        for i in range(3):
-            nu2 = min(nu[i] * nu[i], clip[i])
-            w = float(s0[i] <= clean_below) * rest
-            excess[i] += w * (nu2 - s0[i])
-            model[i] += w * s0[i]
-            count[i] += w
-        self.sum_excess[0], self.sum_model[0], self.count[0] = excess, model, count
+        (n0, n1, n2), (s_0, s_1, s_2) = nu, s0
+        w0 = float(s_0 <= clean_below) * rest
+        w1 = float(s_1 <= clean_below) * rest
+        w2 = float(s_2 <= clean_below) * rest
+        excess = [e0 + w0 * (min(n0 * n0, clip[0]) - s_0), e1 + w1 * (min(n1 * n1, clip[1]) - s_1),
+                  e2 + w2 * (min(n2 * n2, clip[2]) - s_2)]
+        count = [c0 + w0, c1 + w1, c2 + w2]
+        self.sum_excess[0], self.count[0] = excess, count
+        self.sum_model[0] = [m0 + w0 * s_0, m1 + w1 * s_1, m2 + w2 * s_2]
         self._variance_one_cache = self._variance_of(excess, count)
 
     def variance(self):
