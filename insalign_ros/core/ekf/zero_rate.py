@@ -268,7 +268,7 @@ class DisturbanceEstimator:
                   e2 + w2 * (min(n2 * n2, clip[2]) - s_2)]
         count = [c0 + w0, c1 + w1, c2 + w2]
         self.sum_excess[0], self.count[0] = excess, count
-        self.sum_model[0] = [m0 + w0 * s_0, m1 + w1 * s_1, m2 + w2 * s_2]
+        self.sum_model[0] = m0 + w0 * s_0, m1 + w1 * s_1, m2 + w2 * s_2
         self._variance_one_cache = self._variance_of(excess, count)
 
     def variance(self):
@@ -308,13 +308,15 @@ class DisturbanceEstimator:
     def _variance_of(self, excess, count):
         """Return the one-run variance (1, 3) of the sums ``excess`` and ``count`` (lists)."""
         floor = self.floor_var
-        var = [max(e / max(c, 1.0), floor) for e, c in zip(excess, count)]
-        if min(count) < MIN_SAMPLES:
+        (e0, e1, e2), (c0, c1, c2) = excess, count
+        var = [max(e0 / max(c0, 1.0), floor), max(e1 / max(c1, 1.0), floor),
+               max(e2 / max(c2, 1.0), floor)]
+        if c0 < MIN_SAMPLES or c1 < MIN_SAMPLES or c2 < MIN_SAMPLES:
             known = [c >= MIN_SAMPLES for c in count]
             others = max((v for v, k in zip(var, known) if k), default=math.inf)
             var = [v if k else others for v, k in zip(var, known)]
         var = np.array([var])
-        var.flags.writeable = False
+        var.setflags(write=False)
         return var
 
     def active(self, variance=None):
