@@ -27,7 +27,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from helpers import paper_config, perfect_measurements
-from insalign_ros.core.ekf import discretization, measurements, zero_rate
+from insalign_ros.core.ekf import discretization, measurements, process_noise, zero_rate
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.nav import frames, kalman
@@ -140,3 +140,21 @@ def test_reuse_check_on_floats_is_numpys_maximum():
         a, b = rng.normal(size=(2, 1, 3, 3)) * 10.0 ** rng.uniform(-8, 0)
         last = discretization.Discretization(0, a, 1.0, None, None, None)
         assert discretization._max_abs_difference(last, b) == np.max(np.abs(a - b))
+
+
+def test_turn_widening_of_one_run_is_the_batch_bit_for_bit():
+    rng = np.random.default_rng(12)
+    one, two = process_noise.TurnWidening(1, 0.9), process_noise.TurnWidening(2, 0.9)
+    C = Rotation.from_euler('z', [[0.3], [0.3]]).as_matrix()
+    P1, P2 = np.eye(13)[None] * 1e-8, np.repeat(np.eye(13)[None] * 1e-8, 2, 0)
+    heading = 0.3
+    for k in range(300):
+        heading = float(frames.wrap_to_pi(heading + (0.05 if 100 <= k < 160 else 0.0)
+                                          + rng.normal() * 2e-3))  # a turn, then steady
+        at_rest = None if k % 7 else np.array([k % 2 == 0])
+        P1 = one.widen(P1, C[:1], np.array([heading]), at_rest)
+        P2 = two.widen(P2, C, np.array([heading, heading]),
+                       None if at_rest is None else np.repeat(at_rest, 2))
+        assert np.array_equal(P1[0], P2[1]) and np.array_equal(one.added, two.added[:1])
+        assert np.array_equal(one.ref_rad, two.ref_rad[:1])
+    assert P1[0, 9, 9] > 2e-8  # the turn widened the gyro bias

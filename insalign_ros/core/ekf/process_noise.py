@@ -169,6 +169,8 @@ class TurnWidening:
             self.ref_rad, self.last_rad = heading, heading
             self.added = np.zeros(self.runs)
             return P
+        if self.runs == 1:
+            return self._widen_one(P, C_nb, heading, at_rest)
         turned = frames.wrap_to_pi(heading - self.ref_rad)
         target = np.where(np.abs(turned) > _TURN_RAD, turn_variance(turned, self.latitude_rad),
                           0.0)
@@ -180,5 +182,23 @@ class TurnWidening:
         steady = rest & (np.abs(frames.wrap_to_pi(heading - self.last_rad)) < _TURN_RAD)
         self.ref_rad = np.where(steady, heading, self.ref_rad)
         self.added = np.where(steady, 0.0, self.added)
+        self.last_rad = heading
+        return P
+
+    def _widen_one(self, P, C_nb, heading, at_rest):
+        """:meth:`widen` of one run on floats (the same element-wise operations)."""
+        h, ref, last = float(heading[0]), float(self.ref_rad[0]), float(self.last_rad[0])
+        added = float(self.added[0])
+        turned = (h - ref + math.pi) % (2.0 * math.pi) - math.pi  # frames.wrap_to_pi
+        target = (float(turn_variance(np.array([turned]), self.latitude_rad)[0])
+                  if abs(turned) > _TURN_RAD else 0.0)
+        extra = max(target - added, 0.0)
+        if extra > 0.0:
+            P = add_horizontal_gyro_variance(P, C_nb, np.array([extra]))
+            added = added + extra
+        steady = ((at_rest is None or bool(at_rest[0]))
+                  and abs((h - last + math.pi) % (2.0 * math.pi) - math.pi) < _TURN_RAD)
+        self.ref_rad = heading if steady else np.array([ref])
+        self.added = np.array([0.0 if steady else added])
         self.last_rad = heading
         return P

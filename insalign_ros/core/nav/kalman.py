@@ -107,7 +107,7 @@ def update(x, P, innovation, H, R, accept=None, gain_map=None):
                            R[0] if R.ndim == 3 else R,
                            None if accept is None else bool(np.asarray(accept).reshape(-1)[0]))
     PHt = P @ np.swapaxes(H, -1, -2)
-    S_inv = np.linalg.inv(H @ PHt + R)
+    S_inv = _inv(H @ PHt + R)
     nis = np.einsum('...i,...ij,...j->...', innovation, S_inv, innovation)
     K = PHt @ S_inv
     if gain_map is not None:
@@ -122,7 +122,7 @@ def update(x, P, innovation, H, R, accept=None, gain_map=None):
 
 def _inv(S):
     """
-    ``np.linalg.inv`` of one square matrix without its wrapper (the same LAPACK gufunc).
+    ``np.linalg.inv`` of a square matrix (stack) without its wrapper (the same LAPACK gufunc).
 
     The wrapper's checks and ``errstate`` cost 5 us of an 8 us call; ``S = H P H^T + R`` with
     R positive definite is never singular (a singular one would give NaN, not LinAlgError).
