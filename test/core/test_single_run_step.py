@@ -27,7 +27,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from helpers import paper_config, perfect_measurements
-from insalign_ros.core.ekf import discretization, measurements, process_noise, zero_rate
+from insalign_ros.core.ekf import discretization, feedback, measurements, process_noise
+from insalign_ros.core.ekf import zero_rate
 from insalign_ros.core.ekf.fine_filter import FineAlignmentFilter
 from insalign_ros.core.ekf.heading_reference import HeadingReference
 from insalign_ros.core.nav import frames, kalman
@@ -158,3 +159,17 @@ def test_turn_widening_of_one_run_is_the_batch_bit_for_bit():
         assert np.array_equal(P1[0], P2[1]) and np.array_equal(one.added, two.added[:1])
         assert np.array_equal(one.ref_rad, two.ref_rad[:1])
     assert P1[0, 9, 9] > 2e-8  # the turn widened the gyro bias
+
+
+def test_feedback_of_one_run_is_the_batch_formula_bit_for_bit():
+    rng = np.random.default_rng(13)
+    for _ in range(200):
+        x = rng.normal(size=13) * 10.0 ** rng.uniform(-9, -2)
+        v, C, C_lin = rng.normal(size=3), *Rotation.random(2, random_state=rng).as_matrix()
+        v_n, C_nb, C_l = feedback.correct_one(x, v, C, C_lin)
+        phi = x[None, 3:6]
+        want_C, want_lin = feedback.correct_attitudes(phi, C[None], C_lin[None])
+        assert np.array_equal(v_n, v[None] - x[None, :3])
+        assert np.array_equal(C_nb, want_C) and np.array_equal(C_l, want_lin)
+        tilt = np.array([[x[3], x[4], 0.0]])
+        assert np.array_equal(C_l[0], Rotation.from_rotvec(tilt).as_matrix()[0] @ C_lin)

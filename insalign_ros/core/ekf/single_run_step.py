@@ -18,10 +18,11 @@ The fine filter's prediction and update of one run with a known heading, on 2-D 
 :meth:`~insalign_ros.core.ekf.fine_filter.FineAlignmentFilter.step` (predict with or without
 the zero-rate clone, ZUPT [+ heading] [+ zero-rate] rows, Joseph update, motion gate) for
 ``runs == 1`` and a known heading: the same floating-point operations on the same operands as
-the batched path (``ndarray.dot`` is ``@``'s BLAS call on 2-D arrays), without its per-step
-building: the clone's blocks written in place, the zero-rate rows and R kept from step to
-step, the decisions on Python bools, one-element flag arrays shared (read only). Outputs are
-bit for bit the batched path's; ``test/core/test_single_run.py`` compares them.
+the step's general code takes with one run (``ndarray.dot`` is ``@``'s BLAS call on 2-D
+arrays), without its per-step building: the clone's blocks written in place, the zero-rate rows
+and R kept from step to step, the decisions on Python bools, one-element flag arrays shared
+(read only). ``test/core/test_single_run_step.py`` holds the two bit for bit
+(``FineAlignmentFilter.one_run_path``), ``test/core/test_single_run.py`` against two runs.
 """
 
 import numpy as np
