@@ -30,6 +30,7 @@ Modules:
 - ``single_run``: The filter step's single-run fast paths (3-D maths on floats).
 - ``single_run_step``: One run's predict and update on 2-D arrays (the batched bits).
 - ``zero_rate``: The zero-angular-rate aid: at rest the true attitude is constant.
+- ``zero_rate_noise``: Its measurement noise, identified from its innovations.
 """
 
 from insalign_ros.core.nav import error_model
