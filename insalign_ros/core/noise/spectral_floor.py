@@ -79,8 +79,9 @@ def _dilate(mask, half_width):
     array counts as False), without importing scipy (about 0.3 s of ``insalign align``'s
     start-up with its array-API layer).
     """
-    padded = np.pad(mask, ((half_width, half_width), (0, 0)))
     bins = mask.shape[0]
+    padded = np.zeros((bins + 2 * half_width,) + mask.shape[1:], dtype=bool)  # np.pad: 50 us
+    padded[half_width:half_width + bins] = mask
     out = padded[:bins].copy()
     for shift in range(1, 2 * half_width + 1):  # a few ORs: the window view's any() was slow
         out |= padded[shift:shift + bins]
@@ -204,7 +205,14 @@ class SpectralFloor:
             y, starts, ends, j = chunk
             k = min(n, starts.size - j)
             flags = np.ones(k, dtype=bool) if keep is None else np.asarray(keep[done:done + k])
-            for i in range(k):  # one step per filter interval, not per sample
+            if k and flags.all():  # the usual case: the k intervals follow one another
+                lo, hi = starts[j], ends[j + k - 1]
+                self.count += hi - lo
+                pieces.append(y[:, lo:hi])
+                k_loop = 0
+            else:
+                k_loop = k
+            for i in range(k_loop):  # one step per filter interval, not per sample
                 lo, hi = starts[j + i], ends[j + i]
                 self.count += hi - lo
                 if flags[i]:
