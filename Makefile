@@ -3,7 +3,7 @@
 # and installed into the same prefix.
 #
 #   make setup        create or update .venv (idempotent; a no-op when nothing changed)
-#   make test         default test suite (slow tests deselected)
+#   make test         default test suite (slow tests deselected), on 2 cores (pytest-xdist)
 #   make test-slow    only the tests marked slow
 #   make demo         python -m insalign_ros.tools.demo
 #   make bench        one table of speed figures against their goals (bench/table.py)
@@ -51,6 +51,10 @@ endif
 RUN_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST AMENT_PREFIX_PATH=$(VENV) \
 	ROS_DOMAIN_ID=$(ROS_DOMAIN_ID)
 PYTEST_ARGS ?=
+# The default suite runs in two pytest-xdist workers (this machine has two cores), each with
+# its own ROS domain (ROS_DOMAIN_ID, then the next id), the ROS graph tests together in one,
+# every other module whole (test/parallel.py). `make test XDIST=` runs it in one process.
+XDIST ?= -n 2 --dist loadgroup
 BENCH_ARGS ?=
 
 .PHONY: setup setup-unlocked test test-slow demo bench bench-all colcon-check clean distclean
@@ -100,7 +104,7 @@ $(STAMP_PKG): $(STAMP_REQ) $(PKG_FILES)
 	@touch $@
 
 test: setup
-	$(RUN_ENV) $(VPY) -m pytest $(PYTEST_ARGS)
+	$(RUN_ENV) $(VPY) -m pytest $(XDIST) $(PYTEST_ARGS)
 
 # pytest exits 5 when no test is marked slow yet: that is not a failure here.
 test-slow: setup

@@ -20,7 +20,8 @@ The environment is set at import, before any test module can import rclpy:
 - ``AMENT_PREFIX_PATH=sys.prefix`` if unset: ament_index lookups (message definitions,
   installed share files) need it, and the PyPI wheels' bootstrapper does not set it;
 - ``ROS_DOMAIN_ID`` in 1..100 derived from the pid if unset, so that concurrent runs
-  (other developers, CI) do not see each other's nodes;
+  (other developers, CI) do not see each other's nodes; under pytest-xdist (``make test``)
+  each worker takes its own, the next ids after it (test/parallel.py);
 - ``OPENBLAS_NUM_THREADS=1`` if unset, as ``insalign_ros.limit_blas_threads`` sets it for the
   commands and nodes: test modules import numpy before insalign_ros, and OpenBLAS's second
   thread spins on the small matrices (a batched Van Loan ``expm`` 2.7x the CPU time on this
@@ -31,11 +32,13 @@ The environment is set at import, before any test module can import rclpy:
   every other imu_sim test: 3.6 s instead of 1.2 s). Subprocesses inherit all five.
 
 rclpy is imported lazily, in the fixtures only, so that the ROS-free core tests never load it.
+Under pytest-xdist the tests go to the workers in the groups of test/parallel.py.
 """
 
 import os
 import sys
 
+import parallel
 import pytest
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -44,6 +47,7 @@ if not os.environ.get('AMENT_PREFIX_PATH'):
 if not os.environ.get('ROS_DOMAIN_ID'):
     # Fast DDS fails for domains above ~230; 1..100 also leaves 0 (the default) alone.
     os.environ['ROS_DOMAIN_ID'] = str(os.getpid() % 100 + 1)
+parallel.use_worker_domain(os.environ, os.environ.get('PYTEST_XDIST_WORKER'))
 if 'numpy' not in sys.modules:  # OpenBLAS reads it once, when numpy loads it
     os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 FASTDDS_PROFILES = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fastdds_tests.xml')
@@ -58,6 +62,15 @@ def pytest_configure(config):
         'markers', 'slow: long-running test, deselected by default (run: make test-slow)')
     for name in ('linter', 'flake8', 'pep257', 'copyright'):
         config.addinivalue_line('markers', f'{name}: an ament linter test (as in ros2 packages)')
+
+
+def pytest_collection_modifyitems(config, items):
+    """Give each test without an ``xdist_group`` the group of its file (``--dist loadgroup``)."""
+    if not config.pluginmanager.hasplugin('xdist'):
+        return
+    for item in items:
+        if item.get_closest_marker('xdist_group') is None:
+            item.add_marker(pytest.mark.xdist_group(parallel.group_of(item.path)))
 
 
 @pytest.fixture

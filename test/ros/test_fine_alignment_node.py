@@ -541,8 +541,15 @@ def test_node_equals_insalign_align_on_the_same_bag(harness, tmp_path):
     assert len(raw) == data['stamp_ns'].size == 4000
     h.feed(raw)
     status, summary = h.status[-1], expected['summary']
-    assert len([s for s in h.status if s.phase >= AlignmentStatus.PHASE_FINE]) == \
-        len(expected['solutions'])
+    # One status per solution, as many as the command's; when the feed takes longer than the
+    # node's 1-s tick (a loaded machine), the tick adds waiting statuses (NaN attitude)
+    # before the first solution, never after it.
+    solved = [math.isfinite(s.roll_sigma_deg) for s in h.status]
+    assert [s.elapsed_s for s, ok in zip(h.status, solved) if ok] == pytest.approx(
+        [report.summary_of(x, config).elapsed_s for x in expected['solutions']], abs=1e-9)
+    assert all(solved[solved.index(True):])
+    assert all(s.phase < AlignmentStatus.PHASE_ALIGNED and math.isnan(s.roll_deg)
+               for s, ok in zip(h.status, solved) if not ok)
     for name in ('roll_deg', 'pitch_deg', 'heading_deg', 'roll_sigma_deg', 'pitch_sigma_deg',
                  'heading_sigma_deg', 'last_nis', 'elapsed_s'):
         assert getattr(status, name) == pytest.approx(summary[name], abs=1e-9), name

@@ -51,6 +51,24 @@ def collect(graph, msg_type, topic, qos=SENSOR_QOS):
     return received
 
 
+def rate_against_wall(wall_s, values, nominal, edge_s=0.5):
+    """
+    Rate of `values` (a count, or simulated time [s]) per second of reception time `wall_s`.
+
+    Load only ever delays a message (the publisher's tick or the test's spin comes late), so
+    in the first and in the last `edge_s` of the record the message that arrived earliest for
+    its value (at the `nominal` rate) lies on the publisher's clock, plus the smallest DDS
+    latency (~0.5 ms). The slope between these two is the rate; a count over a wall-clock
+    window instead is off by every late message at its edges (10 % for 0.2 s of 2 s).
+    """
+    wall_s, values = np.asarray(wall_s, float), np.asarray(values, float)
+    lag = wall_s - (values - values[0]) / nominal
+    first = np.flatnonzero(wall_s <= wall_s[0] + edge_s)
+    last = np.flatnonzero(wall_s >= wall_s[-1] - edge_s)
+    a, b = first[np.argmin(lag[first])], last[np.argmin(lag[last])]
+    return (values[b] - values[a]) / (wall_s[b] - wall_s[a])
+
+
 def wait_first(graph, received, process):
     assert graph.spin_until(lambda: received or process.proc.poll() is not None,
                             FIRST_MESSAGE_TIMEOUT_S), 'no message from imu_sim'
@@ -65,11 +83,13 @@ def test_publishes_at_rate_with_rep145_values(graph, start_node):
     graph.spin_for(0.3)
     start = len(received)
     graph.spin_for(2.0)
-    window = received[start:]
-    assert len(window) / 2.0 == pytest.approx(rate, rel=0.10)
     stamps = np.array([m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
                        for _, m in received])
     assert np.median(np.diff(stamps)) == 5_000_000  # 1 / rate_hz exactly
+    # Messages received per wall second
+    wall = [t for t, _ in received[start:]]
+    assert len(wall) >= 0.5 * rate * 2.0  # even a loaded machine delivers most of 2 s
+    assert rate_against_wall(wall, np.arange(len(wall)), rate) == pytest.approx(rate, rel=0.10)
     msgs = [m for _, m in received]
     accel = np.array([[m.linear_acceleration.x, m.linear_acceleration.y,
                        m.linear_acceleration.z] for m in msgs])
@@ -177,11 +197,13 @@ def test_time_scale_clock_and_truth(graph, start_node):
                      'heading_deg:=90.0')
     wait_first(graph, clocks, sim)
     graph.spin_for(0.3)
-    w0, c0 = clocks[-1][0], clocks[-1][1].clock
+    start, c0 = len(clocks), clocks[-1][1].clock
     graph.spin_for(2.0)
-    w1, c1 = clocks[-1][0], clocks[-1][1].clock
-    sim_elapsed = (c1.sec - c0.sec) + (c1.nanosec - c0.nanosec) * 1e-9
-    assert sim_elapsed / (w1 - w0) == pytest.approx(scale, rel=0.15)
+    c1 = clocks[-1][1].clock
+    wall = [t for t, _ in clocks[start:]]
+    sim_s = [m.clock.sec + m.clock.nanosec * 1e-9 for _, m in clocks[start:]]
+    assert len(wall) >= 10  # one /clock per tick (5 ms), at least 10 even when loaded
+    assert rate_against_wall(wall, sim_s, scale) == pytest.approx(scale, rel=0.15)
     # Simulated time starts at start_time_s (1.7e9 s by default), not at the wall clock.
     assert 1_700_000_000 <= c0.sec < 1_700_000_000 + 120
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m in imu]
