@@ -55,6 +55,11 @@ PYTEST_ARGS ?=
 # its own ROS domain (ROS_DOMAIN_ID, then the next id), the ROS graph tests together in one,
 # every other module whole (test/parallel.py). `make test XDIST=` runs it in one process.
 XDIST ?= -n 2 --dist loadgroup
+# The suite starts many Python processes (workers, nodes, commands): with the bytecode
+# cached in __pycache__ (as an installed package has it) none of them compiles insalign_ros
+# and the rewritten test modules again. This machine's sessions export
+# PYTHONDONTWRITEBYTECODE=1 (no cache: every worker compiled them, 3 s of its 6-s collection).
+TEST_ENV := $(RUN_ENV) PYTHONDONTWRITEBYTECODE=
 BENCH_ARGS ?=
 
 .PHONY: setup setup-unlocked test test-slow demo bench bench-all colcon-check clean distclean
@@ -104,11 +109,11 @@ $(STAMP_PKG): $(STAMP_REQ) $(PKG_FILES)
 	@touch $@
 
 test: setup
-	$(RUN_ENV) $(VPY) -m pytest $(XDIST) $(PYTEST_ARGS)
+	$(TEST_ENV) $(VPY) -m pytest $(XDIST) $(PYTEST_ARGS)
 
 # pytest exits 5 when no test is marked slow yet: that is not a failure here.
 test-slow: setup
-	$(RUN_ENV) $(VPY) -m pytest -m slow $(PYTEST_ARGS) || { rc=$$?; [ $$rc -eq 5 ] || exit $$rc; }
+	$(TEST_ENV) $(VPY) -m pytest -m slow $(PYTEST_ARGS) || { rc=$$?; [ $$rc -eq 5 ] || exit $$rc; }
 
 demo: setup
 	$(RUN_ENV) $(VPY) -m insalign_ros.tools.demo

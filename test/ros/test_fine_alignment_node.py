@@ -93,6 +93,13 @@ class Harness:
                                       parameter_overrides=overrides)
         self.tester = rclpy.create_node(f'tester_{uuid.uuid4().hex[:6]}', namespace=self.ns,
                                         context=self.context)
+        # The node's 1-s diagnostics tick runs on the wall clock; here next_diagnostics() calls
+        # it, and only it: a test that takes over 1 s on a loaded machine got extra ticks,
+        # which close the diagnostics window early (its events gone from the level) and
+        # publish waiting statuses. The period is seen across processes (..._processes.py).
+        ticks = [t for t in self.node.timers if t.callback == self.node._on_tick]
+        assert len(ticks) == 1
+        ticks[0].cancel()
         for node in (self.node, self.tester):
             self.executor.add_node(node)
         t = self.tester
