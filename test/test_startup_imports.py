@@ -14,6 +14,7 @@
 """What ``insalign --help`` and ``insalign align`` import (issue 16: start-up in 0.25 s)."""
 
 import json
+import math
 import os
 import pathlib
 import subprocess
@@ -102,3 +103,31 @@ def test_openblas_runs_one_thread_unless_the_environment_says_otherwise():
         done = subprocess.run([sys.executable, '-c', probe], cwd=ROOT, env=env,
                               capture_output=True, text=True, timeout=120, check=True)
         assert done.stdout.strip().splitlines()[-1] == expected
+
+
+_LIVE_PROBE = """
+import json, sys
+import numpy as np
+from insalign_ros.bag.reader import read_imu
+from insalign_ros.core.config import AlignmentConfig
+from insalign_ros.node import live_alignment
+data, _ = read_imu(sys.argv[1])
+live = live_alignment.LiveAlignment(AlignmentConfig(latitude_rad=np.radians(45.0)))
+for t, f, w in zip(data['stamp_ns'][:12000].tolist(), data['linear_acceleration'][:12000],
+                   data['angular_velocity'][:12000]):
+    live.feed(t, f, w)
+heading, _ = live_alignment.heading_from_pose([0.0, 0.0, 0.0, 1.0], 1e-4)
+live._propagate(live._live.t_ns + 10_000_000, data['angular_velocity'][-1])  # moving: carried
+print(json.dumps({'fine': live.solution is not None, 'heading': heading,
+                  'scipy': sorted(m for m in sys.modules if m.split('.')[0] == 'scipy')}))
+"""
+
+
+def test_the_live_node_path_imports_no_scipy():
+    # A fine_alignment node imported scipy.spatial for a heading pose and for the attitude it
+    # carries while moving: 0.36 s of its 0.7-s start.
+    done = subprocess.run([sys.executable, '-c', _LIVE_PROBE, str(SAMPLE_BAG)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120, check=True)
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result['fine'] and result['heading'] == pytest.approx(math.pi / 2, abs=1e-15)
+    assert result['scipy'] == []

@@ -31,7 +31,6 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
 import numpy as np
 from rosgraph_msgs.msg import Clock
-from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header, String
 
@@ -187,8 +186,11 @@ def imu_arrays_from_msgs(msgs) -> dict:
     }
 
 
-def orientation_msg(stamp_ns: int, frame_id: str, rot_nb: Rotation) -> QuaternionStamped:
-    """geometry_msgs/QuaternionStamped: the FLU sensor w.r.t. ENU (REP-103) of a core rot_nb."""
+def orientation_msg(stamp_ns: int, frame_id: str, rot_nb) -> QuaternionStamped:
+    """geometry_msgs/QuaternionStamped: the FLU sensor w.r.t. ENU (REP-103) of a core rot_nb.
+
+    ``rot_nb``: a scipy ``Rotation``, FRD -> NED (the simulator's truth).
+    """
     msg = QuaternionStamped(header=header(stamp_ns, frame_id))
     q = frames.rot_enu_flu_from_rot_nb(rot_nb).as_quat()
     x, y, z, w = -q if q[3] < 0 else q  # the same rotation; w >= 0 reads better
@@ -197,8 +199,9 @@ def orientation_msg(stamp_ns: int, frame_id: str, rot_nb: Rotation) -> Quaternio
     return msg
 
 
-def rot_nb_from_orientation_msg(msg) -> Rotation:
-    """Return the core rot_nb (FRD -> NED) of a geometry_msgs/Quaternion(Stamped) (FLU, ENU)."""
+def rot_nb_from_orientation_msg(msg):
+    """Return the core rot_nb (FRD -> NED, a ``Rotation``) of a Quaternion(Stamped) (FLU, ENU)."""
+    from scipy.spatial.transform import Rotation  # lazily: 0.36 s of a node's start-up
     q = getattr(msg, 'quaternion', msg)
     return frames.rot_nb_from_rot_enu_flu(Rotation.from_quat([q.x, q.y, q.z, q.w]))
 

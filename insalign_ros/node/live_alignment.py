@@ -26,11 +26,10 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.alignment.solution import Phase
-from insalign_ros.core.nav import earth, frames, strapdown
+from insalign_ros.core.nav import dcm, earth, frames, strapdown
 from insalign_ros.messages import imu_wire
 from insalign_ros.options.align import check_heading_request
 from insalign_ros.reporting import report
@@ -76,8 +75,8 @@ def heading_from_pose(xyzw, variance: float, sigma_floor_rad: float = 0.0):
         raise ValueError(f'orientation {xyzw} is not a rotation quaternion')
     if not (math.isfinite(variance) and variance > 0.0):
         raise ValueError(f'yaw variance covariance[35] = {variance} is not positive')
-    rot_nb = frames.rot_nb_from_rot_enu_flu(Rotation.from_quat(xyzw))
-    return float(frames.heading_from_rot_nb(rot_nb)), max(math.sqrt(variance), sigma_floor_rad)
+    C_nb = frames.C_nb_from_quat_enu_flu(xyzw)  # scipy.spatial: 0.36 s of a node's start
+    return float(np.arctan2(C_nb[1, 0], C_nb[0, 0])), max(math.sqrt(variance), sigma_floor_rad)
 
 
 class LiveAlignment:
@@ -252,9 +251,9 @@ class LiveAlignment:
         omega_ib_b = frames.frd_from_flu(gyro_flu) - self.solution.gyro_bias_b[0]
         C_nb = strapdown.propagate_attitude(self._live.C_nb, omega_ib_b, dt_s, self._omega_ie_n)
         self._live = _Attitude(C_nb, t_ns)
-        rot_nb = Rotation.from_matrix(C_nb)
-        q = (frames.rot_enu_flu_from_rot_nb(rot_nb) if self.world_frame == 'enu'
-             else rot_nb).as_quat()
+        # As report.output_arrays (no scipy.spatial in the node: 0.36 s of its start-up).
+        q = (frames.quat_enu_flu_from_C_nb(C_nb[None]) if self.world_frame == 'enu'
+             else dcm.quat_from_dcm(C_nb[None]))[0]
         if q[3] < 0.0:
             q = -q
         self._out = self._out._replace(orientation_xyzw=tuple(q.tolist()))

@@ -210,3 +210,18 @@ def test_wrap_to_2pi():
     values = np.array([0.0, -0.5 * math.pi, 2 * math.pi, 5 * math.pi, 1.0])
     expected = np.array([0.0, 1.5 * math.pi, 0.0, math.pi, 1.0])
     np.testing.assert_allclose(frames.wrap_to_2pi(values), expected, atol=1e-12)
+
+
+def test_C_nb_from_quat_enu_flu():
+    # Hand-worked: the identity ENU/FLU quaternion is a level IMU facing east (heading 90 deg);
+    # 90 deg about ENU up (x toward north) faces north (heading 0).
+    C_east = frames.C_nb_from_quat_enu_flu([0.0, 0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(C_east, [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    s = math.sqrt(0.5)
+    C_north = frames.C_nb_from_quat_enu_flu([0.0, 0.0, s, s])
+    np.testing.assert_allclose(C_north, np.eye(3), atol=1e-15)
+    # Any quaternion, normalized or not: scipy's Rotation path to round-off.
+    rng = np.random.default_rng(11)
+    q = rng.normal(size=(200, 4)) * rng.uniform(0.5, 2.0, size=(200, 1))
+    expected = frames.rot_nb_from_rot_enu_flu(Rotation.from_quat(q)).as_matrix()
+    np.testing.assert_allclose(frames.C_nb_from_quat_enu_flu(q), expected, rtol=0, atol=2e-15)

@@ -154,6 +154,18 @@ def quat_enu_flu_from_C_nb(C_nb):
                              _Q_FRD_FLU)
 
 
+def C_nb_from_quat_enu_flu(xyzw):
+    """
+    Return the core's DCM FRD -> NED of a REP-145 orientation quaternion (x, y, z, w).
+
+    ``Rotation.from_quat`` (normalized first) then :func:`rot_nb_from_rot_enu_flu`, as DCMs
+    (no scipy: the node must not import it for a heading pose).
+    """
+    q = np.asarray(xyzw, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return C_ENU_NED @ dcm.from_quat(q) @ C_FRD_FLU
+
+
 def rot_nb_from_rot_enu_flu(rot_enu_flu):
     """Return the core's FRD -> NED rotation from a REP-145 orientation (FLU w.r.t. ENU)."""
     enu_ned, frd_flu = _rotations()
