@@ -187,9 +187,10 @@ def imu_arrays_from_msgs(msgs) -> dict:
 
 
 def orientation_msg(stamp_ns: int, frame_id: str, rot_nb) -> QuaternionStamped:
-    """geometry_msgs/QuaternionStamped: the FLU sensor w.r.t. ENU (REP-103) of a core rot_nb.
+    """
+    Return a geometry_msgs/QuaternionStamped: the FLU sensor w.r.t. ENU (REP-103).
 
-    ``rot_nb``: a scipy ``Rotation``, FRD -> NED (the simulator's truth).
+    ``rot_nb``: the core's attitude, a scipy ``Rotation`` FRD -> NED (the simulator's truth).
     """
     msg = QuaternionStamped(header=header(stamp_ns, frame_id))
     q = frames.rot_enu_flu_from_rot_nb(rot_nb).as_quat()
