@@ -28,7 +28,8 @@ from scipy.spatial.transform import Rotation
 
 from insalign_ros.core.ekf.discretization import Discretizer
 from insalign_ros.core.ekf.process_noise import ProcessNoise
-from insalign_ros.core.nav import dcm, earth, frames, kalman, quantile_table, quantiles
+from insalign_ros.core.nav import (dcm, earth, frames, imu_errors, kalman, matrix_exp,
+                                   quantile_table, quantiles)
 from insalign_ros.core.nav.matrix_exp import expm
 from insalign_ros.core.noise.spectral_floor import _dilate
 
@@ -98,14 +99,92 @@ def _van_loan_matrices():
             yield M
 
 
-def test_matrix_exponential_agrees_with_scipy_on_random_and_van_loan_matrices():
+def _same_bits(ours, theirs):
+    """Equal shapes and bytes (``array_equal`` would let -0.0 stand for 0.0)."""
+    return ours.shape == theirs.shape and ours.tobytes() == theirs.tobytes()
+
+
+def _filter_van_loan_matrices(monkeypatch):
+    """Every M ``kalman.van_loan`` builds for the filter: 12 and 13 states (heading reference),
+    the four grades, four latitudes, at rest and moving, over 0.01 s to an hour's gap."""
+    seen = []
+
+    def recording_expm(M):
+        seen.append(M.copy())
+        return expm(M)
+
+    monkeypatch.setattr(kalman, 'expm', recording_expm)
+    rng = np.random.default_rng(RNG_SEED)
+    for name, spec in imu_errors.GRADES.items():
+        noise = ProcessNoise(spec.accel_vrw, spec.gyro_arw, spec.accel_bias_sd * 1e-3,
+                             spec.gyro_bias_sd * 1e-3)
+        for latitude_deg in (0.0, 32.8, 51.08, 80.0):
+            lat = math.radians(latitude_deg)
+            disc = Discretizer(1, earth.gravity_n(lat, 0.0), lat, 0.0)
+            C = Rotation.from_rotvec(rng.normal(size=3) * [0.02, 0.02, 3.0]).as_matrix()[None]
+            f_n = -earth.gravity_n(lat, 0.0)[None] + rng.normal(size=(1, 3))
+            for T in (0.01, 0.5, 1.0, 2.0, 10.0, 60.0, 600.0, 3600.0):  # to a data gap
+                for F in (disc.system_matrix(C), disc.system_matrix(C, f_n)):
+                    kalman.van_loan(F, noise.Qc, T)  # 13 states: the Discretizer's
+                    kalman.van_loan(F[:, :12, :12], noise.Qc[:12, :12], T)  # multi_position
+    monkeypatch.undo()
+    return seen
+
+
+def test_matrix_exponential_is_scipys_bit_for_bit_on_the_filters_van_loan_matrices(
+        monkeypatch):
+    matrices = _filter_van_loan_matrices(monkeypatch)
+    assert len(matrices) == 4 * 4 * 8 * 2 * 2
+    assert {M.shape for M in matrices} == {(24, 24), (26, 26)}
+    degrees = set()
+    for M in matrices:
+        m, s, _ = matrix_exp._structure(M)
+        degrees.add((m, s > 0))
+        assert _same_bits(expm(M), linalg.expm(M))
+    assert {3, 5, 7, 9, 13} <= {m for m, _ in degrees} and (13, True) in degrees
+
+
+def _random_matrices(rng):
+    """Sizes 1..30 at 1-norms from 1e-4 to 1e3 (every degree, up to 10 squarings): dense,
+    upper and lower triangular, sparse (block zeros and -0.0 as the Van Loan M has)."""
+    for k in range(400):
+        n = int(rng.integers(1, 31))
+        A = rng.normal(size=(n, n)) * 10 ** rng.uniform(-4.0, 3.0) / n
+        kind = k % 4
+        if kind == 1:
+            A = np.triu(A)
+        elif kind == 2:
+            A = np.tril(A)
+        elif kind == 3:
+            A[rng.random((n, n)) < 0.5] = 0.0
+            A[rng.random((n, n)) < 0.1] = -0.0
+        yield A
+
+
+def test_matrix_exponential_is_scipys_bit_for_bit_on_random_matrices():
+    rng = np.random.default_rng(RNG_SEED)
+    degrees = set()
+    for A in _random_matrices(rng):
+        m, s, _ = matrix_exp._structure(A) if A.shape[0] > 1 else (0, 0, None)
+        degrees.add((m, s > 0))
+        assert _same_bits(expm(A), linalg.expm(A)), (A.shape, m, s)
+    assert {3, 5, 7, 9, 13} <= {m for m, _ in degrees} and (13, True) in degrees
+    for D in (np.diag([0.5, -1.0, 2.0]), np.array([[0.3]])):
+        assert _same_bits(expm(D), linalg.expm(D))
+
+
+def test_without_numpys_lapack_the_exponential_agrees_with_scipy_to_round_off(monkeypatch):
+    # numpy built without a LAPACK ctypes can reach: numpy.linalg.solve of V - U, not its
+    # transpose's factors, so not the same bits
+    monkeypatch.setattr(matrix_exp, '_LAPACK', None)
     rng = np.random.default_rng(RNG_SEED)
     cases = [rng.normal(size=(8, 8)) * s for s in (1e-3, 0.03, 0.1, 0.5, 1.0, 3.0, 10.0)]
+    differ = 0
     for A in cases + list(_van_loan_matrices()):
         ours, theirs = expm(A), linalg.expm(A)
         np.testing.assert_allclose(ours, theirs, rtol=0, atol=2e-14 * np.abs(theirs).max())
-    D = np.diag([0.5, -1.0, 2.0])
-    assert np.array_equal(expm(D), linalg.expm(D))
+        differ += not _same_bits(ours, theirs)
+    assert differ > 0  # the fallback ran
 
 
 def test_van_loan_noise_agrees_with_scipys_exponential():
@@ -119,7 +198,7 @@ def test_van_loan_noise_agrees_with_scipys_exponential():
         Phi_ref = E[n:, n:].T
         Qd_ref = Phi_ref @ E[:n, n:]
         Qd_ref = 0.5 * (Qd_ref + Qd_ref.T)
-        np.testing.assert_allclose(Phi, Phi_ref, rtol=0, atol=1e-14 * np.abs(Phi_ref).max())
+        assert np.array_equal(Phi, Phi_ref)
         scale = np.sqrt(np.outer(np.diag(Qd_ref), np.diag(Qd_ref)))
         assert np.all(np.abs(Qd - Qd_ref) <= 1e-6 * scale + 1e-300)
         np.testing.assert_allclose(np.diag(Qd), np.diag(Qd_ref), rtol=1e-9)
