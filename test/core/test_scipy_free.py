@@ -105,8 +105,12 @@ def _same_bits(ours, theirs):
 
 
 def _filter_van_loan_matrices(monkeypatch):
-    """Every M ``kalman.van_loan`` builds for the filter: 12 and 13 states (heading reference),
-    the four grades, four latitudes, at rest and moving, over 0.01 s to an hour's gap."""
+    """
+    Return every M ``kalman.van_loan`` builds for these filter cases.
+
+    12 and 13 states (heading reference), the four grades, four latitudes, at rest and moving,
+    over 0.01 s to an hour's gap.
+    """
     seen = []
 
     def recording_expm(M):
@@ -145,8 +149,11 @@ def test_matrix_exponential_is_scipys_bit_for_bit_on_the_filters_van_loan_matric
 
 
 def _random_matrices(rng):
-    """Sizes 1..30 at 1-norms from 1e-4 to 1e3 (every degree, up to 10 squarings): dense,
-    upper and lower triangular, sparse (block zeros and -0.0 as the Van Loan M has)."""
+    """
+    Yield sizes 1..30 at 1-norms from 1e-4 to 1e3 (every degree, up to 10 squarings).
+
+    Dense, upper and lower triangular, sparse (zeros and -0.0 as the Van Loan M has).
+    """
     for k in range(400):
         n = int(rng.integers(1, 31))
         A = rng.normal(size=(n, n)) * 10 ** rng.uniform(-4.0, 3.0) / n

@@ -98,8 +98,11 @@ _WORKSPACE = _Workspace()
 
 
 def _solve_transposed(V, U):
-    """Return ``2 (V - U)^-1 U`` as scipy computes it: ``getrf`` of the memory of ``V - U``
-    (its transpose, column-major) and ``getrs('T')``; C-contiguous (n, n)."""
+    """
+    Return ``2 (V - U)^-1 U`` (n, n) C-contiguous, as scipy computes it.
+
+    ``getrf`` of the memory of ``V - U`` (its transpose, column-major) and ``getrs('T')``.
+    """
     if _LAPACK is None:
         return 2.0 * np.linalg.solve(V - U, U)
     getrf, getrs, _ = _LAPACK
