@@ -13,6 +13,9 @@
 # limitations under the License.
 """Small pieces of the nodes: start-up and shutdown, the executor, TF output, recorded topics."""
 
+import signal
+import threading
+
 from geometry_msgs.msg import TransformStamped
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -26,6 +29,16 @@ class StartupError(RuntimeError):
     """The initial parameters are invalid (already logged)."""
 
 
+def _stop_quietly(signum, frame):
+    """
+    Take SIGINT as SIGTERM: rclpy's own handler has shut the context down, the spin loop ends.
+
+    Python's default handler raised KeyboardInterrupt at whatever bytecode ran next: at the
+    entry of a subscription callback, before its ``try``, it escaped into the executor, which
+    logged it as FATAL through a rosout that was already gone (seen once in CI under load).
+    """
+
+
 def run_node(args, make_node, spin) -> int:
     """
     Run a node until it is done, SIGINT or SIGTERM (exit code 0); 1 if it cannot start.
@@ -33,6 +46,9 @@ def run_node(args, make_node, spin) -> int:
     ``make_node()`` builds the node (raising :class:`StartupError` on invalid parameters);
     ``spin(node)`` runs it and returns when the node is done.
     """
+    previous = None
+    if threading.current_thread() is threading.main_thread():  # rclpy.init chains to it
+        previous = signal.signal(signal.SIGINT, _stop_quietly)
     rclpy.init(args=args)
     node, code = None, 0
     try:
@@ -46,12 +62,14 @@ def run_node(args, make_node, spin) -> int:
         # SIGTERM shuts the context down from rclpy's signal thread; an executor caught between
         # its context check and building its wait set then raises RCLError ("the given context
         # is not valid") instead of ExternalShutdownException. That is a normal stop.
-        if node is None or node.context.ok():
+        if (rclpy.ok() if node is None else node.context.ok()):  # (during start-up too)
             raise
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     return code
 
 
