@@ -20,6 +20,7 @@ the scipy function it stands for, on seeded random inputs.
 """
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -62,26 +63,69 @@ def test_rotvec_and_quaternion_formulas_are_scipys_bit_for_bit():
         dcm.quat_from_dcm(-np.eye(3))
 
 
-def test_quaternion_product_is_scipys_composition():
+def _same_bits(ours, theirs):
+    """Equal shapes and bytes (``array_equal`` would let -0.0 stand for 0.0)."""
+    ours, theirs = np.asarray(ours), np.asarray(theirs)
+    return ours.shape == theirs.shape and ours.tobytes() == theirs.tobytes()
+
+
+def test_quaternion_product_is_scipys_composition_bit_for_bit():
+    from scipy.spatial.transform import _rotation_cy  # the backend numpy Rotations use
     rng = np.random.default_rng(RNG_SEED)
     p, q = Rotation.from_rotvec(_rotvecs(rng)), Rotation.from_rotvec(_rotvecs(rng))
-    np.testing.assert_allclose(dcm.quat_multiply(p.as_quat(), q.as_quat()), (p * q).as_quat(),
-                               rtol=0, atol=1e-15)
+    pq, qq = p.as_quat(), q.as_quat()
+    assert _same_bits(dcm.quat_multiply(pq, qq), np.asarray(_rotation_cy.compose_quat(pq, qq)))
+    assert _same_bits(dcm.quat_compose(pq, qq), (p * q).as_quat())
+    assert not _same_bits(dcm.quat_compose(pq, qq), dcm.quat_multiply(pq, qq))  # normalized
+    assert _same_bits(dcm.quat_compose(pq[7], qq), (p[7] * q).as_quat())  # broadcast
+    for k in range(0, len(pq), 11):  # one pair: the float path
+        assert _same_bits(dcm.quat_compose(pq[k], qq[k]), (p[k] * q[k]).as_quat())
+        assert _same_bits(dcm.quat_multiply(pq[k], qq[k]),
+                          np.asarray(_rotation_cy.compose_quat(pq[k:k + 1], qq[k:k + 1]))[0])
 
 
-def test_attitude_angles_and_ros_quaternion_are_those_of_rotation():
+def _attitudes(rng):
+    """Return (roll, pitch, heading) and DCMs FRD -> NED of them, then of rotation vectors."""
+    n = 600
+    rph = np.column_stack([rng.uniform(-math.pi, math.pi, n), rng.uniform(-1.5, 1.5, n),
+                           rng.uniform(0.0, 2 * math.pi, n)])
+    rph[:50, 1] = math.pi / 2  # gimbal lock: scipy sets roll to 0
+    rph[50:100, 1] = -math.pi / 2
+    rph[100:150, 1] = math.pi / 2 - rng.uniform(0.0, 1e-6, 50)  # either side of scipy's 1e-7
+    rph[150:200, 1] = -math.pi / 2 + rng.uniform(0.0, 1e-6, 50)
+    rph[200:250] = rng.normal(size=(50, 3)) * 1e-9  # near identity, heading either side of 0
+    C_euler = frames.C_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])
+    C_filter = dcm.from_rotvec(_rotvecs(rng))  # orthonormal DCMs, as the filter's
+    return rph, np.concatenate([C_euler, C_filter])
+
+
+def test_attitude_angles_and_ros_quaternion_are_those_of_rotation_bit_for_bit():
     rng = np.random.default_rng(RNG_SEED)
-    rph = np.column_stack([rng.uniform(-math.pi, math.pi, 500), rng.uniform(-1.5, 1.5, 500),
-                           rng.uniform(0.0, 2 * math.pi, 500)])
-    C = frames.C_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])
+    rph, C = _attitudes(rng)
     rot = frames.rot_nb_from_rph(rph[:, 0], rph[:, 1], rph[:, 2])
-    np.testing.assert_allclose(C, rot.as_matrix(), rtol=0, atol=1e-15)
-    ours, theirs = np.stack(frames.rph_from_C_nb(C), -1), np.stack(frames.rph_from_rot_nb(rot), -1)
-    np.testing.assert_allclose(frames.wrap_to_pi(ours - theirs), 0.0, rtol=0, atol=1e-13)
-    # the report's quaternion: of Rotation.from_matrix(C_nb), sign included
-    np.testing.assert_allclose(frames.quat_enu_flu_from_C_nb(C), frames.rot_enu_flu_from_rot_nb(
-        Rotation.from_matrix(C)).as_quat(), rtol=0, atol=1e-15)
-    assert frames.C_nb_from_rph(0.1, 0.2, 0.3).shape == (3, 3)
+    assert _same_bits(C[:len(rph)], rot.as_matrix())  # from_euler's composition
+    with pytest.warns(UserWarning, match='Gimbal lock'):
+        theirs = np.stack(frames.rph_from_rot_nb(Rotation.from_matrix(C)), -1)
+    ours = np.stack(frames.rph_from_C_nb(C), -1)
+    assert _same_bits(ours, theirs)
+    locked = np.abs(np.abs(ours[:, 1]) - math.pi / 2) <= 1e-7
+    assert 100 <= np.sum(locked) < 200 and np.all(ours[locked, 0] == 0.0)
+    assert np.all((ours[:, 2] >= 0.0) & (ours[:, 2] < 2 * math.pi))
+    assert np.any(ours[200:250, 2] > 6.28) and np.any(ours[200:250, 2] < 1e-8)  # wrapped
+    # the report's quaternion: (enu_ned * Rotation.from_matrix(C_nb)) * frd_flu, sign included
+    quat = frames.rot_enu_flu_from_rot_nb(Rotation.from_matrix(C)).as_quat()
+    assert _same_bits(frames.quat_enu_flu_from_C_nb(C), quat)
+    assert _same_bits(frames.quat_enu_flu_from_C_nb(C[:, None])[:, 0], quat)
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')  # scipy's gimbal-lock warning, tested above
+        for k in range(0, len(C), 7):  # one matrix (the report's): floats
+            rot_k = Rotation.from_matrix(C[k])
+            assert _same_bits(np.stack(frames.rph_from_C_nb(C[k])),
+                              np.stack(frames.rph_from_rot_nb(rot_k)))
+            assert _same_bits(frames.quat_enu_flu_from_C_nb(C[k]),
+                              frames.rot_enu_flu_from_rot_nb(rot_k).as_quat())
+    assert _same_bits(frames.C_nb_from_rph(0.1, 0.2, 0.3),
+                      frames.rot_nb_from_rph(0.1, 0.2, 0.3).as_matrix())
 
 
 def _van_loan_matrices():
@@ -97,11 +141,6 @@ def _van_loan_matrices():
             M = np.zeros((2 * n, 2 * n))
             M[:n, :n], M[:n, n:], M[n:, n:] = -F * T, Qc * T, F.T * T
             yield M
-
-
-def _same_bits(ours, theirs):
-    """Equal shapes and bytes (``array_equal`` would let -0.0 stand for 0.0)."""
-    return ours.shape == theirs.shape and ours.tobytes() == theirs.tobytes()
 
 
 def _filter_van_loan_matrices(monkeypatch):

@@ -83,13 +83,12 @@ def rph_from_C_nb(C_nb):
     """
     Aerospace roll, pitch, heading [rad] of DCMs FRD body -> NED (..., 3, 3).
 
-    The angles of :func:`rph_from_rot_nb` from the DCM's elements (the same to round-off away
-    from pitch +-90 deg): roll in [-pi, pi], pitch in [-pi/2, pi/2], heading in [0, 2 pi).
+    :func:`rph_from_rot_nb` of ``Rotation.from_matrix(C_nb)`` bit for bit (scipy's quaternion
+    and Euler algorithms in ``dcm``): roll in [-pi, pi], pitch in [-pi/2, pi/2], heading in
+    [0, 2 pi); at pitch +-90 deg roll is 0.
     """
-    C = np.asarray(C_nb, dtype=float)
-    roll = np.arctan2(C[..., 2, 1], C[..., 2, 2])
-    pitch = np.arctan2(-C[..., 2, 0], np.hypot(C[..., 2, 1], C[..., 2, 2]))
-    return roll, pitch, wrap_to_2pi(np.arctan2(C[..., 1, 0], C[..., 0, 0]))
+    angles = dcm.euler_zyx_from_dcm(C_nb)
+    return angles[..., 2], angles[..., 1], wrap_to_2pi(angles[..., 0])
 
 
 def rph_from_rot_nb(rot_nb):
@@ -149,9 +148,8 @@ def rot_enu_flu_from_rot_nb(rot_nb):
 
 
 def quat_enu_flu_from_C_nb(C_nb):
-    """Return the quaternions (x, y, z, w) of :func:`rot_enu_flu_from_rot_nb` from DCMs."""
-    return dcm.quat_multiply(dcm.quat_multiply(_Q_ENU_NED, dcm.quat_from_dcm(C_nb)),
-                             _Q_FRD_FLU)
+    """Return the quaternions (x, y, z, w) of :func:`rot_enu_flu_from_rot_nb` from DCMs (bits)."""
+    return dcm.quat_compose(dcm.quat_compose(_Q_ENU_NED, dcm.quat_from_dcm(C_nb)), _Q_FRD_FLU)
 
 
 def C_nb_from_quat_enu_flu(xyzw):
