@@ -116,6 +116,9 @@ def test_attitude_angles_and_ros_quaternion_are_those_of_rotation_bit_for_bit():
     quat = frames.rot_enu_flu_from_rot_nb(Rotation.from_matrix(C)).as_quat()
     assert _same_bits(frames.quat_enu_flu_from_C_nb(C), quat)
     assert _same_bits(frames.quat_enu_flu_from_C_nb(C[:, None])[:, 0], quat)
+    # every one through the float path (a libm hypot other than numpy's would show here)
+    one_by_one = np.array([dcm.euler_zyx_from_dcm(m) for m in C])
+    assert _same_bits(one_by_one, dcm.euler_zyx_from_dcm(C))  # = the batched, scipy's above
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')  # scipy's gimbal-lock warning, tested above
         for k in range(0, len(C), 7):  # one matrix (the report's): floats
@@ -123,6 +126,12 @@ def test_attitude_angles_and_ros_quaternion_are_those_of_rotation_bit_for_bit():
             assert _same_bits(np.stack(frames.rph_from_C_nb(C[k])),
                               np.stack(frames.rph_from_rot_nb(rot_k)))
             assert _same_bits(frames.quat_enu_flu_from_C_nb(C[k]),
+                              frames.rot_enu_flu_from_rot_nb(rot_k).as_quat())
+        for k in range(0, 200, 40):  # a few (up to dcm._FEW): floats too
+            rot_k = Rotation.from_matrix(C[k:k + 5])
+            assert _same_bits(np.stack(frames.rph_from_C_nb(C[k:k + 5])),
+                              np.stack(frames.rph_from_rot_nb(rot_k)))
+            assert _same_bits(frames.quat_enu_flu_from_C_nb(C[k:k + 5]),
                               frames.rot_enu_flu_from_rot_nb(rot_k).as_quat())
     assert _same_bits(frames.C_nb_from_rph(0.1, 0.2, 0.3),
                       frames.rot_nb_from_rph(0.1, 0.2, 0.3).as_matrix())

@@ -16,9 +16,10 @@ Rotation formulas on DCM and quaternion stacks in numpy: scipy ``Rotation``'s al
 
 ``insalign align`` must not import ``scipy.spatial`` (0.2 s of start-up, with scipy's array-API
 layer more than the whole 0.5-s goal, issue 16): the alignment path converts with these and
-builds a ``Rotation`` only where an API returns one. Each is the algorithm scipy 1.17 uses
-(``_rotation_xp``), batched over leading axes; results agree with ``Rotation``'s to round-off
-(``test/core/test_scipy_free.py``). Quaternions are (x, y, z, w), scalar last, as scipy's.
+builds a ``Rotation`` only where an API returns one. Each is scipy 1.17's code for numpy
+stacks (its Cython backend ``_rotation_cy``) operation for operation, batched over leading axes
+and on floats for a few rotations: ``Rotation``'s bits (``test/core/test_scipy_free.py``).
+Quaternions are (x, y, z, w), scalar last, as scipy's.
 """
 
 import math
