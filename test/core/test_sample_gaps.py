@@ -90,3 +90,28 @@ def test_no_gap_no_change(dt_s):
     assert sample_gaps.bridge(w, w, np.full(50, dt_s), [0, 20])[2] is None
     jittered = dt_s * (1.0 + 0.02 * np.random.default_rng(2).standard_normal(50))
     assert sample_gaps.bridge(w, w, jittered, [0, 20])[2] is None
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_a_gap_too_long_to_bridge_sample_by_sample_in_a_turn(seed):
+    # The slow suite's demo, live under load: 1.07 s lost at 40 s, in the drive's 9 deg/s turn
+    # (longer than max_gap_s = 1 s: a gap, not a bridged sample). Held over it, the attitude
+    # ended 9.6 deg off at a 0.57 deg sigma (17 sigma); carried on the ends' mean, within 3.
+    motion = ('knock,at=20,accel_mps2=1.5,yaw_deg=10;drive,at=30,duration_s=5,accel_mps2=0.5;'
+              'drive,duration_s=10,turn_deg=-90;drive,duration_s=5,accel_mps2=-0.5;'
+              'turn,at=52,duration_s=5,angle_deg=90')
+    truth = np.radians([1.0, -2.0, 137.0])
+    config = SimConfig('cli', grade='paper', seed=seed, duration_s=70.0, latitude_deg=35.7,
+                       roll_deg=1.0, pitch_deg=-2.0, heading_deg=137.0, motion=motion)
+    block = config.simulator().next_block(7000)
+    keep = np.ones(7000, dtype=bool)
+    keep[4000:4107] = False
+    cfg = AlignmentConfig(latitude_rad=math.radians(35.7), zero_rate='auto', noise_auto=True,
+                          stationarity_detector=True)
+    aligner = StaticAligner(cfg)
+    last = aligner.add_samples(config.stamps_ns(0, 7000)[keep], block.f_b[None, keep],
+                               block.omega_ib_b[None, keep])[-1]
+    assert aligner.gate.counters.gaps == 1 and aligner.resets == 0 and last.heading_known
+    ratios = np.abs(frames.wrap_to_pi(last.rph[0] - truth)) / last.rph_sd[0]
+    assert ratios.max() < 3.0, ratios
+    assert abs(math.degrees(frames.wrap_to_pi(last.rph[0, 2] - truth[2]))) < 2.0

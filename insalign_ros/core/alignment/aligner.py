@@ -107,6 +107,7 @@ class StaticAligner:
                                           self.gate, self.noise)
         self._intervals = FineIntervals(self._period_ns)
         self._last_sample = None  # (omega_ib_b, f_b) before the next batch (sample_gaps)
+        self._long_gap = None  # (gap [s], the sample before it) until the sample after it
         self._restart()
 
     # -- public API -----------------------------------------------------------------------
@@ -226,6 +227,7 @@ class StaticAligner:
         self.earth.restart()
         self._phase = PHASE_WAITING_FOR_DATA
         self._filter = None
+        self._long_gap = None
         self.heading_seed = None
         self._solution = None
         self._intervals.stop()
@@ -339,6 +341,11 @@ class StaticAligner:
 
     def _fine(self, t_ns, f_b, omega_ib_b, solutions):
         """Append the solutions of the completed intervals; return the samples after a reset."""
+        if self._long_gap is not None:  # the first sample after it: bridge it
+            gap_s, before = self._long_gap
+            self._long_gap = None
+            after = (self.rate_offset.remove(omega_ib_b[:, :1])[:, 0], f_b[:, 0])
+            sample_gaps.bridge_long_gap(self._filter, before, after, gap_s)
         batch = self._intervals.add(t_ns, f_b, omega_ib_b)
         if batch is None:
             return None
@@ -437,10 +444,12 @@ class StaticAligner:
             self._phase = PHASE_WAITING_FOR_DATA
             return
         self._flush_pending()
-        self._last_sample = None  # a long gap: nothing to bridge across
+        before, self._last_sample = self._last_sample, None  # the intervals restart after it
         self.noise.restart_intervals()
         if self._filter is not None:  # the partial interval may have restarted the alignment
             self._filter.propagate_covariance(gap_ns * 1e-9)
+            if before is not None:
+                self._long_gap = (gap_ns * 1e-9, before)
 
     def _flush_pending(self):
         data = self._intervals.flush()
@@ -457,3 +466,4 @@ class StaticAligner:
         at_stamp(self._step(rotvec_b, dv[:, 0], duration[0], t_all[-1], C_bb, at_rest),
                  w_all[:, -1], dt_all[-1], self.config.latitude_rad,
                  duration[0] / max(t_all.size, 1))
+        self._last_sample = (w_all[:, -1], f_all[:, -1])  # the last before a gap

@@ -64,3 +64,21 @@ def bridge(omega_ib_b, f_b, dt_s, starts, previous=None):
     step = np.linalg.norm(omega_ib_b[:, gap] - w_before[:, gap], axis=-1)
     variance[:, gap] = (0.5 * step * dt[gap]) ** 2
     return omega, force, variance
+
+
+def bridge_long_gap(fine_filter, before, after, gap_s):
+    """
+    Carry ``fine_filter`` over a gap too long for :func:`bridge` on the mean of its ends.
+
+    Over such a gap the filter's covariance grows by its process noise (the caller's
+    ``propagate_covariance``), but its attitude stood still: right at rest, but a body turning
+    when the messages stopped turned on unseen (a starved node lost 1.07 s of a 9 deg/s turn:
+    heading 9.6 deg off at a 0.57 deg sigma). As for short gaps, the ends' mean rate and force
+    are held over it (``before``, ``after``: ``(omega_ib_b, f_b)`` (runs, 3) FRD of the samples
+    either side, offset removed), and the attitude widened by what the ends cannot tell,
+    ``(|omega_after - omega_before| gap / 2)^2``: at rest the noise of the two ends, about
+    the rotation their mean adds.
+    """
+    (w0, f0), (w1, f1) = before, after
+    fine_filter.coast(0.5 * (w0 + w1) * gap_s, 0.5 * (f0 + f1) * gap_s, gap_s)
+    fine_filter.add_attitude_variance((np.linalg.norm(w1 - w0, axis=-1) * gap_s / 2.0) ** 2)

@@ -426,6 +426,16 @@ class FineAlignmentFilter:
         """Estimated gyro drift, FRD [rad/s], shape (runs, 3)."""
         return self.gyro_bias_feedback_b + self.x[:, error_model.BG]
 
+    def coast(self, rotvec_b, dv_b, duration_s):
+        """
+        Mechanize over ``duration_s`` [s] without predict or update (a bridged data gap).
+
+        ``rotvec_b`` [rad] and ``dv_b`` [m/s] (runs, 3) FRD: the increments over it; the
+        covariance is the caller's (:meth:`propagate_covariance`, :meth:`add_attitude_variance`).
+        """
+        self._mechanization.step(self, np.asarray(rotvec_b, dtype=float),
+                                 np.asarray(dv_b, dtype=float), None, float(duration_s))
+
     def propagate_covariance(self, duration_s):
         """Grow the covariance over a data gap [s] without mechanizing (the INS is static)."""
         F = self._discretizer.system_matrix(self._C_lin)
