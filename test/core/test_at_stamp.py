@@ -57,3 +57,19 @@ def test_batched_equals_one_by_one_bit_for_bit():
     for expected, (solution, _, _, _) in zip(one_by_one, pending):
         assert solution.C_nb.shape == (1, 3, 3)
         assert np.array_equal(solution.C_nb, expected)
+
+
+def test_batched_over_runs_equals_one_by_one_bit_for_bit():
+    # A Monte Carlo batch: solutions of 3 runs each, stamped together after the steps.
+    rng = np.random.default_rng(4)
+    one_by_one, pending = [], []
+    for _ in range(40):
+        C_nb = dcm.from_rotvec(rng.normal(size=(3, 3)) * rng.uniform(0.0, 3.0))
+        omega_ib_b = rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-6.0, 0.5)
+        dt = 0.01 * (1.0 + 1e-3 * rng.normal())
+        one_by_one.append(at_stamp(_Solution(C_nb.copy()), omega_ib_b, dt, 0.7, 0.01).C_nb)
+        pending.append((_Solution(C_nb.copy()), omega_ib_b, dt, 0.01))
+    at_stamps(pending, 0.7)
+    for expected, (solution, _, _, _) in zip(one_by_one, pending):
+        assert solution.C_nb.shape == (3, 3, 3)
+        assert np.array_equal(solution.C_nb, expected)

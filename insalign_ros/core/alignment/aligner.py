@@ -377,14 +377,10 @@ class StaticAligner:
                 self._filter.add_attitude_variance(gap_var[:, k])
             solution = self._step(rotvec_k, dv[:, k], duration[k], t_all[ends[k]], C_bb_k,
                                   at_rest)
-            # One run: the stamps' attitudes in one product after the loop (nothing reads a
-            # solution's attitude before); several: at_stamp batches over the runs.
-            stamp = (solution, w_all[:, ends[k]], dt_all[ends[k]],
-                     duration[k] / max(ends[k] + 1 - starts[k], 1))
-            if self.runs == 1:
-                pending.append(stamp)
-            else:
-                at_stamp(*stamp[:3], self.config.latitude_rad, stamp[3])
+            # The stamps' attitudes in one product after the loop (nothing reads a solution's
+            # attitude before).
+            pending.append((solution, w_all[:, ends[k]], dt_all[ends[k]],
+                            duration[k] / max(ends[k] + 1 - starts[k], 1)))
             solutions.append(solution)
             if self._filter is None:
                 at_stamps(pending, self.config.latitude_rad)

@@ -114,9 +114,7 @@ def at_stamp(solution, omega_ib_b, dt_s, latitude_rad, nominal_dt_s=None):
     noise moves it by ``ARW sqrt(dt) / 2``, below a microradian at every grade).
     ``nominal_dt_s``: the regular sample period, the most ``dt_s`` counts for.
     """
-    # After dropped samples the last one held its rate over the gap: the half sample the
-    # rectangle added is still that of a regular period.
-    dt_s = min(float(dt_s), float(nominal_dt_s)) if nominal_dt_s else float(dt_s)
+    dt_s = _half_sample_dt(dt_s, nominal_dt_s)
     omega_ie_n = _omega_ie_n(float(latitude_rad))
     C_nb = solution.C_nb
     if C_nb.shape[0] == 1:  # the CLI and the node: floats (numpy calls cost more)
@@ -131,18 +129,30 @@ def at_stamp(solution, omega_ib_b, dt_s, latitude_rad, nominal_dt_s=None):
 
 def at_stamps(pending, latitude_rad):
     """
-    Apply :func:`at_stamp` to the one-run solutions ``pending`` in one batched product.
+    Apply :func:`at_stamp` to the solutions ``pending`` in one batched product.
 
-    ``pending``: ``[(solution, omega_ib_b (1, 3), dt_s, nominal_dt_s), ...]``. Bit for bit
+    ``pending``: ``[(solution, omega_ib_b (runs, 3), dt_s, nominal_dt_s), ...]``. Bit for bit
     :func:`at_stamp` on each (``test_at_stamp.py``), at a tenth of its cost per solution.
     """
     if not pending:
         return
-    C_nb = np.concatenate([s.C_nb for s, _, _, _ in pending])
-    w = np.concatenate([np.asarray(omega) for _, omega, _, _ in pending])
-    dt = np.array([min(float(dt), float(nominal)) if nominal else float(dt)
-                   for _, _, dt, nominal in pending])
+    C_nb = np.stack([s.C_nb for s, _, _, _ in pending])  # (solutions, runs, 3, 3)
+    count, runs = C_nb.shape[:2]
+    C_nb = C_nb.reshape(-1, 3, 3)
+    w = np.stack([np.asarray(omega) for _, omega, _, _ in pending]).reshape(-1, 3)
+    dt = np.repeat([_half_sample_dt(dt, nominal) for _, _, dt, nominal in pending], runs)
     omega_nb_b = w - np.einsum('rji,j->ri', C_nb, _omega_ie_n(float(latitude_rad)))
-    moved = C_nb @ dcm.from_rotvec(omega_nb_b * (-0.5 * dt)[:, None])
+    moved = (C_nb @ dcm.from_rotvec(omega_nb_b * (-0.5 * dt)[:, None])).reshape(
+        count, runs, 3, 3)
     for (solution, _, _, _), C in zip(pending, moved):
-        solution.C_nb = C[None]
+        solution.C_nb = C
+
+
+def _half_sample_dt(dt_s, nominal_dt_s):
+    """
+    Return the time [s] the rectangle held the last sample for, at most a regular period.
+
+    After dropped samples the last one held its rate over the gap: the half sample the
+    rectangle added is still that of a regular period (``nominal_dt_s``; None: no cap).
+    """
+    return min(float(dt_s), float(nominal_dt_s)) if nominal_dt_s else float(dt_s)
