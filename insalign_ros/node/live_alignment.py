@@ -29,7 +29,7 @@ import numpy as np
 
 from insalign_ros.core.alignment.aligner import StaticAligner
 from insalign_ros.core.alignment.solution import Phase
-from insalign_ros.core.nav import dcm, earth, frames, strapdown
+from insalign_ros.core.nav import earth, frames, strapdown
 from insalign_ros.messages import imu_wire
 from insalign_ros.options.align import check_heading_request
 from insalign_ros.reporting import report
@@ -76,7 +76,7 @@ def heading_from_pose(xyzw, variance: float, sigma_floor_rad: float = 0.0):
     if not (math.isfinite(variance) and variance > 0.0):
         raise ValueError(f'yaw variance covariance[35] = {variance} is not positive')
     C_nb = frames.C_nb_from_quat_enu_flu(xyzw)  # scipy.spatial: 0.36 s of a node's start
-    return float(np.arctan2(C_nb[1, 0], C_nb[0, 0])), max(math.sqrt(variance), sigma_floor_rad)
+    return float(frames.heading_from_C_nb(C_nb)), max(math.sqrt(variance), sigma_floor_rad)
 
 
 class LiveAlignment:
@@ -251,11 +251,7 @@ class LiveAlignment:
         omega_ib_b = frames.frd_from_flu(gyro_flu) - self.solution.gyro_bias_b[0]
         C_nb = strapdown.propagate_attitude(self._live.C_nb, omega_ib_b, dt_s, self._omega_ie_n)
         self._live = _Attitude(C_nb, t_ns)
-        # As report.output_arrays (no scipy.spatial in the node: 0.36 s of its start-up).
-        q = (frames.quat_enu_flu_from_C_nb(C_nb[None]) if self.world_frame == 'enu'
-             else dcm.quat_from_dcm(C_nb[None]))[0]
-        if q[3] < 0.0:
-            q = -q
+        q = report.orientation_xyzw(C_nb[None], self.world_frame)[0]
         self._out = self._out._replace(orientation_xyzw=tuple(q.tolist()))
 
     def _use(self, solution):

@@ -182,6 +182,18 @@ def _finite_or_none(value):
     return value if math.isfinite(value) else None
 
 
+def orientation_xyzw(C_nb, world_frame='enu'):
+    """
+    Return the output quaternions (E, 4) (x, y, z, w), w >= 0, of DCMs FRD -> NED (E, 3, 3).
+
+    The sensor w.r.t. the world: FLU w.r.t. ENU (REP-103), or FRD w.r.t. NED for
+    ``world_frame='ned'``.
+    """
+    q = (frames.quat_enu_flu_from_C_nb(C_nb) if world_frame == 'enu'
+         else dcm.quat_from_dcm(C_nb))
+    return np.where(q[:, 3:] < 0.0, -q, q)  # the same rotation; w >= 0 reads better
+
+
 def output_arrays(solutions, world_frame='enu') -> dict:
     """
     Return what ``imu/data`` carries after each solution, stacked over solutions (run 0).
@@ -199,14 +211,12 @@ def output_arrays(solutions, world_frame='enu') -> dict:
     gyro = np.stack([s.gyro_bias_b[0] for s in solutions])
     accel_var = np.stack([s.accel_bias_sd_b[0] for s in solutions]) ** 2
     gyro_var = np.stack([s.gyro_bias_sd_b[0] for s in solutions]) ** 2
+    q = orientation_xyzw(C_nb, world_frame)
     if world_frame == 'enu':
-        q = frames.quat_enu_flu_from_C_nb(C_nb)
         cov = frames.cov_enu_from_ned(P_ned)
         accel, gyro = frames.flu_from_frd(accel), frames.flu_from_frd(gyro)
     else:
-        q = dcm.quat_from_dcm(C_nb)
         cov = P_ned
-    q = np.where(q[:, 3:] < 0.0, -q, q)
     return {'orientation_xyzw': q, 'orientation_covariance': cov.reshape(-1, 9),
             'accel_bias': accel, 'gyro_bias': gyro, 'accel_bias_var': accel_var,
             'gyro_bias_var': gyro_var}

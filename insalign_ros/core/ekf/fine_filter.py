@@ -414,7 +414,7 @@ class FineAlignmentFilter:
     @property
     def heading_rad(self):
         """INS heading [rad] in [-pi, pi), shape (runs,)."""
-        return np.arctan2(self.C_nb[:, 1, 0], self.C_nb[:, 0, 0])
+        return frames.heading_from_C_nb(self.C_nb)
 
     @property
     def accel_bias_b(self):

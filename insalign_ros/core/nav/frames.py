@@ -107,7 +107,12 @@ def rph_from_rot_nb(rot_nb):
 
 def heading_from_rot_nb(rot_nb):
     """Heading of the body x axis [rad] in [-pi, pi), well defined for any tilt below 90 deg."""
-    C_nb = rot_nb.as_matrix()
+    return heading_from_C_nb(rot_nb.as_matrix())
+
+
+def heading_from_C_nb(C_nb):
+    """Return :func:`heading_from_rot_nb` of DCMs FRD -> NED (..., 3, 3) [rad], [-pi, pi)."""
+    C_nb = np.asarray(C_nb)
     return np.arctan2(C_nb[..., 1, 0], C_nb[..., 0, 0])
 
 
