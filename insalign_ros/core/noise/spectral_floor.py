@@ -209,17 +209,15 @@ class SpectralFloor:
                 lo, hi = starts[j], ends[j + k - 1]
                 self.count += hi - lo
                 pieces.append(y[:, lo:hi])
-                k_loop = 0
             else:
-                k_loop = k
-            for i in range(k_loop):  # one step per filter interval, not per sample
-                lo, hi = starts[j + i], ends[j + i]
-                self.count += hi - lo
-                if flags[i]:
-                    pieces.append(y[:, lo:hi])
-                else:
-                    self._close(pieces)
-                    pieces = []
+                for i in range(k):  # one step per filter interval, not per sample
+                    lo, hi = starts[j + i], ends[j + i]
+                    self.count += hi - lo
+                    if flags[i]:
+                        pieces.append(y[:, lo:hi])
+                    else:
+                        self._close(pieces)
+                        pieces = []
             chunk[3] = j + k
             n -= k
             done += k
